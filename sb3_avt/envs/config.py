@@ -1,0 +1,93 @@
+"""Typed, validated configuration of the tracking game."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from sb3_avt.envs.constants import MAX_DISTRACTORS, MAX_STEPS, MIN_IMAGE_SIZE
+from sb3_avt.envs.scenes import get_scene
+
+OBSERVATIONS = ("state", "image", "both")
+SCRIPTABLE_ROLES = ("target", "distractor")
+RENDERERS = ("auto", "tiny", "egl")
+MAX_IMAGE_SIZE = 512
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Arguments of :func:`sb3_avt.envs.parallel_env`; ``validate`` runs at construction.
+
+    Attributes:
+        scene: ``"simple_room"`` (training), ``"urban"`` or ``"parking"`` (unseen test scenes).
+        num_distractors: an int, or an inclusive ``(low, high)`` range drawn per episode, within
+            ``0..4``; ``None`` takes the scene's default (room 2, urban 4, parking 2).
+        observation: the tracker's observation, ``"state"`` (grounded), ``"image"`` (first-person
+            RGB) or ``"both"``; target and distractors always observe the grounded state.
+        image_size: side of the square image, ``32..512`` (the paper uses 120).
+        augment: randomise textures of floor, walls and players and the light every episode
+            (training room only; the test scenes keep their own looks).
+        max_steps: episode length limit (500 in the paper).
+        scripted: roles driven by the built-in navigator instead of by actions (``"target"``,
+            ``"distractor"``); scripted agents are in the world but not in ``env.agents``.
+        renderer: ``"tiny"`` (CPU), ``"egl"`` (GPU) or ``"auto"`` (EGL when a GPU is present).
+    """
+
+    scene: str = "simple_room"
+    num_distractors: int | tuple[int, int] | None = None
+    observation: str = "state"
+    image_size: int = 120
+    augment: bool = False
+    max_steps: int = MAX_STEPS
+    scripted: tuple[str, ...] = field(default_factory=tuple)
+    renderer: str = "auto"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "scripted", tuple(self.scripted))
+        if isinstance(self.num_distractors, list):
+            object.__setattr__(self, "num_distractors", tuple(self.num_distractors))
+        self.validate()
+
+    def validate(self) -> None:
+        """Raise ``ValueError`` naming the bad value and the valid ones."""
+        scene = get_scene(self.scene)
+        low, high = self.distractor_range
+        if not (0 <= low <= high <= MAX_DISTRACTORS):
+            raise ValueError(
+                f"num_distractors={self.num_distractors!r} out of range; valid: an int or a (low, high) "
+                f"range within 0..{MAX_DISTRACTORS}"
+            )
+        if self.observation not in OBSERVATIONS:
+            raise ValueError(f"unknown observation {self.observation!r}; valid: {list(OBSERVATIONS)}")
+        if (
+            not isinstance(self.image_size, int)
+            or isinstance(self.image_size, bool)
+            or not MIN_IMAGE_SIZE <= self.image_size <= MAX_IMAGE_SIZE
+        ):
+            raise ValueError(f"image_size={self.image_size!r} invalid; valid: an int in {MIN_IMAGE_SIZE}..{MAX_IMAGE_SIZE}")
+        if not isinstance(self.max_steps, int) or isinstance(self.max_steps, bool) or self.max_steps < 1:
+            raise ValueError(f"max_steps={self.max_steps!r} invalid; valid: a positive int")
+        bad = [r for r in self.scripted if r not in SCRIPTABLE_ROLES]
+        if bad:
+            raise ValueError(f"scripted roles {bad} unknown; valid: {list(SCRIPTABLE_ROLES)}")
+        if self.renderer not in RENDERERS:
+            raise ValueError(f"unknown renderer {self.renderer!r}; valid: {list(RENDERERS)}")
+        if not isinstance(self.augment, bool):
+            raise ValueError(f"augment={self.augment!r} invalid; valid: True or False")
+        del scene
+
+    @property
+    def distractor_range(self) -> tuple[int, int]:
+        """Inclusive ``(low, high)`` of the per-episode distractor count."""
+        n = self.num_distractors
+        if n is None:
+            d = get_scene(self.scene).default_distractors
+            return d, d
+        if isinstance(n, bool):
+            raise ValueError(f"num_distractors={n!r} invalid; valid: an int or a (low, high) range within 0..4")
+        if isinstance(n, int):
+            return n, n
+        if isinstance(n, tuple) and len(n) == 2 and all(isinstance(v, int) and not isinstance(v, bool) for v in n):
+            return n[0], n[1]
+        raise ValueError(
+            f"num_distractors={n!r} invalid; valid: an int or a (low, high) range within 0..{MAX_DISTRACTORS}"
+        )

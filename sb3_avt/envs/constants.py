@@ -1,0 +1,91 @@
+"""Numbers of the game, as fixed by the SPEC (paper plus the authors' reference code).
+
+Units: metres, seconds, radians (degrees only where a name says so).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: Control period (10 Hz).
+DT = 0.1
+#: Episode length limit, in steps.
+MAX_STEPS = 500
+#: The target must stay out of view this many consecutive steps for the episode to end ("lost").
+LOST_STEPS = 50
+#: Maximum number of distractors the game supports.
+MAX_DISTRACTORS = 4
+#: Tracker + target + distractors.
+MAX_AGENTS = 2 + MAX_DISTRACTORS
+
+#: Discrete(7) action table: (linear m/s, angular deg/s).
+ACTION_TABLE_DEG = np.array(
+    [
+        [2.0, 0.0],  # 0 forward
+        [-2.0, 0.0],  # 1 backward
+        [1.0, 20.0],  # 2 forward + turn left
+        [1.0, -20.0],  # 3 forward + turn right
+        [0.0, 45.0],  # 4 turn left
+        [0.0, -45.0],  # 5 turn right
+        [0.0, 0.0],  # 6 no-op
+    ],
+    dtype=np.float64,
+)
+#: The same table with the angular speed in rad/s.
+ACTION_TABLE = np.column_stack([ACTION_TABLE_DEG[:, 0], np.deg2rad(ACTION_TABLE_DEG[:, 1])])
+NUM_ACTIONS = len(ACTION_TABLE)
+ACTION_NAMES = ("forward", "backward", "forward_left", "forward_right", "left", "right", "noop")
+#: Action remap under a horizontal (left-right) image flip.
+FLIP_ACTIONS = np.array([0, 1, 3, 2, 5, 4, 6], dtype=np.int64)
+
+#: Smoothing filter on learned agents: v_t = ALPHA * v_{t-1} + (1 - ALPHA) * v_cmd.
+SMOOTHING_ALPHA = 0.6
+#: Per-episode speed scale ranges (linear, angular).
+LINEAR_SCALE_RANGE = (0.8, 1.2)
+ANGULAR_SCALE_RANGE = (0.7, 1.2)
+
+#: Expected relative pose of the target and the normalisers of the reward distance.
+RHO_STAR = 2.5
+RHO_MAX = 2.5
+THETA_STAR = 0.0
+THETA_MAX = math.radians(45.0)
+#: Collision penalty, per agent and step.
+COLLISION_PENALTY = -1.0
+
+#: Camera: horizontal field of view and visibility range.
+FOV_DEG = 90.0
+HALF_FOV = math.radians(FOV_DEG / 2.0)
+VIEW_RANGE = 7.0
+#: Scale of rho in the grounded state (ref: 1 / 2.5 m).
+RHO_OBS_SCALE = 1.0 / 2.5
+
+#: Success: the target seen in at least SUCCESS_SEEN of the last SUCCESS_WINDOW steps at the end.
+SUCCESS_WINDOW = 10
+SUCCESS_SEEN = 3
+#: Mislead: a distractor's score beats the target's by more than MISLEAD_MARGIN ...
+MISLEAD_MARGIN = 1.0
+#: ... in more than half of the last MISLEAD_WINDOW steps of a failed episode.
+MISLEAD_WINDOW = 50
+
+#: Player body: a 1.7 m figure whose collision shape is a cylinder of this radius.
+PLAYER_HEIGHT = 1.7
+PLAYER_RADIUS = 0.25
+#: Camera height on the tracker, and how far in front of its axis the camera sits.
+CAMERA_HEIGHT = 1.45
+CAMERA_FORWARD = PLAYER_RADIUS + 0.05
+
+#: Scripted navigator (ref).
+NAV_MAX_TURN = math.radians(30.0)
+NAV_SPEED_RANGE = (0.5, 2.0)
+NAV_SPEED_JITTER = 0.2
+NAV_SPEED_REDRAW_P = 0.05
+NAV_GOAL_RADIUS = 0.5
+NAV_STUCK_DIST = 0.03
+NAV_GOAL_TIMEOUT = 1000
+
+#: Per-entry features of the grounded state: (rho, cos theta, sin theta, cos phi, sin phi).
+POSE_FEATURES = 5
+#: Smallest image side the visual network (and the renderer) accepts.
+MIN_IMAGE_SIZE = 32

@@ -1,0 +1,80 @@
+"""Observation spaces and the grounded state.
+
+Grounded state of agent ``i`` (a ``gymnasium.spaces.Dict``, fixed shape so SB3 can batch it):
+
+- ``poses``: ``(MAX_AGENTS, 5)`` float32, row ``j`` the pose of agent ``j`` in agent ``i``'s frame,
+  ``(rho / 2.5, cos theta, sin theta, cos phi, sin phi)``, rows in the fixed order tracker, target,
+  distractor_0..3. The row of ``i`` itself is ``(0, 1, 0, 1, 0)``; rows of absent distractors are 0.
+  The order is how a policy knows which entry is the target (row 1) and which is itself.
+- ``mask``: ``(MAX_AGENTS,)`` float32, 1 for agents present this episode (always a prefix).
+- ``tracker_action``: ``(7,)`` float32 one-hot of the tracker's action, 0 for the tracker itself.
+  The env fills in the tracker's last executed action; a caller that lets the tracker act first
+  (self-play, SPEC section 4) overwrites it with :func:`with_tracker_action`.
+
+The tracker's image is ``Box(0, 255, (S, S, 3), uint8)``; ``observation="both"`` gives the state keys
+plus ``image``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from gymnasium import spaces
+
+from sb3_avt.envs.constants import MAX_AGENTS, NUM_ACTIONS, POSE_FEATURES, RHO_OBS_SCALE
+from sb3_avt.envs.dynamics import wrap_angle
+
+
+def state_space() -> spaces.Dict:
+    """The grounded-state observation space (same for every role)."""
+    return spaces.Dict(
+        {
+            "poses": spaces.Box(-np.inf, np.inf, shape=(MAX_AGENTS, POSE_FEATURES), dtype=np.float32),
+            "mask": spaces.Box(0.0, 1.0, shape=(MAX_AGENTS,), dtype=np.float32),
+            "tracker_action": spaces.Box(0.0, 1.0, shape=(NUM_ACTIONS,), dtype=np.float32),
+        }
+    )
+
+
+def image_space(size: int) -> spaces.Box:
+    """The first-person RGB image space."""
+    return spaces.Box(0, 255, shape=(size, size, 3), dtype=np.uint8)
+
+
+def both_space(size: int) -> spaces.Dict:
+    """Grounded state plus the image, for the teacher-student stage."""
+    return spaces.Dict({**state_space().spaces, "image": image_space(size)})
+
+
+def pairwise_poses(poses: np.ndarray) -> np.ndarray:
+    """``(N, N, 5)``: entry ``[i, j]`` is agent ``j``'s pose feature row in agent ``i``'s frame."""
+    dx = poses[None, :, 0] - poses[:, None, 0]
+    dy = poses[None, :, 1] - poses[:, None, 1]
+    rho = np.hypot(dx, dy)
+    theta = np.where(rho > 0.0, wrap_angle(np.arctan2(dy, dx) - poses[:, None, 2]), 0.0)
+    phi = poses[None, :, 2] - poses[:, None, 2]
+    return np.stack([rho * RHO_OBS_SCALE, np.cos(theta), np.sin(theta), np.cos(phi), np.sin(phi)], axis=-1)
+
+
+def pose_rows(poses: np.ndarray) -> np.ndarray:
+    """``(N, MAX_AGENTS, 5)`` float32: every present agent's padded ``poses`` rows."""
+    n = len(poses)
+    out = np.zeros((n, MAX_AGENTS, POSE_FEATURES), dtype=np.float32)
+    out[:, :n] = pairwise_poses(poses)
+    return out
+
+
+def make_state(pose_rows: np.ndarray, n: int, tracker_action: int | None, is_tracker: bool) -> dict[str, np.ndarray]:
+    """One agent's grounded-state dict from its ``(MAX_AGENTS, 5)`` rows."""
+    mask = np.zeros(MAX_AGENTS, dtype=np.float32)
+    mask[:n] = 1.0
+    onehot = np.zeros(NUM_ACTIONS, dtype=np.float32)
+    if not is_tracker and tracker_action is not None:
+        onehot[tracker_action] = 1.0
+    return {"poses": pose_rows, "mask": mask, "tracker_action": onehot}
+
+
+def with_tracker_action(obs: dict[str, np.ndarray], action: int) -> dict[str, np.ndarray]:
+    """A copy of a target or distractor observation carrying the tracker's action of this step."""
+    onehot = np.zeros(NUM_ACTIONS, dtype=np.float32)
+    onehot[int(action)] = 1.0
+    return {**obs, "tracker_action": onehot}

@@ -1,0 +1,291 @@
+"""The distraction-robust active tracking game as a PettingZoo ``ParallelEnv``.
+
+Agents
+    ``tracker``, ``target`` and ``distractor_0`` .. ``distractor_{k-1}``; ``possible_agents`` holds the
+    most distractors the configured range allows, each episode draws its own count ``k``. Roles in
+    ``scripted`` are driven by the built-in navigator and are not agents (``Nav-x`` settings).
+
+Actions
+    ``Discrete(7)`` for every agent: forward 2 m/s, backward, forward + left (1 m/s, 20 deg/s),
+    forward + right, turn left 45 deg/s, turn right, no-op. Commands pass the smoothing filter
+    ``v_t = 0.6 v_{t-1} + 0.4 v_cmd`` and a per-episode speed scale (linear x U(0.8, 1.2), angular
+    x U(0.7, 1.2)). Control runs at 10 Hz.
+
+Observations
+    Target and distractors: the grounded state (``observations.py``). Tracker: the grounded state,
+    its 120x120 first-person RGB image, or both (``observation=``).
+
+Rewards (SPEC section 2)
+    With ``d(1,j) = |rho_j - 2.5| / 2.5 + |theta_j| / 45deg`` in the tracker's polar frame:
+    tracker ``1 - d(1,target)``, target the negative of that, distractor ``j`` the target's reward
+    minus ``d(1,j)``; every agent whose body touches another player, a wall or an obstacle gets
+    -1 on that step. Worked example: the target 3.0 m ahead at 9 deg left gives ``d = 0.2 + 0.2``,
+    so the tracker gets 0.6, the target -0.6, a distractor with ``d = 1.5`` gets -2.1.
+
+Episode end
+    Terminated for all when the target has been out of the tracker's view (90-degree cone, 7 m, not
+    occluded) for 50 consecutive steps; truncated at ``max_steps`` (500).
+
+Info
+    The tracker's info carries ``target_visible``, ``distractors_in_view``, ``mislead`` (a distractor's
+    score ``1 - d`` beats the target's by more than 1), ``lost_steps``, ``collision``,
+    ``num_distractors``, ``step``; every agent's info carries ``collision``.
+
+Arguments
+    See :class:`sb3_avt.envs.config.EnvConfig`.
+
+Version history
+    v0: first release.
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from pettingzoo import ParallelEnv
+
+from sb3_avt.envs.config import EnvConfig
+from sb3_avt.envs.constants import (
+    COLLISION_PENALTY,
+    LOST_STEPS,
+    MISLEAD_MARGIN,
+    NUM_ACTIONS,
+    RHO_STAR,
+)
+from sb3_avt.envs.dynamics import check_action, command_of, draw_speed_scales, integrate, smooth
+from sb3_avt.envs.geometry import game_rewards, relative_polar, tracking_distance
+from sb3_avt.envs.navigator import Navigator
+from sb3_avt.envs.observations import both_space, image_space, make_state, pose_rows, state_space
+from sb3_avt.envs.scenes import get_scene
+from sb3_avt.envs.world import World
+
+TRACKER, TARGET = "tracker", "target"
+
+
+def distractor_name(j: int) -> str:
+    return f"distractor_{j}"
+
+
+class TrackingParallelEnv(ParallelEnv):
+    """Tracker versus target and distractors in a PyBullet scene. See the module docstring."""
+
+    metadata = {"name": "sb3_avt_tracking_v0", "render_modes": ["rgb_array"], "is_parallelizable": True}
+
+    def __init__(self, config: EnvConfig | None = None, render_mode: str | None = None, **kwargs: Any) -> None:
+        if config is None:
+            config = EnvConfig(**kwargs)
+        elif kwargs:
+            raise TypeError(f"pass either config or keyword arguments, not both (got {sorted(kwargs)})")
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"unknown render_mode {render_mode!r}; valid: None, 'rgb_array'")
+        self.config = config
+        self.render_mode = render_mode
+        self.scene = get_scene(config.scene)
+        self._low, self._high = config.distractor_range
+        self._num_players = 2 + self._high
+        names = [TRACKER, TARGET] + [distractor_name(j) for j in range(self._high)]
+        self._names = names
+        self._learned = np.array(
+            [True, "target" not in config.scripted] + ["distractor" not in config.scripted] * self._high
+        )
+        self.possible_agents = [n for n, learned in zip(names, self._learned, strict=True) if learned]
+        self.agents: list[str] = []
+        self._index = {n: k for k, n in enumerate(names)}
+        self._tracker_space = {
+            "state": state_space(),
+            "image": image_space(config.image_size),
+            "both": both_space(config.image_size),
+        }[config.observation]
+        self._state_space = state_space()
+        self._action_space = spaces.Discrete(NUM_ACTIONS)
+        self.world = World(self.scene, self._num_players, config.image_size, config.renderer)
+        self.np_random, _ = seeding.np_random(None)
+        self._needs_image = config.observation in ("image", "both")
+        self.num_distractors = 0
+        self.poses = np.zeros((0, 3))
+
+    # -- spaces -------------------------------------------------------------------------------------
+    @functools.lru_cache(maxsize=None)  # noqa: B019 - spaces are per-env constants, cached as PettingZoo advises
+    def observation_space(self, agent: str) -> spaces.Space:
+        self._check_agent(agent)
+        return self._tracker_space if agent == TRACKER else self._state_space
+
+    @functools.lru_cache(maxsize=None)  # noqa: B019
+    def action_space(self, agent: str) -> spaces.Space:
+        self._check_agent(agent)
+        return self._action_space
+
+    def _check_agent(self, agent: str) -> None:
+        if agent not in self.possible_agents:
+            raise ValueError(f"unknown agent {agent!r}; valid: {self.possible_agents}")
+
+    # -- episode ------------------------------------------------------------------------------------
+    def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
+        if seed is not None:
+            self.np_random, _ = seeding.np_random(seed)
+        rng = self.np_random
+        n = int(rng.integers(self._low, self._high + 1))
+        if options and "num_distractors" in options:
+            n = int(options["num_distractors"])
+            if not self._low <= n <= self._high:
+                raise ValueError(f"options['num_distractors']={n} outside this env's range {self._low}..{self._high}")
+        self.num_distractors = n
+        self._active = 2 + n
+        self.agents = [a for a in self._names[: self._active] if a in self.possible_agents]
+        self.poses = self._spawn(rng)
+        self._scales = draw_speed_scales(rng, self._active)
+        self._velocity = np.zeros((self._active, 2))
+        self._navigators = {
+            k: Navigator(self.scene, np.random.default_rng(rng.integers(2**63)))
+            for k in range(1, self._active)
+            if not self._learned[k]
+        }
+        for k, nav in self._navigators.items():
+            nav.reset(self.poses[k])
+        self.world.set_appearance(rng, self.config.augment, self._active)
+        self.world.place(self.poses, self._active)
+        self._step = 0
+        self._lost = 0
+        self._tracker_action: int | None = None
+        self._collided = np.zeros(self._active, dtype=bool)
+        self._measure()
+        return self._observations(), self._infos()
+
+    def _spawn(self, rng: np.random.Generator) -> np.ndarray:
+        """Tracker anywhere free; target 2-3 m ahead, inside the view and not occluded; distractors anywhere."""
+        scene = self.scene
+        poses = np.zeros((self._active, 3))
+        for _ in range(200):
+            poses[0, :2] = scene.sample_free(rng, clearance=0.6)
+            poses[0, 2] = rng.uniform(-np.pi, np.pi)
+            rho = rng.uniform(RHO_STAR - 0.5, RHO_STAR + 0.5)
+            bearing = poses[0, 2] + rng.uniform(-np.pi / 12, np.pi / 12)
+            poses[1, :2] = poses[0, :2] + rho * np.array([np.cos(bearing), np.sin(bearing)])
+            if not scene.is_free(poses[1, :2], clearance=0.6):
+                continue
+            poses[1, 2] = rng.uniform(-np.pi, np.pi)
+            for k in range(2, self._active):
+                poses[k, :2] = scene.sample_free(rng, clearance=0.4, avoid=poses[:k, :2], avoid_radius=1.0)
+                poses[k, 2] = rng.uniform(-np.pi, np.pi)
+            self.world.place(poses, self._active)
+            rho_all, theta_all, _ = relative_polar(poses, 0)
+            if self.world.visible(poses, rho_all, theta_all, self._active)[1]:
+                return poses
+        raise RuntimeError(f"scene {scene.name!r}: could not place the target in the tracker's view")
+
+    def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
+        if not self.agents:
+            raise RuntimeError("step() called on a finished episode; call reset() first")
+        missing = [a for a in self.agents if a not in actions]
+        if missing:
+            raise ValueError(f"actions missing for agents {missing}; every live agent needs one")
+        unknown = [a for a in actions if a not in self.agents]
+        if unknown:
+            raise ValueError(f"actions given for agents {unknown} that are not live; live agents: {self.agents}")
+        active = self._active
+        velocity = self._velocity.copy()
+        learned = [self._index[a] for a in self.agents]
+        discrete = np.array([check_action(a, actions[a]) for a in self.agents], dtype=np.int64)
+        velocity[learned] = smooth(self._velocity[learned], command_of(discrete, self._scales[learned]))
+        for k, nav in self._navigators.items():
+            velocity[k] = nav.command(self.poses[k])
+        self._velocity = velocity
+        self._tracker_action = int(discrete[0])
+
+        proposal = integrate(self.poses, velocity)
+        self.world.place(proposal, active)
+        collided = self.world.contacts(active)
+        if collided.any():
+            # A body that ran into something keeps its new heading but not its new position.
+            proposal[collided, :2] = self.poses[collided, :2]
+            self.world.place(proposal, active)
+        self.poses = proposal
+        self._collided = collided
+        self._step += 1
+        self._measure()
+        self._lost = 0 if self._visible[1] else self._lost + 1
+
+        r = game_rewards(self._d, collided, COLLISION_PENALTY)
+        rewards = {a: float(r[self._index[a]]) for a in self.agents}
+        terminated = self._lost >= LOST_STEPS
+        truncated = not terminated and self._step >= self.config.max_steps
+        terminations = {a: terminated for a in self.agents}
+        truncations = {a: truncated for a in self.agents}
+        observations, infos = self._observations(), self._infos()
+        if terminated or truncated:
+            self.agents = []
+        return observations, rewards, terminations, truncations, infos
+
+    # -- measurement and observation ------------------------------------------------------------------
+    def _measure(self) -> None:
+        """Tracker-centric polar coordinates, distances and visibility of the current poses."""
+        rho, theta, _ = relative_polar(self.poses, 0)
+        self._rho, self._theta = rho, theta
+        self._d = tracking_distance(rho, theta)
+        self._visible = self.world.visible(self.poses, rho, theta, self._active)
+        self._image: np.ndarray | None = None
+
+    def _observations(self) -> dict[str, Any]:
+        rows = pose_rows(self.poses)
+        obs: dict[str, Any] = {}
+        for a in self.agents:
+            k = self._index[a]
+            obs[a] = make_state(rows[k], self._active, self._tracker_action, k == 0)
+        if self._needs_image:
+            image = self.tracker_view()
+            obs[TRACKER] = image if self.config.observation == "image" else {**obs[TRACKER], "image": image}
+        return obs
+
+    def _infos(self) -> dict[str, dict]:
+        infos = {a: {"collision": bool(self._collided[self._index[a]])} for a in self.agents}
+        if TRACKER in infos:
+            infos[TRACKER].update(self.tracker_status())
+        return infos
+
+    def tracker_status(self) -> dict[str, Any]:
+        """What evaluation needs from the current step (also in the tracker's info)."""
+        score = 1.0 - self._d
+        distractor_scores = score[2:]
+        best = float(distractor_scores.max()) if len(distractor_scores) else -np.inf
+        return {
+            "target_visible": bool(self._visible[1]),
+            "distractors_in_view": int(self._visible[2:].sum()),
+            "mislead": bool(best > score[1] + MISLEAD_MARGIN),
+            "lost_steps": self._lost,
+            "collision": bool(self._collided[0]),
+            "num_distractors": self.num_distractors,
+            "step": self._step,
+            "target_rho": float(self._rho[1]),
+            "target_theta": float(self._theta[1]),
+        }
+
+    def tracker_view(self) -> np.ndarray:
+        """The tracker's current first-person image (rendered at most once per step)."""
+        if self._image is None:
+            self._image = self.world.render(self.poses[0])
+        return self._image
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            return None
+        return self.tracker_view()
+
+    def world_poses(self) -> np.ndarray:
+        """World poses ``(x, y, yaw)`` of the present players, tracker first."""
+        return self.poses.copy()
+
+    @property
+    def visible(self) -> np.ndarray:
+        """Per present player, whether the tracker sees it now (row 0, the tracker, is False)."""
+        return self._visible.copy()
+
+    def close(self) -> None:
+        if getattr(self, "world", None) is not None:
+            self.world.close()
+
+    def __del__(self) -> None:
+        self.close()

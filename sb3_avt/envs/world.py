@@ -1,0 +1,290 @@
+"""The PyBullet side of the game: bodies, appearances, contacts, visibility rays and the camera.
+
+Players are kinematic: ``tracking_env`` integrates their motion, and this module places the bodies,
+asks Bullet's collision detection which of them touch something (real contacts between the
+collision shapes, not a distance rule), casts rays for occlusion and renders the tracker's view.
+One ``World`` owns one DIRECT client and releases it in ``close``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import pkgutil
+import warnings
+
+import numpy as np
+import pybullet as pb
+
+from sb3_avt.envs.constants import (
+    CAMERA_FORWARD,
+    CAMERA_HEIGHT,
+    FOV_DEG,
+    HALF_FOV,
+    PLAYER_HEIGHT,
+    PLAYER_RADIUS,
+    VIEW_RANGE,
+)
+from sb3_avt.envs.scenes import SceneSpec
+from sb3_avt.envs.textures import texture_files
+
+# Collision groups: players touch players and static geometry; nothing touches the floor.
+_PLAYER, _STATIC = 1, 2
+#: Heights (m) of the points on a player that the visibility rays aim at: legs, torso, head.
+_RAY_HEIGHTS = (0.45, 1.0, 1.55)
+#: Contact depth (m) below which two shapes count as colliding (Bullet reports near misses too).
+_CONTACT_DEPTH = -1e-3
+_SKIN = (0.85, 0.66, 0.52, 1.0)
+_DEFAULT_LIGHT = {
+    "lightDirection": (1.0, 1.0, 3.0),
+    "lightColor": (1.0, 1.0, 1.0),
+    "lightAmbientCoeff": 0.6,
+    "lightDiffuseCoeff": 0.35,
+    "lightSpecularCoeff": 0.05,
+}
+
+
+def _yaw_quat(yaw: float) -> tuple[float, float, float, float]:
+    return (0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0))
+
+
+class World:
+    """Bodies and sensors of one scene in one PyBullet DIRECT client.
+
+    Args:
+        scene: the layout to build.
+        num_players: bodies to create (tracker, target and the most distractors any episode uses).
+        image_size: side of the square first-person image.
+        renderer: ``"tiny"`` (CPU TinyRenderer), ``"egl"`` (GPU, needs the EGL plugin) or ``"auto"``.
+    """
+
+    def __init__(self, scene: SceneSpec, num_players: int, image_size: int, renderer: str = "auto") -> None:
+        self.scene = scene
+        self.num_players = num_players
+        self.image_size = image_size
+        self.client = pb.connect(pb.DIRECT)
+        try:
+            self._build()
+            self._renderer = self._setup_renderer(renderer)
+        except Exception:
+            pb.disconnect(self.client)
+            raise
+        self.light = dict(_DEFAULT_LIGHT)
+        self._projection = pb.computeProjectionMatrixFOV(FOV_DEG, 1.0, 0.05, 40.0, physicsClientId=self.client)
+
+    # -- construction -----------------------------------------------------------------------------
+    def _box(self, pos, half, texture: int | None, group: int, mask: int, rgba=(1, 1, 1, 1)) -> int:
+        c = self.client
+        col = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=half, physicsClientId=c)
+        vis = pb.createVisualShape(pb.GEOM_BOX, halfExtents=half, rgbaColor=rgba, physicsClientId=c)
+        body = pb.createMultiBody(0, col, vis, pos, physicsClientId=c)
+        pb.setCollisionFilterGroupMask(body, -1, group, mask, physicsClientId=c)
+        if texture is not None:
+            pb.changeVisualShape(body, -1, textureUniqueId=texture, physicsClientId=c)
+        return body
+
+    def _load(self, family: str) -> list[int]:
+        return [pb.loadTexture(path, physicsClientId=self.client) for path in texture_files(family)]
+
+    def _surface(self, origin, u, v, texture: int, tile: float = 2.5, texels_per_m: float = 1.0) -> int:
+        """A visual-only rectangle ``origin + a u + b v`` (a, b in [0, 1]) facing ``u x v``.
+
+        It is split into tiles of about ``tile`` metres: TinyRenderer rasterises each triangle over its
+        screen bounding box, so big triangles (above all those reaching behind the camera) cost far
+        more than a few small ones; this makes rendering about 25 % faster than plain boxes.
+        """
+        o, u, v = (np.asarray(x, dtype=np.float64) for x in (origin, u, v))
+        nu = max(1, math.ceil(np.linalg.norm(u) / tile))
+        nv = max(1, math.ceil(np.linalg.norm(v) / tile))
+        ru, rv = np.linalg.norm(u) * texels_per_m / 2.0, np.linalg.norm(v) * texels_per_m / 2.0
+        verts, uvs, idx = [], [], []
+        for i in range(nu + 1):
+            for j in range(nv + 1):
+                verts.append((o + u * i / nu + v * j / nv).tolist())
+                uvs.append([ru * i / nu, rv * j / nv])
+        for i in range(nu):
+            for j in range(nv):
+                a, b = i * (nv + 1) + j, (i + 1) * (nv + 1) + j
+                idx += [a, b, b + 1, a, b + 1, a + 1]
+        normal = np.cross(u, v)
+        normal = (normal / np.linalg.norm(normal)).tolist()
+        vis = pb.createVisualShape(pb.GEOM_MESH, vertices=verts, indices=idx, uvs=uvs, normals=[normal] * len(verts),
+                                   physicsClientId=self.client)
+        body = pb.createMultiBody(0, -1, vis, (0, 0, 0), physicsClientId=self.client)
+        pb.changeVisualShape(body, -1, textureUniqueId=texture, physicsClientId=self.client)
+        return body
+
+    def _build(self) -> None:
+        s, c = self.scene, self.client
+        pb.setPhysicsEngineParameter(enableFileCaching=0, physicsClientId=c)
+        self.tex_floor = self._load(s.floor_texture)
+        self.tex_wall = self._load(s.wall_texture)
+        self.tex_player = self._load(s.player_texture)
+        X, Y, Z = s.half_x, s.half_y, s.wall_height
+        self.floor = self._surface((-X, -Y, 0), (2 * X, 0, 0), (0, 2 * Y, 0), self.tex_floor[0])
+        # Walls: collision boxes for contacts and rays, inward-facing tiled surfaces for the camera.
+        t = 0.2
+        for pos, half in (
+            ((X + t, 0, Z / 2), (t, Y + 2 * t, Z / 2)),
+            ((-X - t, 0, Z / 2), (t, Y + 2 * t, Z / 2)),
+            ((0, Y + t, Z / 2), (X + 2 * t, t, Z / 2)),
+            ((0, -Y - t, Z / 2), (X + 2 * t, t, Z / 2)),
+        ):
+            col = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=half, physicsClientId=c)
+            body = pb.createMultiBody(0, col, -1, pos, physicsClientId=c)
+            pb.setCollisionFilterGroupMask(body, -1, _STATIC, _PLAYER, physicsClientId=c)
+        w = self.tex_wall[0]
+        self.walls = [
+            self._surface((X, -Y, 0), (0, 0, Z), (0, 2 * Y, 0), w),
+            self._surface((-X, Y, 0), (0, 0, Z), (0, -2 * Y, 0), w),
+            self._surface((X, Y, 0), (0, 0, Z), (-2 * X, 0, 0), w),
+            self._surface((-X, -Y, 0), (0, 0, Z), (2 * X, 0, 0), w),
+        ]
+        families = {b.texture for b in s.obstacles}
+        obstacle_tex = {f: self._load(f) for f in families}
+        self.obstacles = [
+            self._box((b.x, b.y, b.h / 2), (b.hx, b.hy, b.h / 2), obstacle_tex[b.texture][k % len(obstacle_tex[b.texture])],
+                      _STATIC, _PLAYER)
+            for k, b in enumerate(s.obstacles)
+        ]
+        self.players = [self._player() for _ in range(self.num_players)]
+        self._player_index = {b: k for k, b in enumerate(self.players)}
+
+    def _player(self) -> int:
+        """A 1.7 m figure: two legs, a torso with arms, a head; collision shape a cylinder."""
+        c = self.client
+        vis = pb.createVisualShapeArray(
+            shapeTypes=[pb.GEOM_BOX, pb.GEOM_BOX, pb.GEOM_BOX, pb.GEOM_SPHERE],
+            halfExtents=[[0.08, 0.08, 0.42], [0.08, 0.08, 0.42], [0.13, 0.24, 0.32], [0, 0, 0]],
+            radii=[0, 0, 0, 0.12],
+            visualFramePositions=[[0, 0.1, -0.43], [0, -0.1, -0.43], [0, 0, 0.2], [0, 0, 0.65]],
+            rgbaColors=[[0.2, 0.2, 0.25, 1]] * 2 + [[1, 1, 1, 1], list(_SKIN)],
+            physicsClientId=c,
+        )
+        col = pb.createCollisionShape(pb.GEOM_CYLINDER, radius=PLAYER_RADIUS, height=PLAYER_HEIGHT, physicsClientId=c)
+        body = pb.createMultiBody(0, col, vis, (0, 0, -10), physicsClientId=c)
+        pb.setCollisionFilterGroupMask(body, -1, _PLAYER, _PLAYER | _STATIC, physicsClientId=c)
+        return body
+
+    def _setup_renderer(self, renderer: str) -> int:
+        if renderer not in ("tiny", "egl", "auto"):
+            raise ValueError(f"unknown renderer {renderer!r}; valid: 'tiny', 'egl', 'auto'")
+        if renderer == "tiny" or (renderer == "auto" and not os.path.exists("/dev/nvidia0")):
+            return pb.ER_TINY_RENDERER
+        egl = pkgutil.get_loader("eglRenderer")
+        plugin = pb.loadPlugin(egl.get_filename(), "_eglRendererPlugin", physicsClientId=self.client) if egl else -1
+        if plugin < 0:
+            if renderer == "egl":
+                raise RuntimeError("the EGL renderer plugin of PyBullet could not be loaded")
+            warnings.warn("EGL renderer unavailable, falling back to TinyRenderer", stacklevel=2)
+            return pb.ER_TINY_RENDERER
+        return pb.ER_BULLET_HARDWARE_OPENGL
+
+    # -- per episode ------------------------------------------------------------------------------
+    def set_appearance(self, rng: np.random.Generator, augment: bool, active: int) -> None:
+        """Choose player appearances, and with ``augment`` also floor/wall textures and the light."""
+        c = self.client
+        s = self.scene
+        pool = min(s.distinct_appearances, len(self.tex_player))
+        if augment or s.distinct_appearances < len(self.tex_player):
+            # Drawn with replacement: look-alikes of the target happen.
+            looks = rng.integers(pool, size=self.num_players)
+        else:
+            looks = np.arange(self.num_players) % pool
+        for body, look in zip(self.players[:active], looks, strict=False):
+            pb.changeVisualShape(body, -1, shapeIndex=2, textureUniqueId=self.tex_player[look], physicsClientId=c)
+        if augment and s.augmentable:
+            floor_tex = self.tex_floor[rng.integers(len(self.tex_floor))]
+            wall_tex = self.tex_wall[rng.integers(len(self.tex_wall))]
+            pb.changeVisualShape(self.floor, -1, textureUniqueId=floor_tex, physicsClientId=c)
+            for w in self.walls:
+                pb.changeVisualShape(w, -1, textureUniqueId=wall_tex, physicsClientId=c)
+            azimuth = rng.uniform(-np.pi, np.pi)
+            elevation = rng.uniform(0.3, 1.4)
+            self.light = {
+                "lightDirection": (math.cos(azimuth), math.sin(azimuth), math.tan(elevation)),
+                "lightColor": tuple(rng.uniform(0.6, 1.0, size=3)),
+                "lightAmbientCoeff": float(rng.uniform(0.4, 0.8)),
+                "lightDiffuseCoeff": float(rng.uniform(0.2, 0.5)),
+                "lightSpecularCoeff": float(rng.uniform(0.0, 0.1)),
+            }
+        self.appearance = looks[:active].copy()
+
+    def place(self, poses: np.ndarray, active: int) -> None:
+        """Put the first ``active`` players at ``poses`` and park the rest far below the floor."""
+        c = self.client
+        z = PLAYER_HEIGHT / 2.0 + 0.01
+        for k, body in enumerate(self.players):
+            if k < active:
+                x, y, yaw = poses[k]
+                pb.resetBasePositionAndOrientation(body, (x, y, z), _yaw_quat(yaw), physicsClientId=c)
+            else:
+                pb.resetBasePositionAndOrientation(body, (100.0 + 5.0 * k, 100.0, -20.0), (0, 0, 0, 1),
+                                                   physicsClientId=c)
+
+    def contacts(self, active: int) -> np.ndarray:
+        """Boolean per active player: is its body in contact with another player, a wall or an obstacle."""
+        c = self.client
+        pb.performCollisionDetection(physicsClientId=c)
+        hit = np.zeros(active, dtype=bool)
+        index = self._player_index
+        for point in pb.getContactPoints(physicsClientId=c):
+            if point[8] > _CONTACT_DEPTH:
+                continue
+            for body in (point[1], point[2]):
+                k = index.get(body)
+                if k is not None and k < active:
+                    hit[k] = True
+        return hit
+
+    def visible(self, poses: np.ndarray, rho: np.ndarray, theta: np.ndarray, active: int) -> np.ndarray:
+        """Which active players the tracker (row 0) sees: inside the 90-degree cone and the 7 m range,
+        and not occluded (at least one ray from the camera to the player's legs, torso or head hits it
+        first)."""
+        seen = np.zeros(active, dtype=bool)
+        candidates = [k for k in range(1, active) if rho[k] <= VIEW_RANGE and abs(theta[k]) < HALF_FOV]
+        if not candidates:
+            return seen
+        eye = self.camera_position(poses[0])
+        starts, ends = [], []
+        for k in candidates:
+            for h in _RAY_HEIGHTS:
+                starts.append(eye)
+                ends.append((poses[k, 0], poses[k, 1], h))
+        hits = pb.rayTestBatch(starts, ends, physicsClientId=self.client)
+        n = len(_RAY_HEIGHTS)
+        for j, k in enumerate(candidates):
+            body = self.players[k]
+            seen[k] = any(hit[0] == body for hit in hits[j * n : (j + 1) * n])
+        return seen
+
+    @staticmethod
+    def camera_position(pose: np.ndarray) -> tuple[float, float, float]:
+        x, y, yaw = pose
+        return (x + CAMERA_FORWARD * math.cos(yaw), y + CAMERA_FORWARD * math.sin(yaw), CAMERA_HEIGHT)
+
+    def render(self, tracker_pose: np.ndarray, segmentation: bool = False) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+        """The tracker's first-person RGB image (uint8, HxWx3); with ``segmentation`` also the body-id mask."""
+        eye = self.camera_position(tracker_pose)
+        yaw = tracker_pose[2]
+        look = (eye[0] + math.cos(yaw), eye[1] + math.sin(yaw), eye[2] - 0.08)
+        view = pb.computeViewMatrix(eye, look, (0, 0, 1), physicsClientId=self.client)
+        flags = 0 if segmentation else pb.ER_NO_SEGMENTATION_MASK
+        n = self.image_size
+        _, _, rgba, _, seg = pb.getCameraImage(
+            n, n, view, self._projection, renderer=self._renderer, shadow=0, flags=flags,
+            physicsClientId=self.client, **self.light,
+        )
+        rgb = np.asarray(rgba, dtype=np.uint8).reshape(n, n, 4)[:, :, :3].copy()
+        if segmentation:
+            return rgb, np.asarray(seg, dtype=np.int32).reshape(n, n)
+        return rgb
+
+    def close(self) -> None:
+        """Disconnect the PyBullet client (idempotent)."""
+        if self.client is not None and self.client >= 0:
+            try:
+                pb.disconnect(self.client)
+            except pb.error:
+                pass
+            self.client = -1
