@@ -9,6 +9,7 @@ from sb3_avt.envs.constants import ACTION_NAMES, FLIP_ACTIONS, MAX_AGENTS, MAX_D
 from sb3_avt.envs.navigator import Navigator
 from sb3_avt.envs.observations import state_space, with_tracker_action
 from sb3_avt.envs.scenes import SCENES, get_scene
+from sb3_avt.envs.single_agent import SingleAgentEnv, role_of
 from sb3_avt.envs.tracking_env import TARGET, TRACKER, TrackingParallelEnv, distractor_name
 
 
@@ -29,6 +30,7 @@ __all__ = [
     "MAX_DISTRACTORS",
     "NUM_ACTIONS",
     "SCENES",
+    "SingleAgentEnv",
     "TARGET",
     "TRACKER",
     "EnvConfig",
@@ -37,6 +39,7 @@ __all__ = [
     "distractor_name",
     "get_scene",
     "parallel_env",
+    "role_of",
     "state_space",
     "with_tracker_action",
 ]

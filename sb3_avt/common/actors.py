@@ -1,0 +1,116 @@
+"""Actors: anything that picks actions for one or more agents of the game, episode by episode.
+
+An actor sees a dict ``agent -> observation`` and returns ``agent -> action``. It is told when an
+episode starts (``reset``), so recurrent actors can clear their state. Three kinds cover the project:
+
+- :class:`CallableActor` wraps a plain function ``f(obs) -> action`` (hand-written controllers).
+- :class:`SB3Actor` wraps a Stable-Baselines3 model or policy, recurrent or not, and runs all the
+  agents it drives in one batched ``predict`` call, keeping one recurrent state per agent.
+- :class:`RandomActor` samples uniformly, for baselines and smoke tests.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from sb3_avt.envs.constants import NUM_ACTIONS
+
+
+@runtime_checkable
+class Actor(Protocol):
+    """Picks actions for a set of agents; ``reset`` is called at each episode start."""
+
+    def reset(self, agents: Sequence[str]) -> None: ...
+
+    def act(self, observations: Mapping[str, Any]) -> dict[str, int]: ...
+
+
+class CallableActor:
+    """An actor from ``policy(obs) -> action``; if the object has ``reset()`` it is called per episode."""
+
+    def __init__(self, policy: Callable[[Any], Any]) -> None:
+        if not callable(policy):
+            raise TypeError(f"policy must be callable, got {type(policy).__name__}")
+        self.policy = policy
+
+    def reset(self, agents: Sequence[str]) -> None:
+        reset = getattr(self.policy, "reset", None)
+        if callable(reset):
+            reset()
+
+    def act(self, observations: Mapping[str, Any]) -> dict[str, int]:
+        return {a: int(self.policy(o)) for a, o in observations.items()}
+
+
+class RandomActor:
+    """Uniform random actions from a given generator."""
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        self.rng = rng
+
+    def reset(self, agents: Sequence[str]) -> None:
+        pass
+
+    def act(self, observations: Mapping[str, Any]) -> dict[str, int]:
+        return {a: int(self.rng.integers(NUM_ACTIONS)) for a in observations}
+
+
+def _stack(observations: Sequence[Any]) -> Any:
+    first = observations[0]
+    if isinstance(first, Mapping):
+        return {k: np.stack([o[k] for o in observations]) for k in first}
+    return np.stack(observations)
+
+
+class SB3Actor:
+    """Drives agents with an SB3 model (``PPO``, ``RecurrentPPO``, ...) or a bare policy.
+
+    Recurrent state is kept per agent and cleared at ``reset``; all agents are batched into one
+    ``predict`` call. ``deterministic=False`` samples actions, as the SPEC's evaluation does.
+    """
+
+    def __init__(self, model: Any, deterministic: bool = False) -> None:
+        if not hasattr(model, "predict"):
+            raise TypeError(f"model must have predict() (an SB3 model or policy), got {type(model).__name__}")
+        self.model = model
+        self.deterministic = deterministic
+        policy = getattr(model, "policy", model)
+        self.recurrent = hasattr(policy, "lstm_actor") or getattr(policy, "recurrent", False)
+        self._state: dict[str, Any] = {}
+        self._start: dict[str, bool] = {}
+
+    def reset(self, agents: Sequence[str]) -> None:
+        self._state = {a: None for a in agents}
+        self._start = {a: True for a in agents}
+
+    def act(self, observations: Mapping[str, Any]) -> dict[str, int]:
+        agents = list(observations)
+        if not agents:
+            return {}
+        obs = _stack([observations[a] for a in agents])
+        if not self.recurrent:
+            actions, _ = self.model.predict(obs, deterministic=self.deterministic)
+            return {a: int(x) for a, x in zip(agents, np.asarray(actions).reshape(-1), strict=True)}
+        for a in agents:
+            self._state.setdefault(a, None)
+            self._start.setdefault(a, True)
+        states = [self._state[a] for a in agents]
+        if any(s is None for s in states):
+            state = None if all(s is None for s in states) else self._fill(states)
+        else:
+            state = tuple(np.concatenate([s[i] for s in states], axis=1) for i in range(len(states[0])))
+        starts = np.array([self._start[a] for a in agents], dtype=bool)
+        actions, new_state = self.model.predict(obs, state=state, episode_start=starts, deterministic=self.deterministic)
+        for k, a in enumerate(agents):
+            self._state[a] = tuple(s[:, k : k + 1] for s in new_state)
+            self._start[a] = False
+        return {a: int(x) for a, x in zip(agents, np.asarray(actions).reshape(-1), strict=True)}
+
+    @staticmethod
+    def _fill(states: list[Any]) -> tuple[np.ndarray, ...]:
+        template = next(s for s in states if s is not None)
+        filled = [s if s is not None else tuple(np.zeros_like(t) for t in template) for s in states]
+        return tuple(np.concatenate([s[i] for s in filled], axis=1) for i in range(len(template)))
