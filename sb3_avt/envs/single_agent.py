@@ -10,14 +10,16 @@ of the coming step is chosen before the learner's observation is returned, and w
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
 
-from sb3_avt.common.actors import Actor
 from sb3_avt.envs.observations import with_tracker_action
 from sb3_avt.envs.tracking_env import TARGET, TRACKER, TrackingParallelEnv
+
+if TYPE_CHECKING:
+    from sb3_avt.common.actors import Actor
 
 ROLES = ("tracker", "target", "distractor")
 

@@ -274,6 +274,18 @@ class TrackingParallelEnv(ParallelEnv):
             return None
         return self.tracker_view()
 
+    def set_world_poses(self, poses: np.ndarray) -> None:
+        """Teleport the present players to ``poses`` (``(2 + k, 3)``: x, y, yaw) and re-measure.
+
+        For scripted scenarios and tests; velocities are kept, the lost counter is not touched.
+        """
+        poses = np.asarray(poses, dtype=np.float64)
+        if poses.shape != (self._active, 3):
+            raise ValueError(f"poses must have shape ({self._active}, 3) for this episode, got {poses.shape}")
+        self.poses = poses.copy()
+        self.world.place(self.poses, self._active)
+        self._measure()
+
     def world_poses(self) -> np.ndarray:
         """World poses ``(x, y, yaw)`` of the present players, tracker first."""
         return self.poses.copy()

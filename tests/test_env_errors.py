@@ -1,0 +1,116 @@
+"""Bad input gets a clear error naming the bad value; no half-built env, no leaked PyBullet client."""
+
+from __future__ import annotations
+
+import gc
+
+import numpy as np
+import pybullet as pb
+import pytest
+
+from sb3_avt.envs import parallel_env
+
+
+def _open_clients() -> int:
+    # PyBullet hands out client ids from a small table; count the ones connected.
+    return sum(pb.getConnectionInfo(i)["isConnected"] for i in range(32))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"scene": "moon"}, r"unknown scene 'moon'.*parking.*simple_room.*urban"),
+        ({"num_distractors": 5}, r"num_distractors=5 out of range.*0\.\.4"),
+        ({"num_distractors": (3, 1)}, r"num_distractors=\(3, 1\) out of range"),
+        ({"num_distractors": (-1, 2)}, r"out of range"),
+        ({"num_distractors": "two"}, r"num_distractors='two' invalid"),
+        ({"image_size": 16}, r"image_size=16 invalid.*32\.\.512"),
+        ({"image_size": 120.0}, r"image_size=120.0 invalid"),
+        ({"observation": "depth"}, r"unknown observation 'depth'.*state.*image.*both"),
+        ({"max_steps": 0}, r"max_steps=0 invalid"),
+        ({"scripted": ("tracker",)}, r"scripted roles \['tracker'\] unknown.*target.*distractor"),
+        ({"renderer": "vulkan"}, r"unknown renderer 'vulkan'"),
+    ],
+)
+def test_bad_config_is_rejected_before_any_client_opens(kwargs, message):
+    before = _open_clients()
+    with pytest.raises(ValueError, match=message):
+        parallel_env(**kwargs)
+    assert _open_clients() == before
+
+
+@pytest.mark.parametrize("action", [7, -1, 2.5, "left", None, [1, 2]])
+def test_action_outside_discrete7_is_rejected(action):
+    env = parallel_env(num_distractors=0, scripted=("target",))
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"action of 'tracker' must be an int in Discrete\(7\)"):
+        env.step({"tracker": action})
+    env.close()
+
+
+def test_numpy_integer_actions_are_accepted():
+    env = parallel_env(num_distractors=0, scripted=("target",))
+    env.reset(seed=0)
+    env.step({"tracker": np.int64(3)})
+    env.step({"tracker": np.array(2)})
+    env.close()
+
+
+def test_missing_and_unknown_agents_in_actions():
+    env = parallel_env(num_distractors=1)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"actions missing for agents \['distractor_0'\]"):
+        env.step({"tracker": 0, "target": 0})
+    with pytest.raises(ValueError, match="not live"):
+        env.step({"tracker": 0, "target": 0, "distractor_0": 0, "distractor_3": 0})
+    env.close()
+
+
+def test_reset_option_outside_range():
+    env = parallel_env(num_distractors=(0, 2))
+    with pytest.raises(ValueError, match=r"num_distractors'\]=3 outside this env's range 0\.\.2"):
+        env.reset(seed=0, options={"num_distractors": 3})
+    env.reset(seed=0, options={"num_distractors": 2})
+    assert env.num_distractors == 2
+    env.close()
+
+
+def test_close_releases_the_client_and_is_idempotent():
+    before = _open_clients()
+    env = parallel_env(observation="image", image_size=32)
+    env.reset(seed=0)
+    assert _open_clients() == before + 1
+    env.close()
+    env.close()
+    assert _open_clients() == before
+
+
+def _rss_kib() -> int:
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * 4
+
+
+def test_many_resets_and_closes_do_not_grow_memory():
+    before = _open_clients()
+    env = parallel_env(num_distractors=(0, 4), observation="both", image_size=48, augment=True)
+    for s in range(100):
+        env.reset(seed=s)
+    gc.collect()
+    rss0 = _rss_kib()
+    for s in range(1000):
+        env.reset(seed=s)
+    env.close()
+    for _ in range(20):
+        parallel_env(num_distractors=(0, 4), observation="image", image_size=32).close()
+    # Warm up once more, then 200 create/reset/close cycles must not grow the process.
+    gc.collect()
+    rss1 = _rss_kib()
+    for s in range(200):
+        e = parallel_env(num_distractors=(0, 4), observation="image", image_size=32)
+        e.reset(seed=s)
+        e.close()
+    gc.collect()
+    rss2 = _rss_kib()
+    assert _open_clients() == before
+    assert rss1 - rss0 < 8 * 1024, f"1000 resets grew RSS by {rss1 - rss0} KiB"
+    assert rss2 - rss1 < 8 * 1024, f"200 create/close cycles grew RSS by {rss2 - rss1} KiB"

@@ -1,0 +1,189 @@
+"""The game's rules: reward, collisions, smoothing filter, lost rule, visibility with occlusion."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sb3_avt.envs import parallel_env
+from sb3_avt.envs.constants import ACTION_TABLE, DT, LOST_STEPS, SMOOTHING_ALPHA
+from sb3_avt.envs.geometry import game_rewards, tracking_distance
+
+NOOP = 6
+
+
+def _env(n: int, **kwargs):
+    env = parallel_env(num_distractors=n, **kwargs)
+    env.reset(seed=0)
+    return env
+
+
+def _noop(env):
+    return env.step({a: NOOP for a in env.agents})
+
+
+def test_worked_example_rewards_and_signs():
+    env = _env(1)
+    # Tracker at the origin facing +x; target 3.0 m ahead, 9 degrees to the left.
+    theta = math.radians(9.0)
+    # Distractor where d = 1.5: 2.5 m away at 67.5 degrees to the right (|theta| / 45 = 1.5).
+    phi = math.radians(-67.5)
+    env.set_world_poses(
+        np.array([[0.0, 0.0, 0.0], [3.0 * math.cos(theta), 3.0 * math.sin(theta), 1.0],
+                  [2.5 * math.cos(phi), 2.5 * math.sin(phi), 0.0]])
+    )
+    _, rewards, *_ = _noop(env)
+    assert rewards["tracker"] == pytest.approx(0.6)
+    assert rewards["target"] == pytest.approx(-0.6)
+    assert rewards["distractor_0"] == pytest.approx(-2.1)
+    env.close()
+
+
+def test_reward_falls_as_target_leaves_expected_pose():
+    d_near = tracking_distance(np.array([2.5]), np.array([0.0]))
+    d_far = tracking_distance(np.array([4.0]), np.array([0.3]))
+    assert d_near[0] == 0.0 and d_far[0] > 0.0
+    r = game_rewards(np.array([0.0, 0.4, 1.5]), np.array([True, False, True]), -1.0)
+    np.testing.assert_allclose(r, [0.6 - 1.0, -0.6, -2.1 - 1.0])
+
+
+def test_collision_between_players_is_a_real_contact_and_costs_one():
+    env = _env(1)
+    env.set_world_poses(np.array([[0.0, 0.0, 0.0], [2.5, 0.0, 0.0], [2.5, 0.3, 0.0]]))
+    _, rewards, _, _, infos = _noop(env)
+    assert infos["target"]["collision"] and infos["distractor_0"]["collision"]
+    assert not infos["tracker"]["collision"]
+    assert rewards["tracker"] == pytest.approx(1.0)
+    assert rewards["target"] == pytest.approx(-1.0 - 1.0)
+    # 0.55 m apart: cylinders of radius 0.25 do not touch.
+    env.set_world_poses(np.array([[0.0, 0.0, 0.0], [2.5, 0.0, 0.0], [2.5, 0.55, 0.0]]))
+    _, rewards, _, _, infos = _noop(env)
+    assert not infos["target"]["collision"] and rewards["target"] == pytest.approx(-1.0)
+    env.close()
+
+
+def test_walking_into_a_wall_is_blocked_and_penalised():
+    env = _env(0)
+    half = env.scene.half_x
+    start = np.array([[half - 0.3, 0.0, 0.0], [half - 2.8, 0.0, math.pi]])
+    env.set_world_poses(start)
+    hits = 0
+    for _ in range(10):
+        _, rewards, _, _, infos = env.step({"tracker": 0, "target": NOOP})
+        hits += infos["tracker"]["collision"]
+    assert hits > 0
+    assert env.world_poses()[0, 0] < half - 0.2
+    env.close()
+
+
+def test_smoothing_filter_and_speed_scale():
+    env = _env(0)
+    env.set_world_poses(np.array([[0.0, 0.0, 0.0], [2.5, 0.0, 0.0]]))
+    scale = env._scales[0, 0]
+    v, x = 0.0, 0.0
+    for _ in range(4):
+        env.step({"tracker": 0, "target": NOOP})
+        v = SMOOTHING_ALPHA * v + (1 - SMOOTHING_ALPHA) * ACTION_TABLE[0, 0] * scale
+        x += v * DT
+        assert env.world_poses()[0, 0] == pytest.approx(x, abs=1e-9)
+    # Turning: yaw follows the filtered angular speed, the angular scale is separate.
+    env.set_world_poses(np.array([[0.0, 0.0, 0.0], [2.5, 0.0, 0.0]]))
+    yaw0 = env.world_poses()[0, 2]
+    env.step({"tracker": 4, "target": NOOP})
+    w = (1 - SMOOTHING_ALPHA) * ACTION_TABLE[4, 1] * env._scales[0, 1] + SMOOTHING_ALPHA * 0.0
+    assert env.world_poses()[0, 2] - yaw0 == pytest.approx(w * DT, abs=1e-9)
+    env.close()
+
+
+def test_speed_scales_are_within_spec_ranges():
+    env = parallel_env(num_distractors=4)
+    for s in range(20):
+        env.reset(seed=s)
+        assert np.all((env._scales[:, 0] >= 0.8) & (env._scales[:, 0] <= 1.2))
+        assert np.all((env._scales[:, 1] >= 0.7) & (env._scales[:, 1] <= 1.2))
+    env.close()
+
+
+def test_lost_rule_terminates_after_fifty_unseen_steps():
+    env = _env(0)
+    behind = np.array([[0.0, 0.0, 0.0], [-2.5, 0.0, 0.0]])
+    env.set_world_poses(behind)
+    for k in range(1, LOST_STEPS):
+        _, _, term, trunc, infos = _noop(env)
+        assert infos["tracker"]["lost_steps"] == k and not term["tracker"] and not trunc["tracker"]
+    _, _, term, _, infos = _noop(env)
+    assert term["tracker"] and term["target"] and env.agents == []
+    assert not infos["tracker"]["target_visible"]
+
+
+def test_lost_counter_resets_when_target_seen_again():
+    env = _env(0)
+    env.set_world_poses(np.array([[0.0, 0.0, 0.0], [-2.5, 0.0, 0.0]]))
+    for _ in range(LOST_STEPS - 1):
+        _noop(env)
+    env.set_world_poses(np.array([[0.0, 0.0, 0.0], [2.5, 0.0, 0.0]]))
+    _, _, term, _, infos = _noop(env)
+    assert infos["tracker"]["lost_steps"] == 0 and not term["tracker"]
+    env.close()
+
+
+def test_truncation_at_max_steps():
+    env = parallel_env(num_distractors=0, max_steps=5)
+    env.reset(seed=0)
+    env.set_world_poses(np.array([[0.0, 0.0, 0.0], [2.5, 0.0, 0.0]]))
+    for k in range(5):
+        _, _, term, trunc, _ = _noop(env)
+    assert trunc["tracker"] and not term["tracker"] and env.agents == []
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step({"tracker": NOOP})
+
+
+def test_occluded_target_is_not_visible():
+    env = _env(1)
+    # A distractor stands on the line of sight, between tracker and target.
+    env.set_world_poses(np.array([[0.0, 0.0, 0.0], [4.0, 0.0, 0.0], [2.0, 0.0, 0.0]]))
+    _, _, _, _, infos = _noop(env)
+    assert not infos["tracker"]["target_visible"]
+    assert infos["tracker"]["distractors_in_view"] == 1
+    # Stepping aside reveals the target.
+    env.set_world_poses(np.array([[0.0, 0.0, 0.0], [4.0, 0.0, 0.0], [2.0, 1.2, 0.0]]))
+    _, _, _, _, infos = _noop(env)
+    assert infos["tracker"]["target_visible"]
+    env.close()
+
+
+def test_cone_and_range_limit_visibility():
+    env = _env(0)
+    for (x, y), seen in [((2.5, 0.0), True), ((2.0, 2.2), False), ((6.5, 0.0), True), ((2.0, -2.2), False)]:
+        env.set_world_poses(np.array([[-2.0, 0.0, 0.0], [x - 2.0, y, 0.0]]))
+        assert env.visible[1] == seen, (x, y)
+    env.close()
+    room = parallel_env(scene="urban", num_distractors=0)
+    room.reset(seed=0)
+    room.set_world_poses(np.array([[-11.0, 0.0, 0.0], [-3.5, 0.0, 0.0]]))  # 7.5 m: beyond the range
+    assert not room.visible[1]
+    room.close()
+
+
+def test_obstacle_occludes_in_urban_scene():
+    env = parallel_env(scene="urban", num_distractors=0)
+    env.reset(seed=0)
+    # The kiosk at the origin (1.2 m half-width, 3 m tall) hides a target right behind it.
+    env.set_world_poses(np.array([[-3.0, 0.0, 0.0], [2.0, 0.0, 0.0]]))
+    assert not env.visible[1]
+    env.set_world_poses(np.array([[-3.0, 3.0, 0.0], [2.0, 3.0, 0.0]]))
+    assert env.visible[1]
+    env.close()
+
+
+def test_mislead_flag_when_a_distractor_holds_the_expected_pose():
+    env = _env(1)
+    env.set_world_poses(np.array([[0.0, 0.0, 0.0], [-3.0, 0.0, 0.0], [2.5, 0.0, 0.0]]))
+    _, _, _, _, infos = _noop(env)
+    assert infos["tracker"]["mislead"] and not infos["tracker"]["target_visible"]
+    env.set_world_poses(np.array([[0.0, 0.0, 0.0], [2.5, 0.0, 0.0], [-3.0, 0.0, 0.0]]))
+    _, _, _, _, infos = _noop(env)
+    assert not infos["tracker"]["mislead"]
+    env.close()
