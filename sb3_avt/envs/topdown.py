@@ -22,7 +22,7 @@ def plot_episode(
     scene: SceneSpec,
     trajectory: np.ndarray,
     names: Sequence[str],
-    cone_every: int = 50,
+    cone_every: int = 100,
     title: str | None = None,
     ax: plt.Axes | None = None,
 ) -> plt.Figure:
@@ -43,7 +43,8 @@ def plot_episode(
         fig, ax = plt.subplots(figsize=(6, 6 * scene.half_y / scene.half_x + 0.4))
     else:
         fig = ax.figure
-    ax.add_patch(Rectangle((-scene.half_x, -scene.half_y), 2 * scene.half_x, 2 * scene.half_y, fill=False, lw=2))
+    room = Rectangle((-scene.half_x, -scene.half_y), 2 * scene.half_x, 2 * scene.half_y, fill=False, lw=2)
+    ax.add_patch(room)
     for b in scene.obstacles:
         ax.add_patch(Rectangle((b.x - b.hx, b.y - b.hy), 2 * b.hx, 2 * b.hy, color="0.55"))
     steps = list(range(0, len(trajectory), max(1, cone_every)))
@@ -52,14 +53,15 @@ def plot_episode(
     for t in steps:
         x, y, yaw = trajectory[t, 0]
         alpha = 0.08 if t != steps[-1] else 0.25
-        ax.add_patch(
-            Wedge((x, y), VIEW_RANGE, math.degrees(yaw) - FOV_DEG / 2, math.degrees(yaw) + FOV_DEG / 2,
-                  color="tab:blue", alpha=alpha, lw=0)
-        )
+        cone = Wedge((x, y), VIEW_RANGE, math.degrees(yaw) - FOV_DEG / 2, math.degrees(yaw) + FOV_DEG / 2,
+                     color="tab:blue", alpha=alpha, lw=0)
+        ax.add_patch(cone)
+        cone.set_clip_path(room)
     for k, name in enumerate(names):
         colour = _COLOURS["distractor" if name.startswith("distractor") else name]
         path = trajectory[:, k, :2]
-        ax.plot(path[:, 0], path[:, 1], color=colour, lw=1.2, alpha=0.8, label=name if k < 3 else None)
+        label = name if k < 2 else ("distractors" if k == 2 else None)
+        ax.plot(path[:, 0], path[:, 1], color=colour, lw=2.0 if k == 0 else 1.0, alpha=0.8, label=label)
         x, y, yaw = trajectory[-1, k]
         ax.add_patch(Circle((x, y), PLAYER_RADIUS, color=colour))
         ax.arrow(x, y, 0.5 * math.cos(yaw), 0.5 * math.sin(yaw), width=0.04, color=colour)

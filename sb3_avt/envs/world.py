@@ -86,7 +86,10 @@ class World:
     def _load(self, family: str) -> list[int]:
         return [pb.loadTexture(path, physicsClientId=self.client) for path in texture_files(family)]
 
-    def _surface(self, origin, u, v, texture: int, tile: float = 2.5, texels_per_m: float = 1.0) -> int:
+    def _surface(
+        self, origin, u, v, texture: int, tile: float = 2.5, texels_per_m: float = 1.0,
+        collision: int = -1, base=(0.0, 0.0, 0.0),
+    ) -> int:
         """A visual-only rectangle ``origin + a u + b v`` (a, b in [0, 1]) facing ``u x v``.
 
         It is split into tiles of about ``tile`` metres: TinyRenderer rasterises each triangle over its
@@ -94,6 +97,7 @@ class World:
         more than a few small ones; this makes rendering about 25 % faster than plain boxes.
         """
         o, u, v = (np.asarray(x, dtype=np.float64) for x in (origin, u, v))
+        o = o - np.asarray(base, dtype=np.float64)
         nu = max(1, math.ceil(np.linalg.norm(u) / tile))
         nv = max(1, math.ceil(np.linalg.norm(v) / tile))
         ru, rv = np.linalg.norm(u) * texels_per_m / 2.0, np.linalg.norm(v) * texels_per_m / 2.0
@@ -110,7 +114,7 @@ class World:
         normal = (normal / np.linalg.norm(normal)).tolist()
         vis = pb.createVisualShape(pb.GEOM_MESH, vertices=verts, indices=idx, uvs=uvs, normals=[normal] * len(verts),
                                    physicsClientId=self.client)
-        body = pb.createMultiBody(0, -1, vis, (0, 0, 0), physicsClientId=self.client)
+        body = pb.createMultiBody(0, collision, vis, base, physicsClientId=self.client)
         pb.changeVisualShape(body, -1, textureUniqueId=texture, physicsClientId=self.client)
         return body
 
@@ -122,24 +126,20 @@ class World:
         self.tex_player = self._load(s.player_texture)
         X, Y, Z = s.half_x, s.half_y, s.wall_height
         self.floor = self._surface((-X, -Y, 0), (2 * X, 0, 0), (0, 2 * Y, 0), self.tex_floor[0])
-        # Walls: collision boxes for contacts and rays, inward-facing tiled surfaces for the camera.
-        t = 0.2
-        for pos, half in (
-            ((X + t, 0, Z / 2), (t, Y + 2 * t, Z / 2)),
-            ((-X - t, 0, Z / 2), (t, Y + 2 * t, Z / 2)),
-            ((0, Y + t, Z / 2), (X + 2 * t, t, Z / 2)),
-            ((0, -Y - t, Z / 2), (X + 2 * t, t, Z / 2)),
+        # Walls: a collision box each (contacts, rays) carrying an inward-facing tiled surface.
+        # The surface's first axis must be horizontal: TinyRenderer drops these meshes otherwise.
+        t, w = 0.2, self.tex_wall[0]
+        self.walls = []
+        for pos, half, origin, u in (
+            ((X + t, 0, Z / 2), (t, Y + 2 * t, Z / 2), (X, Y, 0), (0, -2 * Y, 0)),
+            ((-X - t, 0, Z / 2), (t, Y + 2 * t, Z / 2), (-X, -Y, 0), (0, 2 * Y, 0)),
+            ((0, Y + t, Z / 2), (X + 2 * t, t, Z / 2), (-X, Y, 0), (2 * X, 0, 0)),
+            ((0, -Y - t, Z / 2), (X + 2 * t, t, Z / 2), (X, -Y, 0), (-2 * X, 0, 0)),
         ):
             col = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=half, physicsClientId=c)
-            body = pb.createMultiBody(0, col, -1, pos, physicsClientId=c)
+            body = self._surface(origin, u, (0, 0, Z), w, collision=col, base=pos)
             pb.setCollisionFilterGroupMask(body, -1, _STATIC, _PLAYER, physicsClientId=c)
-        w = self.tex_wall[0]
-        self.walls = [
-            self._surface((X, -Y, 0), (0, 0, Z), (0, 2 * Y, 0), w),
-            self._surface((-X, Y, 0), (0, 0, Z), (0, -2 * Y, 0), w),
-            self._surface((X, Y, 0), (0, 0, Z), (-2 * X, 0, 0), w),
-            self._surface((-X, -Y, 0), (0, 0, Z), (2 * X, 0, 0), w),
-        ]
+            self.walls.append(body)
         families = {b.texture for b in s.obstacles}
         obstacle_tex = {f: self._load(f) for f in families}
         self.obstacles = [

@@ -1,0 +1,102 @@
+"""Demo episode: the privileged follower tracks the target in the augmented training room.
+
+    python -m sb3_avt.demo --out outputs/demo [--setting nav-2] [--seed 0] [--steps 500]
+
+Writes ``first_person.mp4`` (the tracker's 120x120 camera, upscaled), ``top_down.png`` (the room,
+the paths and the tracker's view cone) and ``metrics.json``, and prints the metrics line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import imageio.v2 as imageio
+import numpy as np
+
+from sb3_avt.envs import parallel_env
+from sb3_avt.envs.topdown import plot_episode
+from sb3_avt.evaluation.follower import PrivilegedFollower
+from sb3_avt.evaluation.metrics import EpisodeAccumulator
+
+
+def _atomic_write(path: Path, write) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
+    os.close(fd)
+    try:
+        write(tmp)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def run_demo(out: Path, distractors: int = 2, seed: int = 0, steps: int = 500, image_size: int = 120) -> dict:
+    """Run one Nav episode with the follower and write the video, the plot and the metrics."""
+    out.mkdir(parents=True, exist_ok=True)
+    env = parallel_env(
+        scene="simple_room", num_distractors=distractors, observation="both", image_size=image_size,
+        augment=True, max_steps=steps, scripted=("target", "distractor"),
+    )
+    follower = PrivilegedFollower()
+    try:
+        obs, _ = env.reset(seed=seed)
+        follower.reset(["tracker"])
+        names = list(env.possible_agents[:1]) + ["target"] + [f"distractor_{j}" for j in range(env.num_distractors)]
+        frames = [obs["tracker"]["image"]]
+        trajectory = [env.world_poses()]
+        acc = EpisodeAccumulator(max_steps=steps, seed=seed)
+        while env.agents:
+            action = follower.act({"tracker": obs["tracker"]})
+            obs, rewards, _, _, infos = env.step(action)
+            acc.add(rewards["tracker"], infos["tracker"])
+            frames.append(obs["tracker"]["image"])
+            trajectory.append(env.world_poses())
+        scene = env.scene
+    finally:
+        env.close()
+    record = acc.record()
+    metrics = {
+        "setting": f"nav-{distractors}",
+        "scene": "simple_room (augmented)",
+        "seed": seed,
+        "AR": round(record.episode_return, 2),
+        "EL": record.length,
+        "SR": float(record.success),
+        "failure": record.failure,
+        "distractors_in_view": round(record.distractors_in_view, 3),
+        "collisions": record.collisions,
+    }
+    scale = max(1, 360 // image_size)
+    upscaled = [np.kron(f, np.ones((scale, scale, 1), dtype=np.uint8)) for f in frames]
+    _atomic_write(out / "first_person.mp4", lambda p: imageio.mimwrite(p, upscaled, fps=10, macro_block_size=8))
+    fig = plot_episode(scene, np.stack(trajectory), names, title=f"Nav-{distractors}, seed {seed}: "
+                       f"AR {metrics['AR']}, EL {metrics['EL']}, {'success' if record.success else record.failure}")
+    _atomic_write(out / "top_down.png", lambda p: fig.savefig(p, dpi=110, format="png"))
+    _atomic_write(out / "metrics.json", lambda p: Path(p).write_text(json.dumps(metrics, indent=2) + "\n"))
+    return metrics
+
+
+def main(argv: list[str] | None = None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--out", type=Path, default=Path("outputs/demo"), help="output folder")
+    parser.add_argument("--distractors", type=int, default=2, help="scripted distractors (0..4)")
+    parser.add_argument("--seed", type=int, default=0, help="episode seed")
+    parser.add_argument("--steps", type=int, default=500, help="episode length limit")
+    parser.add_argument("--image-size", type=int, default=120, help="camera image side")
+    args = parser.parse_args(argv)
+    metrics = run_demo(args.out, args.distractors, args.seed, args.steps, args.image_size)
+    print(
+        f"demo {metrics['setting']} seed {metrics['seed']}: AR {metrics['AR']:.1f}  EL {metrics['EL']}  "
+        f"SR {metrics['SR']:.0f}  failure {metrics['failure']}  distractors-in-view/step "
+        f"{metrics['distractors_in_view']:.2f}  -> {args.out}/first_person.mp4, top_down.png, metrics.json"
+    )
+    return metrics
+
+
+if __name__ == "__main__":
+    main()
