@@ -41,7 +41,9 @@ def _steps_per_second(steps: int, **kwargs) -> float:
 
 
 def _render_fps(frames: int, image_size: int) -> float:
-    env = parallel_env(num_distractors=2, observation="image", image_size=image_size, scripted=("target", "distractor"))
+    env = parallel_env(
+        num_distractors=2, observation="image", image_size=image_size, scripted=("target", "distractor")
+    )
     env.reset(seed=0)
     start = time.perf_counter()
     for k in range(frames):
@@ -54,7 +56,9 @@ def _render_fps(frames: int, image_size: int) -> float:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--steps", type=int, default=5000, help="steps per grounded-state measurement")
     parser.add_argument("--image-steps", type=int, default=1500, help="steps per image measurement")
     parser.add_argument("--repeats", type=int, default=3, help="repeats; the median is reported")
@@ -65,12 +69,18 @@ def main() -> None:
     cases = {
         "state nav-2": (args.steps, {"num_distractors": 2, **nav}),
         "state all-learned 4d": (args.steps, {"num_distractors": 4}),
-        f"image {size} nav-2": (args.image_steps, {"num_distractors": 2, "observation": "image", "image_size": size, **nav}),
+        f"image {size} nav-2": (
+            args.image_steps,
+            {"num_distractors": 2, "observation": "image", "image_size": size, **nav},
+        ),
         f"image {size} nav-2 augmented": (
             args.image_steps,
             {"num_distractors": 2, "observation": "image", "image_size": size, "augment": True, **nav},
         ),
-        f"both {size} nav-2": (args.image_steps, {"num_distractors": 2, "observation": "both", "image_size": size, **nav}),
+        f"both {size} nav-2": (
+            args.image_steps,
+            {"num_distractors": 2, "observation": "both", "image_size": size, **nav},
+        ),
     }
     cpu = platform.processor() or platform.machine()
     try:
@@ -84,7 +94,9 @@ def main() -> None:
         runs = [_steps_per_second(steps, **kwargs) for _ in range(args.repeats)]
         print(f"{name:32s} {statistics.median(runs):18.0f}   {', '.join(f'{r:.0f}' for r in runs)}")
     runs = [_render_fps(args.image_steps, size) for _ in range(args.repeats)]
-    print(f"{f'render {size}x{size} (frames/s)':32s} {statistics.median(runs):18.0f}   {', '.join(f'{r:.0f}' for r in runs)}")
+    print(
+        f"{f'render {size}x{size} (frames/s)':32s} {statistics.median(runs):18.0f}   {', '.join(f'{r:.0f}' for r in runs)}"
+    )
 
 
 if __name__ == "__main__":

@@ -39,14 +39,23 @@ def run_demo(out: Path, distractors: int = 2, seed: int = 0, steps: int = 500, i
     """Run one Nav episode with the follower and write the video, the plot and the metrics."""
     out.mkdir(parents=True, exist_ok=True)
     env = parallel_env(
-        scene="simple_room", num_distractors=distractors, observation="both", image_size=image_size,
-        augment=True, max_steps=steps, scripted=("target", "distractor"),
+        scene="simple_room",
+        num_distractors=distractors,
+        observation="both",
+        image_size=image_size,
+        augment=True,
+        max_steps=steps,
+        scripted=("target", "distractor"),
     )
     follower = PrivilegedFollower()
     try:
         obs, _ = env.reset(seed=seed)
         follower.reset(["tracker"])
-        names = list(env.possible_agents[:1]) + ["target"] + [f"distractor_{j}" for j in range(env.num_distractors)]
+        names = (
+            list(env.possible_agents[:1])
+            + ["target"]
+            + [f"distractor_{j}" for j in range(env.num_distractors)]
+        )
         frames = [obs["tracker"]["image"]]
         trajectory = [env.world_poses()]
         acc = EpisodeAccumulator(max_steps=steps, seed=seed)
@@ -73,16 +82,25 @@ def run_demo(out: Path, distractors: int = 2, seed: int = 0, steps: int = 500, i
     }
     scale = max(1, 360 // image_size)
     upscaled = [np.kron(f, np.ones((scale, scale, 1), dtype=np.uint8)) for f in frames]
-    _atomic_write(out / "first_person.mp4", lambda p: imageio.mimwrite(p, upscaled, fps=10, macro_block_size=8))
-    fig = plot_episode(scene, np.stack(trajectory), names, title=f"Nav-{distractors}, seed {seed}: "
-                       f"AR {metrics['AR']}, EL {metrics['EL']}, {'success' if record.success else record.failure}")
+    _atomic_write(
+        out / "first_person.mp4", lambda p: imageio.mimwrite(p, upscaled, fps=10, macro_block_size=8)
+    )
+    fig = plot_episode(
+        scene,
+        np.stack(trajectory),
+        names,
+        title=f"Nav-{distractors}, seed {seed}: "
+        f"AR {metrics['AR']}, EL {metrics['EL']}, {'success' if record.success else record.failure}",
+    )
     _atomic_write(out / "top_down.png", lambda p: fig.savefig(p, dpi=110, format="png"))
     _atomic_write(out / "metrics.json", lambda p: Path(p).write_text(json.dumps(metrics, indent=2) + "\n"))
     return metrics
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--out", type=Path, default=Path("outputs/demo"), help="output folder")
     parser.add_argument("--distractors", type=int, default=2, help="scripted distractors (0..4)")
     parser.add_argument("--seed", type=int, default=0, help="episode seed")

@@ -31,8 +31,13 @@ def test_worked_example_rewards_and_signs():
     # Distractor where d = 1.5: 2.5 m away at 67.5 degrees to the right (|theta| / 45 = 1.5).
     phi = math.radians(-67.5)
     env.set_world_poses(
-        np.array([[0.0, 0.0, 0.0], [3.0 * math.cos(theta), 3.0 * math.sin(theta), 1.0],
-                  [2.5 * math.cos(phi), 2.5 * math.sin(phi), 0.0]])
+        np.array(
+            [
+                [0.0, 0.0, 0.0],
+                [3.0 * math.cos(theta), 3.0 * math.sin(theta), 1.0],
+                [2.5 * math.cos(phi), 2.5 * math.sin(phi), 0.0],
+            ]
+        )
     )
     _, rewards, *_ = _noop(env)
     assert rewards["tracker"] == pytest.approx(0.6)
@@ -133,7 +138,7 @@ def test_truncation_at_max_steps():
     env = parallel_env(num_distractors=0, max_steps=5)
     env.reset(seed=0)
     env.set_world_poses(np.array([[0.0, 0.0, 0.0], [2.5, 0.0, 0.0]]))
-    for k in range(5):
+    for _ in range(5):
         _, _, term, trunc, _ = _noop(env)
     assert trunc["tracker"] and not term["tracker"] and env.agents == []
     with pytest.raises(RuntimeError, match="reset"):

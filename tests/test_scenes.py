@@ -19,14 +19,21 @@ def test_scene_defaults():
 
 def test_test_scenes_reuse_no_training_texture():
     def digests(prefix: str) -> set[str]:
-        return {image_digest(img) for name, fam in FAMILIES.items() if name.startswith(prefix) for img in generate(fam)}
+        return {
+            image_digest(img)
+            for name, fam in FAMILIES.items()
+            if name.startswith(prefix)
+            for img in generate(fam)
+        }
 
     room = digests("room_")
     assert room.isdisjoint(digests("urban_"))
     assert room.isdisjoint(digests("parking_"))
     for name in ("urban", "parking"):
         scene = SCENES[name]
-        families = {scene.floor_texture, scene.wall_texture, scene.player_texture} | {b.texture for b in scene.obstacles}
+        families = {scene.floor_texture, scene.wall_texture, scene.player_texture} | {
+            b.texture for b in scene.obstacles
+        }
         assert not any(f.startswith("room_") for f in families)
 
 

@@ -83,8 +83,17 @@ class SB3Actor:
         self._start: dict[str, bool] = {}
 
     def reset(self, agents: Sequence[str]) -> None:
-        self._state = {a: None for a in agents}
-        self._start = {a: True for a in agents}
+        """Start a new episode for ``agents``; other agents' states are kept (several games may share
+        one actor, each agent name standing for one player of one game)."""
+        for a in agents:
+            self._state[a] = None
+            self._start[a] = True
+
+    def forget(self, agents: Sequence[str]) -> None:
+        """Drop the state of agents that left (their names may come back later via ``reset``)."""
+        for a in agents:
+            self._state.pop(a, None)
+            self._start.pop(a, None)
 
     def act(self, observations: Mapping[str, Any]) -> dict[str, int]:
         agents = list(observations)
@@ -103,7 +112,9 @@ class SB3Actor:
         else:
             state = tuple(np.concatenate([s[i] for s in states], axis=1) for i in range(len(states[0])))
         starts = np.array([self._start[a] for a in agents], dtype=bool)
-        actions, new_state = self.model.predict(obs, state=state, episode_start=starts, deterministic=self.deterministic)
+        actions, new_state = self.model.predict(
+            obs, state=state, episode_start=starts, deterministic=self.deterministic
+        )
         for k, a in enumerate(agents):
             self._state[a] = tuple(s[:, k : k + 1] for s in new_state)
             self._start[a] = False

@@ -63,7 +63,9 @@ class EnvConfig:
             or isinstance(self.image_size, bool)
             or not MIN_IMAGE_SIZE <= self.image_size <= MAX_IMAGE_SIZE
         ):
-            raise ValueError(f"image_size={self.image_size!r} invalid; valid: an int in {MIN_IMAGE_SIZE}..{MAX_IMAGE_SIZE}")
+            raise ValueError(
+                f"image_size={self.image_size!r} invalid; valid: an int in {MIN_IMAGE_SIZE}..{MAX_IMAGE_SIZE}"
+            )
         if not isinstance(self.max_steps, int) or isinstance(self.max_steps, bool) or self.max_steps < 1:
             raise ValueError(f"max_steps={self.max_steps!r} invalid; valid: a positive int")
         bad = [r for r in self.scripted if r not in SCRIPTABLE_ROLES]
@@ -83,10 +85,16 @@ class EnvConfig:
             d = get_scene(self.scene).default_distractors
             return d, d
         if isinstance(n, bool):
-            raise ValueError(f"num_distractors={n!r} invalid; valid: an int or a (low, high) range within 0..4")
+            raise ValueError(
+                f"num_distractors={n!r} invalid; valid: an int or a (low, high) range within 0..4"
+            )
         if isinstance(n, int):
             return n, n
-        if isinstance(n, tuple) and len(n) == 2 and all(isinstance(v, int) and not isinstance(v, bool) for v in n):
+        if (
+            isinstance(n, tuple)
+            and len(n) == 2
+            and all(isinstance(v, int) and not isinstance(v, bool) for v in n)
+        ):
             return n[0], n[1]
         raise ValueError(
             f"num_distractors={n!r} invalid; valid: an int or a (low, high) range within 0..{MAX_DISTRACTORS}"

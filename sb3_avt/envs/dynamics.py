@@ -22,7 +22,9 @@ def check_action(agent: str, action: object) -> int:
     try:
         a = int(np.asarray(action).item())
     except (TypeError, ValueError):
-        raise ValueError(f"action of {agent!r} must be an int in Discrete({NUM_ACTIONS}), got {action!r}") from None
+        raise ValueError(
+            f"action of {agent!r} must be an int in Discrete({NUM_ACTIONS}), got {action!r}"
+        ) from None
     if a != np.asarray(action).item() or not 0 <= a < NUM_ACTIONS:
         raise ValueError(
             f"action of {agent!r} must be an int in Discrete({NUM_ACTIONS}) (0..{NUM_ACTIONS - 1}), got {action!r}"

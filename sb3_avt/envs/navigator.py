@@ -46,7 +46,9 @@ class Navigator:
     def command(self, pose: np.ndarray) -> tuple[float, float]:
         """(linear m/s, angular rad/s) for this step from the agent's current ``(x, y, yaw)``."""
         x, y, yaw = float(pose[0]), float(pose[1]), float(pose[2])
-        stuck = self.last_xy is not None and math.hypot(x - self.last_xy[0], y - self.last_xy[1]) < NAV_STUCK_DIST
+        stuck = (
+            self.last_xy is not None and math.hypot(x - self.last_xy[0], y - self.last_xy[1]) < NAV_STUCK_DIST
+        )
         near = math.hypot(self.goal[0] - x, self.goal[1] - y) < NAV_GOAL_RADIUS
         if near or stuck or self.steps_on_goal >= NAV_GOAL_TIMEOUT:
             self.goal = self.scene.sample_free(self.rng)

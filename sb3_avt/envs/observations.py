@@ -63,7 +63,9 @@ def pose_rows(poses: np.ndarray) -> np.ndarray:
     return out
 
 
-def make_state(pose_rows: np.ndarray, n: int, tracker_action: int | None, is_tracker: bool) -> dict[str, np.ndarray]:
+def make_state(
+    pose_rows: np.ndarray, n: int, tracker_action: int | None, is_tracker: bool
+) -> dict[str, np.ndarray]:
     """One agent's grounded-state dict from its ``(MAX_AGENTS, 5)`` rows."""
     mask = np.zeros(MAX_AGENTS, dtype=np.float32)
     mask[:n] = 1.0

@@ -41,7 +41,9 @@ class SingleAgentEnv(gym.Env):
 
     metadata = {"render_modes": ["rgb_array"]}
 
-    def __init__(self, env: TrackingParallelEnv, agent: str = TRACKER, opponents: Mapping[str, Actor] | None = None):
+    def __init__(
+        self, env: TrackingParallelEnv, agent: str = TRACKER, opponents: Mapping[str, Actor] | None = None
+    ):
         if agent not in env.possible_agents:
             raise ValueError(f"unknown agent {agent!r}; valid: {env.possible_agents}")
         opponents = dict(opponents or {})

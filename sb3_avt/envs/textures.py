@@ -33,7 +33,9 @@ def cache_dir() -> Path:
 def _checker(rng: np.random.Generator, palette: np.ndarray) -> np.ndarray:
     n = int(rng.choice([4, 8, 16]))
     c0, c1 = palette[rng.choice(len(palette), size=2, replace=False)]
-    ij = np.add.outer(np.arange(TEXTURE_SIZE) * n // TEXTURE_SIZE, np.arange(TEXTURE_SIZE) * n // TEXTURE_SIZE)
+    ij = np.add.outer(
+        np.arange(TEXTURE_SIZE) * n // TEXTURE_SIZE, np.arange(TEXTURE_SIZE) * n // TEXTURE_SIZE
+    )
     return np.where((ij % 2 == 0)[..., None], c0, c1)
 
 

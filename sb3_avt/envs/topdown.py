@@ -53,8 +53,15 @@ def plot_episode(
     for t in steps:
         x, y, yaw = trajectory[t, 0]
         alpha = 0.08 if t != steps[-1] else 0.25
-        cone = Wedge((x, y), VIEW_RANGE, math.degrees(yaw) - FOV_DEG / 2, math.degrees(yaw) + FOV_DEG / 2,
-                     color="tab:blue", alpha=alpha, lw=0)
+        cone = Wedge(
+            (x, y),
+            VIEW_RANGE,
+            math.degrees(yaw) - FOV_DEG / 2,
+            math.degrees(yaw) + FOV_DEG / 2,
+            color="tab:blue",
+            alpha=alpha,
+            lw=0,
+        )
         ax.add_patch(cone)
         cone.set_clip_path(room)
     for k, name in enumerate(names):

@@ -75,7 +75,9 @@ class TrackingParallelEnv(ParallelEnv):
 
     metadata = {"name": "sb3_avt_tracking_v0", "render_modes": ["rgb_array"], "is_parallelizable": True}
 
-    def __init__(self, config: EnvConfig | None = None, render_mode: str | None = None, **kwargs: Any) -> None:
+    def __init__(
+        self, config: EnvConfig | None = None, render_mode: str | None = None, **kwargs: Any
+    ) -> None:
         if config is None:
             config = EnvConfig(**kwargs)
         elif kwargs:
@@ -109,12 +111,12 @@ class TrackingParallelEnv(ParallelEnv):
         self.poses = np.zeros((0, 3))
 
     # -- spaces -------------------------------------------------------------------------------------
-    @functools.lru_cache(maxsize=None)  # noqa: B019 - spaces are per-env constants, cached as PettingZoo advises
+    @functools.cache  # noqa: B019 - spaces are per-env constants, cached as PettingZoo advises
     def observation_space(self, agent: str) -> spaces.Space:
         self._check_agent(agent)
         return self._tracker_space if agent == TRACKER else self._state_space
 
-    @functools.lru_cache(maxsize=None)  # noqa: B019
+    @functools.cache  # noqa: B019
     def action_space(self, agent: str) -> spaces.Space:
         self._check_agent(agent)
         return self._action_space
@@ -132,7 +134,9 @@ class TrackingParallelEnv(ParallelEnv):
         if options and "num_distractors" in options:
             n = int(options["num_distractors"])
             if not self._low <= n <= self._high:
-                raise ValueError(f"options['num_distractors']={n} outside this env's range {self._low}..{self._high}")
+                raise ValueError(
+                    f"options['num_distractors']={n} outside this env's range {self._low}..{self._high}"
+                )
         self.num_distractors = n
         self._active = 2 + n
         self.agents = [a for a in self._names[: self._active] if a in self.possible_agents]
@@ -185,7 +189,9 @@ class TrackingParallelEnv(ParallelEnv):
             raise ValueError(f"actions missing for agents {missing}; every live agent needs one")
         unknown = [a for a in actions if a not in self.agents]
         if unknown:
-            raise ValueError(f"actions given for agents {unknown} that are not live; live agents: {self.agents}")
+            raise ValueError(
+                f"actions given for agents {unknown} that are not live; live agents: {self.agents}"
+            )
         active = self._active
         velocity = self._velocity.copy()
         learned = [self._index[a] for a in self.agents]

@@ -70,7 +70,9 @@ class World:
             pb.disconnect(self.client)
             raise
         self.light = dict(_DEFAULT_LIGHT)
-        self._projection = pb.computeProjectionMatrixFOV(FOV_DEG, 1.0, 0.05, 40.0, physicsClientId=self.client)
+        self._projection = pb.computeProjectionMatrixFOV(
+            FOV_DEG, 1.0, 0.05, 40.0, physicsClientId=self.client
+        )
 
     # -- construction -----------------------------------------------------------------------------
     def _box(self, pos, half, texture: int | None, group: int, mask: int, rgba=(1, 1, 1, 1)) -> int:
@@ -87,8 +89,15 @@ class World:
         return [pb.loadTexture(path, physicsClientId=self.client) for path in texture_files(family)]
 
     def _surface(
-        self, origin, u, v, texture: int, tile: float = 2.5, texels_per_m: float = 1.0,
-        collision: int = -1, base=(0.0, 0.0, 0.0),
+        self,
+        origin,
+        u,
+        v,
+        texture: int,
+        tile: float = 2.5,
+        texels_per_m: float = 1.0,
+        collision: int = -1,
+        base=(0.0, 0.0, 0.0),
     ) -> int:
         """A visual-only rectangle ``origin + a u + b v`` (a, b in [0, 1]) facing ``u x v``.
 
@@ -112,8 +121,14 @@ class World:
                 idx += [a, b, b + 1, a, b + 1, a + 1]
         normal = np.cross(u, v)
         normal = (normal / np.linalg.norm(normal)).tolist()
-        vis = pb.createVisualShape(pb.GEOM_MESH, vertices=verts, indices=idx, uvs=uvs, normals=[normal] * len(verts),
-                                   physicsClientId=self.client)
+        vis = pb.createVisualShape(
+            pb.GEOM_MESH,
+            vertices=verts,
+            indices=idx,
+            uvs=uvs,
+            normals=[normal] * len(verts),
+            physicsClientId=self.client,
+        )
         body = pb.createMultiBody(0, collision, vis, base, physicsClientId=self.client)
         pb.changeVisualShape(body, -1, textureUniqueId=texture, physicsClientId=self.client)
         return body
@@ -143,8 +158,13 @@ class World:
         families = {b.texture for b in s.obstacles}
         obstacle_tex = {f: self._load(f) for f in families}
         self.obstacles = [
-            self._box((b.x, b.y, b.h / 2), (b.hx, b.hy, b.h / 2), obstacle_tex[b.texture][k % len(obstacle_tex[b.texture])],
-                      _STATIC, _PLAYER)
+            self._box(
+                (b.x, b.y, b.h / 2),
+                (b.hx, b.hy, b.h / 2),
+                obstacle_tex[b.texture][k % len(obstacle_tex[b.texture])],
+                _STATIC,
+                _PLAYER,
+            )
             for k, b in enumerate(s.obstacles)
         ]
         self.players = [self._player() for _ in range(self.num_players)]
@@ -161,7 +181,9 @@ class World:
             rgbaColors=[[0.2, 0.2, 0.25, 1]] * 2 + [[1, 1, 1, 1], list(_SKIN)],
             physicsClientId=c,
         )
-        col = pb.createCollisionShape(pb.GEOM_CYLINDER, radius=PLAYER_RADIUS, height=PLAYER_HEIGHT, physicsClientId=c)
+        col = pb.createCollisionShape(
+            pb.GEOM_CYLINDER, radius=PLAYER_RADIUS, height=PLAYER_HEIGHT, physicsClientId=c
+        )
         body = pb.createMultiBody(0, col, vis, (0, 0, -10), physicsClientId=c)
         pb.setCollisionFilterGroupMask(body, -1, _PLAYER, _PLAYER | _STATIC, physicsClientId=c)
         return body
@@ -172,7 +194,11 @@ class World:
         if renderer == "tiny" or (renderer == "auto" and not os.path.exists("/dev/nvidia0")):
             return pb.ER_TINY_RENDERER
         egl = pkgutil.get_loader("eglRenderer")
-        plugin = pb.loadPlugin(egl.get_filename(), "_eglRendererPlugin", physicsClientId=self.client) if egl else -1
+        plugin = (
+            pb.loadPlugin(egl.get_filename(), "_eglRendererPlugin", physicsClientId=self.client)
+            if egl
+            else -1
+        )
         if plugin < 0:
             if renderer == "egl":
                 raise RuntimeError("the EGL renderer plugin of PyBullet could not be loaded")
@@ -192,7 +218,9 @@ class World:
         else:
             looks = np.arange(self.num_players) % pool
         for body, look in zip(self.players[:active], looks, strict=False):
-            pb.changeVisualShape(body, -1, shapeIndex=2, textureUniqueId=self.tex_player[look], physicsClientId=c)
+            pb.changeVisualShape(
+                body, -1, shapeIndex=2, textureUniqueId=self.tex_player[look], physicsClientId=c
+            )
         if augment and s.augmentable:
             floor_tex = self.tex_floor[rng.integers(len(self.tex_floor))]
             wall_tex = self.tex_wall[rng.integers(len(self.tex_wall))]
@@ -219,8 +247,9 @@ class World:
                 x, y, yaw = poses[k]
                 pb.resetBasePositionAndOrientation(body, (x, y, z), _yaw_quat(yaw), physicsClientId=c)
             else:
-                pb.resetBasePositionAndOrientation(body, (100.0 + 5.0 * k, 100.0, -20.0), (0, 0, 0, 1),
-                                                   physicsClientId=c)
+                pb.resetBasePositionAndOrientation(
+                    body, (100.0 + 5.0 * k, 100.0, -20.0), (0, 0, 0, 1), physicsClientId=c
+                )
 
     def contacts(self, active: int) -> np.ndarray:
         """Boolean per active player: is its body in contact with another player, a wall or an obstacle."""
@@ -263,7 +292,9 @@ class World:
         x, y, yaw = pose
         return (x + CAMERA_FORWARD * math.cos(yaw), y + CAMERA_FORWARD * math.sin(yaw), CAMERA_HEIGHT)
 
-    def render(self, tracker_pose: np.ndarray, segmentation: bool = False) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+    def render(
+        self, tracker_pose: np.ndarray, segmentation: bool = False
+    ) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
         """The tracker's first-person RGB image (uint8, HxWx3); with ``segmentation`` also the body-id mask."""
         eye = self.camera_position(tracker_pose)
         yaw = tracker_pose[2]
@@ -272,8 +303,15 @@ class World:
         flags = 0 if segmentation else pb.ER_NO_SEGMENTATION_MASK
         n = self.image_size
         _, _, rgba, _, seg = pb.getCameraImage(
-            n, n, view, self._projection, renderer=self._renderer, shadow=0, flags=flags,
-            physicsClientId=self.client, **self.light,
+            n,
+            n,
+            view,
+            self._projection,
+            renderer=self._renderer,
+            shadow=0,
+            flags=flags,
+            physicsClientId=self.client,
+            **self.light,
         )
         rgb = np.asarray(rgba, dtype=np.uint8).reshape(n, n, 4)[:, :, :3].copy()
         if segmentation:

@@ -1,0 +1,862 @@
+"""The model pool ("zoo"): snapshots of each role's policy, saved during self-play and sampled as opponents.
+
+Layout of a pool at ``zoo/<name>/``::
+
+    manifest.json                                   # every entry, rewritten atomically
+    tracker/tracker-0000050000-1a2b3c4d5e6f.zip     # SB3 ``model.save`` archives
+    target/...
+    distractor/...
+
+The manifest is the only index: a checkpoint exists for the pool when, and only when, the manifest
+lists it. Files are written to a temporary name, hashed, moved into place, and only then listed
+(temp file + ``os.replace`` for the manifest too), so a crash at any point leaves a valid manifest
+that lists nothing missing; what it leaves behind are unlisted files, which every query ignores and
+:meth:`Zoo.clean` deletes. File names carry the first 12 hex digits of their sha256, so replacing an
+entry never overwrites a listed file.
+
+Loading never unpickles (STYLE 6): the model is rebuilt from the manifest's class import paths,
+hyper-parameters and spaces, and only the archive's ``*.pth`` tensors are read, with
+``torch.load(weights_only=True)``. Classes are imported only from an allow-list: algorithms
+(``BaseAlgorithm`` subclasses) from :data:`DEFAULT_ALGORITHMS`, from this package (``sb3_avt.*``)
+or given to :func:`register_algorithm`; policies (``BasePolicy`` subclasses) and classes inside
+``policy_kwargs`` (``nn.Module`` or ``Optimizer`` subclasses) from the modules in
+:data:`TRUSTED_MODULES` or given to :func:`register_class`. Registration is per process: call it at import
+time of the module that defines the class.
+
+Example:
+    >>> zoo = Zoo.create("zoo/run1")
+    >>> entry = zoo.add("target", model, step=50_000, metrics={"ep_rew_mean": -120.0})
+    >>> opponent = zoo.load_policy(zoo.sample("target", rng, strategy="mostly_latest"))
+    >>> learner = zoo.load(zoo.latest("tracker"), env=env, learning_rate=5e-4)  # fine-tune
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import hashlib
+import importlib
+import inspect
+import io
+import json
+import math
+import os
+import uuid
+import zipfile
+from collections import OrderedDict
+from collections.abc import Iterator, Mapping
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.save_util import recursive_getattr, recursive_setattr
+
+from sb3_avt.envs.single_agent import ROLES
+
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - not POSIX: single writer per pool
+    fcntl = None  # type: ignore[assignment]
+
+MANIFEST = "manifest.json"
+FORMAT = "sb3_avt.zoo"
+FORMAT_VERSION = 1
+STRATEGIES = ("latest", "uniform", "mostly_latest")
+DEFAULT_P_LATEST = 0.5
+DEFAULT_ALGORITHMS = {
+    "stable_baselines3.PPO": "stable_baselines3.ppo.ppo.PPO",
+    "stable_baselines3.A2C": "stable_baselines3.a2c.a2c.A2C",
+    "sb3_contrib.RecurrentPPO": "sb3_contrib.ppo_recurrent.ppo_recurrent.RecurrentPPO",
+}
+FIRST_PARTY = "sb3_avt."  # this package's own algorithm subclasses (e.g. FastRecurrentPPO) are trusted
+TRUSTED_MODULES = ("stable_baselines3.", "sb3_contrib.", "sb3_avt.", "torch.nn.", "torch.optim.")
+_TMP_PREFIX = ".tmp-"
+# seed is left out: restoring it would reseed the global RNGs at every load (pass seed= to load)
+_NOT_HYPERPARAMETERS = {"self", "policy", "env", "policy_kwargs", "device", "_init_setup_model", "seed"}
+
+_algorithms: set[str] = set(DEFAULT_ALGORITHMS.values())
+_classes: set[str] = set()
+
+
+class ZooError(ValueError):
+    """A pool or checkpoint problem: missing or corrupt file, wrong spaces, untrusted class, empty pool."""
+
+
+# ----------------------------------------------------------------------------- class allow-list
+def class_path(cls: type) -> str:
+    """``module.QualName`` of a class; refuses classes that cannot be imported back by that path."""
+    path = f"{cls.__module__}.{cls.__qualname__}"
+    if "<locals>" in path or _import(path) is not cls:
+        raise ZooError(f"class {path} cannot be imported back by its path; define it at module level")
+    return path
+
+
+def _import(path: str) -> Any:
+    parts = path.split(".")
+    for i in range(len(parts) - 1, 0, -1):
+        try:
+            obj: Any = importlib.import_module(".".join(parts[:i]))
+        except ImportError:
+            continue
+        try:
+            for name in parts[i:]:
+                obj = getattr(obj, name)
+        except AttributeError:
+            return None
+        return obj
+    return None
+
+
+def register_algorithm(algorithm: type[BaseAlgorithm] | str) -> str:
+    """Allow a further algorithm class (a ``BaseAlgorithm`` subclass) in pools; returns its path."""
+    cls = _import(algorithm) if isinstance(algorithm, str) else algorithm
+    if not (inspect.isclass(cls) and issubclass(cls, BaseAlgorithm)):
+        raise TypeError(f"register_algorithm needs a BaseAlgorithm subclass, got {algorithm!r}")
+    path = class_path(cls)
+    _algorithms.add(path)
+    return path
+
+
+def register_class(cls: type | str) -> str:
+    """Allow a policy class, or a class used in ``policy_kwargs``, outside :data:`TRUSTED_MODULES`."""
+    obj = _import(cls) if isinstance(cls, str) else cls
+    if not inspect.isclass(obj):
+        raise TypeError(f"register_class needs a class, got {cls!r}")
+    path = class_path(obj)
+    _classes.add(path)
+    return path
+
+
+def _resolve(path: Any, kind: str, where: str) -> type:
+    """Import an allow-listed class; ``kind`` is ``algorithm``, ``policy`` or ``policy_kwargs``."""
+    if not isinstance(path, str):
+        raise ZooError(f"{where}: {kind} class path must be a string, got {path!r}")
+    path = DEFAULT_ALGORITHMS.get(path, path) if kind == "algorithm" else path
+    if kind == "algorithm":
+        allowed = path in _algorithms or path.startswith(FIRST_PARTY)
+        valid = f"{sorted(_algorithms)}, algorithms under {FIRST_PARTY!r} or given to register_algorithm"
+    else:
+        allowed = path in _classes or path.startswith(TRUSTED_MODULES)
+        valid = f"classes under {list(TRUSTED_MODULES)} or given to register_class"
+    if not allowed:
+        raise ZooError(f"{where}: {kind} class {path!r} is not allow-listed; valid: {valid}")
+    cls = _import(path)
+    base: tuple[type, ...] = {
+        "algorithm": (BaseAlgorithm,),
+        "policy": (BasePolicy,),
+        "policy_kwargs": (th.nn.Module, th.optim.Optimizer),
+    }[kind]
+    exempt = kind == "policy_kwargs" and path in _classes
+    if not inspect.isclass(cls) or not (exempt or issubclass(cls, base)):
+        raise ZooError(f"{where}: {kind} {path!r} does not name a subclass of {[b.__name__ for b in base]}")
+    return cls
+
+
+# ----------------------------------------------------------------------------- JSON forms
+def _number(x: float) -> float | str:
+    return float(x) if math.isfinite(x) else str(float(x))  # "inf", "-inf", "nan": strict JSON
+
+
+def _jsonable(value: Any, where: str) -> Any:
+    """Plain JSON for metrics and configs: tuples become lists, classes import paths."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        value = dataclasses.asdict(value)
+    if isinstance(value, np.generic | np.ndarray):
+        value = value.tolist()
+    if value is None or isinstance(value, bool | int | str):
+        return value
+    if isinstance(value, float):
+        return _number(value)
+    if isinstance(value, Path):
+        return str(value)
+    if isinstance(value, type):
+        return f"{value.__module__}.{value.__qualname__}"
+    if isinstance(value, list | tuple):
+        return [_jsonable(v, f"{where}[{i}]") for i, v in enumerate(value)]
+    if isinstance(value, Mapping):
+        return {str(k): _jsonable(v, f"{where}[{k!r}]") for k, v in value.items()}
+    raise ZooError(f"{where} = {value!r} ({type(value).__name__}) cannot be written to a JSON manifest")
+
+
+def encode_kwargs(value: Any, where: str = "policy_kwargs") -> Any:
+    """JSON form of keyword arguments that decodes back exactly.
+
+    Classes become ``{"__class__": path}`` (allow-listed only), tuples ``{"__tuple__": [...]}``.
+    """
+    if isinstance(value, np.generic):
+        value = value.item()
+    if value is None or isinstance(value, bool | int | str):
+        return value
+    if isinstance(value, float):
+        return value if math.isfinite(value) else {"__float__": str(value)}
+    if isinstance(value, type):
+        path = class_path(value)
+        _resolve(path, "policy_kwargs", where)
+        return {"__class__": path}
+    if isinstance(value, tuple):
+        return {"__tuple__": [encode_kwargs(v, f"{where}[{i}]") for i, v in enumerate(value)]}
+    if isinstance(value, list):
+        return [encode_kwargs(v, f"{where}[{i}]") for i, v in enumerate(value)]
+    if isinstance(value, Mapping) and all(isinstance(k, str) for k in value):
+        return {k: encode_kwargs(v, f"{where}[{k!r}]") for k, v in value.items()}
+    raise ZooError(
+        f"{where} = {value!r} ({type(value).__name__}) cannot be stored: use JSON values, tuples, "
+        "string-keyed dicts and classes"
+    )
+
+
+def decode_kwargs(value: Any, where: str = "policy_kwargs") -> Any:
+    """Inverse of :func:`encode_kwargs`; classes are imported only if allow-listed."""
+    if isinstance(value, list):
+        return [decode_kwargs(v, where) for v in value]
+    if not isinstance(value, dict):
+        return value
+    if set(value) == {"__class__"}:
+        return _resolve(value["__class__"], "policy_kwargs", where)
+    if set(value) == {"__tuple__"}:
+        return tuple(decode_kwargs(v, where) for v in value["__tuple__"])
+    if set(value) == {"__float__"}:
+        return float(value["__float__"])
+    return {k: decode_kwargs(v, where) for k, v in value.items()}
+
+
+def _bound(a: np.ndarray) -> Any:
+    """A Box bound as JSON: one number when all are equal, else nested lists; non-finite as strings."""
+    a = np.asarray(a)
+    value = a.flat[0].item() if a.size and np.all(a == a.flat[0]) else a.tolist()
+    return _floats(value) if np.issubdtype(a.dtype, np.floating) else value
+
+
+def _floats(v: Any) -> Any:
+    return [_floats(x) for x in v] if isinstance(v, list) else _number(v)
+
+
+def _unbound(v: Any) -> Any:
+    return [_unbound(x) for x in v] if isinstance(v, list) else float(v) if isinstance(v, str) else v
+
+
+def space_to_json(space: spaces.Space) -> dict[str, Any]:
+    """A JSON description of a gymnasium space (Box, Discrete, MultiDiscrete, MultiBinary, Dict, Tuple)."""
+    if isinstance(space, spaces.Box):
+        dtype = str(space.dtype)
+        return {
+            "type": "Box",
+            "shape": list(space.shape),
+            "dtype": dtype,
+            "low": _bound(space.low),
+            "high": _bound(space.high),
+        }
+    if isinstance(space, spaces.Discrete):
+        return {"type": "Discrete", "n": int(space.n), "start": int(space.start)}
+    if isinstance(space, spaces.MultiDiscrete):
+        return {
+            "type": "MultiDiscrete",
+            "nvec": space.nvec.tolist(),
+            "start": space.start.tolist(),
+            "dtype": str(space.dtype),
+        }
+    if isinstance(space, spaces.MultiBinary):
+        return {"type": "MultiBinary", "n": np.asarray(space.n).tolist()}
+    if isinstance(space, spaces.Dict):
+        return {
+            "type": "Dict",
+            "keys": list(space.spaces),
+            "spaces": {k: space_to_json(s) for k, s in space.spaces.items()},
+        }
+    if isinstance(space, spaces.Tuple):
+        return {"type": "Tuple", "spaces": [space_to_json(s) for s in space.spaces]}
+    raise ZooError(f"space {space} ({type(space).__name__}) cannot be described in a manifest")
+
+
+def space_from_json(d: Mapping[str, Any]) -> spaces.Space:
+    """Inverse of :func:`space_to_json`."""
+    kind = d.get("type")
+    if kind == "Box":
+        dtype = np.dtype(d["dtype"])
+        shape = tuple(d["shape"])
+        low, high = (
+            np.broadcast_to(np.asarray(_unbound(d[k])), shape).astype(dtype) for k in ("low", "high")
+        )
+        return spaces.Box(low, high, shape=shape, dtype=dtype)
+    if kind == "Discrete":
+        return spaces.Discrete(int(d["n"]), start=int(d.get("start", 0)))
+    if kind == "MultiDiscrete":
+        return spaces.MultiDiscrete(d["nvec"], dtype=d.get("dtype", "int64"), start=d.get("start"))
+    if kind == "MultiBinary":
+        return spaces.MultiBinary(d["n"])
+    if kind == "Dict":
+        return spaces.Dict({k: space_from_json(d["spaces"][k]) for k in d["keys"]})
+    if kind == "Tuple":
+        return spaces.Tuple([space_from_json(s) for s in d["spaces"]])
+    raise ZooError(
+        f"unknown space type {kind!r} in the manifest; valid: Box, Discrete, MultiDiscrete, MultiBinary, "
+        "Dict, Tuple"
+    )
+
+
+def _hyperparameters(model: BaseAlgorithm) -> dict[str, Any]:
+    """The model's constructor arguments that JSON holds; constant schedules are stored as their value."""
+    out = {}
+    for name in inspect.signature(type(model).__init__).parameters:
+        if name in _NOT_HYPERPARAMETERS or not (hasattr(model, name) or hasattr(model, "_" + name)):
+            continue
+        value = getattr(model, name) if hasattr(model, name) else getattr(model, "_" + name)
+        if callable(value) and not isinstance(value, type):  # a schedule: keep it only if constant
+            with contextlib.suppress(Exception):
+                values = {float(value(p)) for p in (1.0, 0.5, 0.0)}
+                value = values.pop() if len(values) == 1 else value
+        with contextlib.suppress(ZooError):
+            if not isinstance(value, type):  # classes (e.g. a rollout buffer class) are not restored
+                out[name] = encode_kwargs(value, name)
+    return out
+
+
+def _versions() -> dict[str, str]:
+    import sb3_contrib
+    import stable_baselines3
+
+    import sb3_avt
+
+    return {
+        "sb3_avt": sb3_avt.__version__,
+        "stable_baselines3": stable_baselines3.__version__,
+        "sb3_contrib": sb3_contrib.__version__,
+        "torch": th.__version__,
+    }
+
+
+# ----------------------------------------------------------------------------- entries
+@dataclasses.dataclass(frozen=True)
+class Entry:
+    """One checkpoint as the manifest lists it (``file`` is relative to the pool folder)."""
+
+    role: str
+    step: int
+    file: str
+    sha256: str
+    algorithm: str
+    policy: str
+    policy_kwargs: dict[str, Any]
+    algorithm_kwargs: dict[str, Any]
+    observation_space: dict[str, Any]
+    action_space: dict[str, Any]
+    metrics: dict[str, Any]
+    config: Any
+    created: str
+    versions: dict[str, str]
+
+    @property
+    def key(self) -> tuple[str, int]:
+        return self.role, self.step
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any], where: str) -> Entry:
+        names = [f.name for f in dataclasses.fields(cls)]
+        missing = [n for n in names if n not in d]
+        if missing:
+            raise ZooError(f"{where}: entry {dict(d).get('file', '?')} lacks fields {missing}")
+        if d["role"] not in ROLES or isinstance(d["step"], bool) or not isinstance(d["step"], int):
+            raise ZooError(f"{where}: entry {d['file']!r} has a bad role {d['role']!r} or step {d['step']!r}")
+        return cls(**{n: d[n] for n in names})
+
+
+def _sha256(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def _fsync(path: Path, data: bytes | None = None) -> None:
+    """Write ``data`` (if given) and flush the file to disk, so a later ``os.replace`` publishes it whole."""
+    with open(path, "r+b" if data is None else "wb") as f:
+        if data is not None:
+            f.write(data)
+        f.flush()
+        os.fsync(f.fileno())
+
+
+def _write_manifest(root: Path, header: Mapping[str, Any], entries: list[Entry]) -> None:
+    """Replace the manifest atomically: readers see the old or the new one, never a partial file."""
+    entries = sorted(entries, key=lambda e: (ROLES.index(e.role), e.step))
+    text = json.dumps(
+        {**header, "entries": [dataclasses.asdict(e) for e in entries]}, indent=1, allow_nan=False
+    )
+    tmp = root / f"{_TMP_PREFIX}{uuid.uuid4().hex}.json"
+    try:
+        _fsync(tmp, text.encode())
+        os.replace(tmp, root / MANIFEST)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+@contextlib.contextmanager
+def _lock(root: Path) -> Iterator[None]:
+    """Serialise writers of one pool across processes (POSIX ``flock`` on ``root/.lock``)."""
+    with open(root / ".lock", "a") as f:
+        if fcntl is not None:
+            fcntl.flock(f, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            if fcntl is not None:
+                fcntl.flock(f, fcntl.LOCK_UN)
+
+
+class Zoo:
+    """An on-disk pool of SB3 checkpoints per role with a JSON manifest.
+
+    Args:
+        path: the pool folder ``zoo/<name>``; it must hold a manifest (use :meth:`create` for a new one).
+        cache_size: how many policies :meth:`load_policy` keeps (least recently used go first); 0: none.
+    """
+
+    def __init__(self, path: str | os.PathLike, cache_size: int = 16) -> None:
+        self.root = Path(path)
+        self.manifest_path = self.root / MANIFEST
+        if not self.manifest_path.is_file():
+            raise ZooError(
+                f"no pool at {self.root}: {self.manifest_path} is missing; make one with Zoo.create(path)"
+            )
+        if cache_size < 0:
+            raise ValueError(f"cache_size must be >= 0, got {cache_size}")
+        self.cache_size = cache_size
+        self._cache: OrderedDict[tuple[str, str, str], BasePolicy] = OrderedDict()
+        self._stamp: tuple[int, int, int] | None = None
+        self._entries: list[Entry] = []
+        self._header: dict[str, Any] = {}
+        self._refresh()
+
+    @classmethod
+    def create(cls, path: str | os.PathLike, exist_ok: bool = True, cache_size: int = 16) -> Zoo:
+        """Open the pool at ``path``, making the folder and an empty manifest if there is none."""
+        root = Path(path)
+        if (root / MANIFEST).is_file():
+            if not exist_ok:
+                raise ZooError(f"a pool already exists at {root}")
+            return cls(root, cache_size)
+        root.mkdir(parents=True, exist_ok=True)
+        header = {
+            "format": FORMAT,
+            "format_version": FORMAT_VERSION,
+            "name": root.name,
+            "created": datetime.now(UTC).isoformat(timespec="seconds"),
+        }
+        with _lock(root):
+            if not (root / MANIFEST).is_file():
+                _write_manifest(root, header, [])
+        return cls(root, cache_size)
+
+    @classmethod
+    def open(cls, path: str | os.PathLike, cache_size: int = 16) -> Zoo:
+        """Open an existing pool (the same as ``Zoo(path)``)."""
+        return cls(path, cache_size)
+
+    # ------------------------------------------------------------------ manifest
+    def _refresh(self) -> None:
+        """Re-read the manifest if another process (or this one) replaced it."""
+        try:
+            st = self.manifest_path.stat()
+        except FileNotFoundError:
+            raise ZooError(f"manifest {self.manifest_path} has disappeared") from None
+        stamp = (st.st_ino, st.st_mtime_ns, st.st_size)
+        if stamp == self._stamp:
+            return
+        try:
+            data = json.loads(self.manifest_path.read_text())
+        except (OSError, json.JSONDecodeError) as e:
+            raise ZooError(f"manifest {self.manifest_path} is unreadable: {e}") from e
+        if data.get("format") != FORMAT or data.get("format_version", 0) > FORMAT_VERSION:
+            raise ZooError(
+                f"{self.manifest_path} is not a {FORMAT} manifest of version <= {FORMAT_VERSION} "
+                f"(format={data.get('format')!r}, version={data.get('format_version')!r})"
+            )
+        where = str(self.manifest_path)
+        self._entries = sorted(
+            (Entry.from_json(e, where) for e in data.get("entries", [])), key=lambda e: e.step
+        )
+        self._header = {k: v for k, v in data.items() if k != "entries"}
+        self._stamp = stamp
+
+    def _write_manifest(self, entries: list[Entry]) -> None:
+        _write_manifest(self.root, self._header, entries)
+
+    # ------------------------------------------------------------------ queries
+    @property
+    def name(self) -> str:
+        return str(self._header.get("name", self.root.name))
+
+    def entries(self, role: str | None = None) -> list[Entry]:
+        """Listed entries of ``role`` (all roles if None), sorted by step."""
+        if role is not None:
+            _check_role(role)
+        self._refresh()
+        return [e for e in self._entries if role is None or e.role == role]
+
+    def __len__(self) -> int:
+        return len(self.entries())
+
+    def get(self, role: str, step: int) -> Entry:
+        """The entry of ``role`` at ``step``."""
+        for e in self.entries(role):
+            if e.step == step:
+                return e
+        raise ZooError(
+            f"pool {self.root} has no {role!r} checkpoint at step {step}; "
+            f"steps: {[e.step for e in self.entries(role)]}"
+        )
+
+    def latest(self, role: str) -> Entry:
+        """The entry of ``role`` with the largest step."""
+        return self._non_empty(role)[-1]
+
+    def _non_empty(self, role: str) -> list[Entry]:
+        entries = self.entries(role)
+        if not entries:
+            raise ZooError(
+                f"pool {self.root} has no {role!r} checkpoints; fill it with zoo.add({role!r}, model, step) "
+                "(the self-play stage snapshots each role every few interactions)"
+            )
+        return entries
+
+    def sample(
+        self,
+        role: str,
+        rng: np.random.Generator,
+        strategy: str = "mostly_latest",
+        p_latest: float = DEFAULT_P_LATEST,
+    ) -> Entry:
+        """Pick an opponent checkpoint of ``role``.
+
+        Args:
+            role: ``"tracker"``, ``"target"`` or ``"distractor"``.
+            rng: the only source of randomness.
+            strategy: ``"latest"``; ``"uniform"`` over every entry; ``"mostly_latest"``: the latest with
+                probability ``p_latest``, otherwise uniform over the older entries (so the latest has
+                probability exactly ``p_latest`` when there are older ones). The default follows the
+                reference, which plays the newest opponents more often than old ones.
+            p_latest: see ``strategy`` (default 0.5).
+        """
+        if strategy not in STRATEGIES:
+            raise ValueError(f"unknown strategy {strategy!r}; valid: {list(STRATEGIES)}")
+        if not isinstance(rng, np.random.Generator):
+            raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+        if not 0.0 <= p_latest <= 1.0:
+            raise ValueError(f"p_latest must be in [0, 1], got {p_latest}")
+        entries = self._non_empty(role)
+        if strategy == "latest":
+            return entries[-1]
+        if strategy == "uniform":
+            return entries[int(rng.integers(len(entries)))]
+        if len(entries) == 1 or rng.random() < p_latest:
+            return entries[-1]
+        return entries[int(rng.integers(len(entries) - 1))]
+
+    # ------------------------------------------------------------------ writing
+    def add(
+        self,
+        role: str,
+        model: BaseAlgorithm,
+        step: int,
+        metrics: Mapping[str, Any] | None = None,
+        config: Any = None,
+        if_exists: str = "replace",
+    ) -> Entry:
+        """Snapshot ``model`` as the ``role`` checkpoint at ``step`` interactions.
+
+        Args:
+            role: ``"tracker"``, ``"target"`` or ``"distractor"``.
+            model: an SB3 / sb3-contrib algorithm of an allow-listed class.
+            step: interactions when saved (an int >= 0); with ``role`` it names the entry.
+            metrics: training metrics (a JSON-able dict) to keep with the entry.
+            config: the config it was trained with (a dict or dataclass), if any.
+            if_exists: when ``(role, step)`` is already listed: ``"replace"`` (the default, so a run
+                resumed from an older checkpoint overwrites what it re-trains), ``"skip"`` (keep the
+                old entry and return it) or ``"error"``.
+        """
+        _check_role(role)
+        if isinstance(step, bool) or not isinstance(step, int | np.integer) or step < 0:
+            raise ValueError(f"step must be an int >= 0, got {step!r}")
+        if if_exists not in ("replace", "skip", "error"):
+            raise ValueError(f"if_exists must be 'replace', 'skip' or 'error', got {if_exists!r}")
+        if not isinstance(model, BaseAlgorithm):
+            raise TypeError(f"model must be an SB3 algorithm (BaseAlgorithm), got {type(model).__name__}")
+        step = int(step)
+        algorithm = class_path(type(model))
+        _resolve(algorithm, "algorithm", f"zoo.add({role!r}, step={step})")
+        policy = class_path(model.policy_class)
+        _resolve(policy, "policy", f"zoo.add({role!r}, step={step})")
+        fields = dict(
+            role=role,
+            step=step,
+            algorithm=algorithm,
+            policy=policy,
+            policy_kwargs=encode_kwargs(dict(model.policy_kwargs)),
+            algorithm_kwargs=_hyperparameters(model),
+            observation_space=space_to_json(model.observation_space),
+            action_space=space_to_json(model.action_space),
+            metrics=_jsonable(dict(metrics or {}), "metrics"),
+            config=_jsonable(config, "config"),
+            versions=_versions(),
+        )
+        for side in ("observation", "action"):
+            if space_from_json(fields[f"{side}_space"]) != getattr(model, f"{side}_space"):
+                raise ZooError(
+                    f"the model's {side} space {getattr(model, f'{side}_space')} does not survive JSON"
+                )
+        folder = self.root / role
+        folder.mkdir(exist_ok=True)
+        with _lock(self.root):
+            self._stamp = None
+            self._refresh()
+            old = next((e for e in self._entries if e.key == (role, step)), None)
+            if old is not None and if_exists == "skip":
+                return old
+            if old is not None and if_exists == "error":
+                raise ZooError(f"pool {self.root} already lists {role!r} at step {step} ({old.file})")
+            tmp = folder / f"{_TMP_PREFIX}{uuid.uuid4().hex}.zip"
+            final: Path | None = None
+            try:
+                model.save(tmp)
+                _fsync(tmp)
+                sha = _sha256(tmp.read_bytes())
+                final = folder / f"{role}-{step:010d}-{sha[:12]}.zip"
+                os.replace(tmp, final)
+                entry = Entry(
+                    file=final.relative_to(self.root).as_posix(),
+                    sha256=sha,
+                    created=datetime.now(UTC).isoformat(timespec="seconds"),
+                    **fields,
+                )
+                kept = [e for e in self._entries if e.key != entry.key]
+                self._write_manifest([*kept, entry])
+            except BaseException:
+                tmp.unlink(missing_ok=True)
+                if final is not None and (old is None or old.file != final.relative_to(self.root).as_posix()):
+                    final.unlink(missing_ok=True)
+                raise
+            if old is not None and old.file != entry.file:
+                (self.root / old.file).unlink(missing_ok=True)
+            self._refresh()
+        return entry
+
+    def remove(self, role: str, step: int) -> None:
+        """Unlist the entry of ``role`` at ``step`` and delete its file."""
+        with _lock(self.root):
+            self._stamp = None
+            entry = self.get(role, step)
+            self._write_manifest([e for e in self._entries if e.key != entry.key])
+            (self.root / entry.file).unlink(missing_ok=True)
+            self._refresh()
+
+    def clean(self) -> list[Path]:
+        """Delete files no entry lists (temp files and leftovers of interrupted adds); returns them."""
+        with _lock(self.root):
+            self._stamp = None
+            listed = {self.root / e.file for e in self.entries()}
+            orphans = [p for p in self.root.glob(f"{_TMP_PREFIX}*") if p.is_file()]
+            for role in ROLES:
+                orphans += [p for p in (self.root / role).glob("*") if p.is_file() and p not in listed]
+            for p in orphans:
+                p.unlink(missing_ok=True)
+        return orphans
+
+    def verify(self, raise_errors: bool = True) -> list[str]:
+        """Check every listed file exists and matches its hash; returns the problems found.
+
+        Raises:
+            ZooError: listing every problem, when there are some and ``raise_errors``.
+        """
+        problems = []
+        for entry in self.entries():
+            try:
+                self._read(entry)
+            except ZooError as e:
+                problems.append(str(e))
+        if problems and raise_errors:
+            raise ZooError(f"pool {self.root} has {len(problems)} bad entries:\n" + "\n".join(problems))
+        return problems
+
+    # ------------------------------------------------------------------ loading
+    def path_of(self, entry: Entry) -> Path:
+        """Absolute path of an entry's file; refuses paths that leave the pool folder."""
+        rel = Path(entry.file)
+        if rel.is_absolute() or ".." in rel.parts:
+            raise ZooError(f"{self.manifest_path}: entry file {entry.file!r} is outside the pool folder")
+        return self.root / rel
+
+    def _read(self, entry: Entry) -> bytes:
+        path = self.path_of(entry)
+        try:
+            data = path.read_bytes()
+        except FileNotFoundError:
+            raise ZooError(f"checkpoint {path} listed in {self.manifest_path} is missing") from None
+        sha = _sha256(data)
+        if sha != entry.sha256:
+            raise ZooError(
+                f"checkpoint {path} is corrupt: its sha256 is {sha}, the manifest records {entry.sha256}"
+            )
+        return data
+
+    def _spaces(
+        self,
+        entry: Entry,
+        expect_obs: spaces.Space | None,
+        expect_act: spaces.Space | None,
+        what: str = "expected",
+    ) -> tuple[spaces.Space, spaces.Space]:
+        where = self.path_of(entry)
+        try:
+            obs, act = space_from_json(entry.observation_space), space_from_json(entry.action_space)
+        except (KeyError, TypeError, ValueError) as e:
+            raise ZooError(f"checkpoint {where}: bad space description in the manifest: {e}") from e
+        for side, saved, expected in (("observation", obs, expect_obs), ("action", act, expect_act)):
+            if expected is not None and saved != expected:
+                raise ZooError(f"checkpoint {where} has {side} space {saved}, but {expected} is {what}")
+        return obs, act
+
+    def _policy_spec(self, entry: Entry) -> tuple[type[BasePolicy], dict[str, Any]]:
+        where = str(self.path_of(entry))
+        policy_cls = _resolve(entry.policy, "policy", where)
+        kwargs = decode_kwargs(entry.policy_kwargs, f"{where} policy_kwargs")
+        if not isinstance(kwargs, dict):
+            raise ZooError(f"{where}: policy_kwargs must be a dict, got {kwargs!r}")
+        return policy_cls, kwargs
+
+    def load(
+        self,
+        entry: Entry,
+        device: th.device | str = "cpu",
+        env: Any = None,
+        expect_observation_space: spaces.Space | None = None,
+        expect_action_space: spaces.Space | None = None,
+        load_optimizer: bool = True,
+        **overrides: Any,
+    ) -> BaseAlgorithm:
+        """Rebuild the full algorithm of ``entry`` (for further training or as a learner's start).
+
+        Args:
+            entry: a listed entry.
+            device: where to put the networks.
+            env: an env (or VecEnv) to attach; its spaces must equal the checkpoint's.
+            expect_observation_space, expect_action_space: refuse a checkpoint of other spaces.
+            load_optimizer: also restore the optimizer state (Adam moments).
+            **overrides: constructor arguments replacing the stored ones (e.g. ``learning_rate=5e-4``).
+                Schedules other than constants are not stored: pass them here again.
+
+        Note:
+            ``num_timesteps`` starts at 0; the entry's ``step`` says where the snapshot was taken.
+        """
+        path = self.path_of(entry)
+        data = self._read(entry)
+        algo_cls = _resolve(entry.algorithm, "algorithm", str(path))
+        policy_cls, policy_kwargs = self._policy_spec(entry)
+        obs, act = self._spaces(entry, expect_observation_space, expect_action_space)
+        kwargs = {**decode_kwargs(entry.algorithm_kwargs, f"{path} algorithm_kwargs"), **overrides}
+        try:
+            if env is not None:
+                env = algo_cls._wrap_env(env)
+                self._spaces(entry, env.observation_space, env.action_space, what="the env's")
+                model = algo_cls(policy_cls, env, policy_kwargs=policy_kwargs, device=device, **kwargs)
+            else:
+                model = algo_cls(
+                    policy_cls,
+                    None,
+                    policy_kwargs=policy_kwargs,
+                    device=device,
+                    _init_setup_model=False,
+                    **kwargs,
+                )
+                model.observation_space, model.action_space, model.n_envs = obs, act, 1
+                model._setup_model()
+        except TypeError as e:
+            raise ZooError(
+                f"checkpoint {path}: cannot rebuild {entry.algorithm} from the manifest: {e}"
+            ) from e
+        modules, variables = model._get_torch_save_params()
+        with _archive(data, path) as archive:
+            for name in modules:
+                if name.endswith("optimizer") and not load_optimizer:
+                    continue
+                state = _load_tensors(archive, f"{name}.pth", path, model.device)
+                target = recursive_getattr(model, name)
+                try:
+                    if isinstance(target, th.optim.Optimizer):
+                        target.load_state_dict(state)
+                    else:
+                        target.load_state_dict(state, strict=True)
+                except (RuntimeError, ValueError, KeyError) as e:
+                    raise ZooError(f"checkpoint {path}: {name}.pth does not fit {entry.policy}: {e}") from e
+            if variables:
+                tensors = _load_tensors(archive, "pytorch_variables.pth", path, model.device)
+                for name in variables:
+                    if tensors.get(name) is not None:
+                        recursive_setattr(model, f"{name}.data", tensors[name].data)
+        return model
+
+    def load_policy(
+        self,
+        entry: Entry,
+        device: th.device | str = "cpu",
+        expect_observation_space: spaces.Space | None = None,
+        expect_action_space: spaces.Space | None = None,
+    ) -> BasePolicy:
+        """The policy of ``entry`` alone, for inference (eval mode), cached: cheap to call every episode.
+
+        The returned object is shared between calls with the same entry and device: do not train it
+        (use :meth:`load`). It works with ``predict`` and :class:`~sb3_avt.common.actors.SB3Actor`.
+        """
+        self._spaces(entry, expect_observation_space, expect_action_space)
+        key = (entry.file, entry.sha256, str(th.device(device)))
+        if key in self._cache:
+            self._cache.move_to_end(key)
+            return self._cache[key]
+        path = self.path_of(entry)
+        data = self._read(entry)
+        _resolve(entry.algorithm, "algorithm", str(path))
+        policy_cls, kwargs = self._policy_spec(entry)
+        obs, act = self._spaces(entry, None, None)
+        if "use_sde" in inspect.signature(policy_cls).parameters and "use_sde" not in kwargs:
+            kwargs["use_sde"] = bool(entry.algorithm_kwargs.get("use_sde", False))
+        try:
+            policy = policy_cls(obs, act, lambda _: 0.0, **kwargs)
+        except TypeError as e:
+            raise ZooError(f"checkpoint {path}: cannot rebuild {entry.policy} from the manifest: {e}") from e
+        with _archive(data, path) as archive:
+            state = _load_tensors(archive, "policy.pth", path, "cpu")
+        try:
+            policy.load_state_dict(state, strict=True)
+        except RuntimeError as e:
+            raise ZooError(f"checkpoint {path}: policy.pth does not fit {entry.policy}: {e}") from e
+        policy = policy.to(device)
+        # Eval mode only: requires_grad_(False) would switch torch's CPU RNN kernels and move outputs
+        # by ~1e-8, so a frozen opponent would no longer act bit for bit as the saved learner did.
+        policy.set_training_mode(False)
+        if self.cache_size:
+            self._cache[key] = policy
+            while len(self._cache) > self.cache_size:
+                self._cache.popitem(last=False)
+        return policy
+
+
+def _archive(data: bytes, path: Path) -> zipfile.ZipFile:
+    try:
+        return zipfile.ZipFile(io.BytesIO(data))
+    except zipfile.BadZipFile as e:
+        raise ZooError(f"checkpoint {path} is not a zip archive: {e}") from e
+
+
+def _load_tensors(archive: zipfile.ZipFile, name: str, path: Path, device: Any) -> Any:
+    try:
+        return th.load(io.BytesIO(archive.read(name)), map_location=device, weights_only=True)
+    except KeyError:
+        raise ZooError(f"checkpoint {path} has no {name}; is it an SB3 model.save archive?") from None
+    except Exception as e:  # weights_only refuses anything but tensors and plain containers
+        raise ZooError(f"checkpoint {path}: {name} cannot be read as plain tensors: {e}") from e
+
+
+def _check_role(role: str) -> None:
+    if role not in ROLES:
+        raise ValueError(f"unknown role {role!r}; valid: {list(ROLES)}")
