@@ -8,6 +8,7 @@ One ``World`` owns one DIRECT client and releases it in ``close``.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import pkgutil
@@ -321,8 +322,6 @@ class World:
     def close(self) -> None:
         """Disconnect the PyBullet client (idempotent)."""
         if self.client is not None and self.client >= 0:
-            try:
+            with contextlib.suppress(pb.error):  # already gone: nothing left to release
                 pb.disconnect(self.client)
-            except pb.error:
-                pass
             self.client = -1

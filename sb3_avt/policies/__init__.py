@@ -1,0 +1,33 @@
+"""Networks as SB3 features extractors and recurrent policies.
+
+- :mod:`~sb3_avt.policies.meta`: the meta policies' Bi-GRU pose-sequence extractor and their
+  ``policy_kwargs`` (SPEC section 4).
+- :mod:`~sb3_avt.policies.fast_recurrent`: recurrent actor-critic policies whose training pass runs
+  each LSTM once per minibatch instead of once per time step.
+"""
+
+from sb3_avt.policies.fast_recurrent import (
+    FastCnnLstmPolicy,
+    FastMlpLstmPolicy,
+    FastMultiInputLstmPolicy,
+    FastRecurrentActorCriticCnnPolicy,
+    FastRecurrentActorCriticPolicy,
+    FastRecurrentMultiInputActorCriticPolicy,
+    FastRecurrentPPO,
+    fused_lstm_sequence,
+)
+from sb3_avt.policies.meta import META_ROLES, PoseSequenceExtractor, meta_policy_kwargs
+
+__all__ = [
+    "META_ROLES",
+    "FastCnnLstmPolicy",
+    "FastMlpLstmPolicy",
+    "FastMultiInputLstmPolicy",
+    "FastRecurrentActorCriticCnnPolicy",
+    "FastRecurrentActorCriticPolicy",
+    "FastRecurrentMultiInputActorCriticPolicy",
+    "FastRecurrentPPO",
+    "PoseSequenceExtractor",
+    "fused_lstm_sequence",
+    "meta_policy_kwargs",
+]
