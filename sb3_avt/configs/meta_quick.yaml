@@ -1,0 +1,26 @@
+# Meta stage in minutes, for the demo and the tests: a short alternation and a short fine-tune.
+seed: 0
+zoo: zoo/meta_quick
+run_dir: runs/meta_quick
+game:
+  scene: simple_room
+  num_distractors: [0, 2]
+  max_steps: 500
+selfplay:
+  total_interactions: 120000
+  phase_interactions: 20000
+  order: [tracker, target, distractor]
+  snapshot_every: 20000
+  num_games: 8
+  strategy: mostly_latest
+  normalize_reward: true
+tracker: {learning_rate: 0.0005, n_steps: 128, batch_size: 512, n_epochs: 4, gamma: 0.95, ent_coef: 0.01}
+target: {learning_rate: 0.0005, n_steps: 128, batch_size: 512, n_epochs: 4, gamma: 0.95, ent_coef: 0.03}
+distractor: {learning_rate: 0.0005, n_steps: 64, batch_size: 512, n_epochs: 4, gamma: 0.95, ent_coef: 0.03}
+finetune:
+  interactions: 40000
+  learning_rate: 0.0005
+  strategy: uniform
+  num_games: 8
+threads: 1
+wandb: offline

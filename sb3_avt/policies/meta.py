@@ -1,0 +1,130 @@
+"""Meta policies (stage 1, SPEC section 4): a Bi-GRU over the grounded-state pose sequence.
+
+Every role sees ``sb3_avt.envs.state_space()``: ``poses`` ``(6, 5)`` (rows tracker, target,
+distractor_0..3 in the observer's frame), ``mask`` ``(6,)`` (a prefix of ones, one per agent present)
+and ``tracker_action`` ``(7,)``. The network of the paper is
+
+    poses[:n] -> Bi-GRU(64) -> 128-d  [+ tracker action one-hot (7) for target and distractors]
+              -> LSTM(128) -> actor Linear(7), critic Linear(1)
+
+:class:`PoseSequenceExtractor` is the part before the LSTM, as an SB3 features extractor; the LSTM
+and the heads are those of sb3_contrib's recurrent policies, configured by :func:`meta_policy_kwargs`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+from torch import nn
+from torch.nn.utils.rnn import pack_padded_sequence
+
+#: Roles that have a meta policy, and whether each one is told the tracker's action of the step.
+META_ROLES: dict[str, bool] = {"tracker": False, "target": True, "distractor": True}
+
+
+class PoseSequenceExtractor(BaseFeaturesExtractor):
+    """Bi-GRU over the valid prefix of the pose sequence, plus (optionally) the tracker's action.
+
+    Only the first ``n = mask.sum()`` rows of ``poses`` are read: the sequence is packed with
+    ``pack_padded_sequence`` (or simply sliced, when all rows of the batch have the same length), so
+    padding rows never reach the GRU and cannot change the output.
+    The feature is ``[h_fwd, h_bwd]``: the forward GRU's hidden state after the last valid row
+    ``n - 1`` and the backward GRU's hidden state after it has run from row ``n - 1`` back to row 0.
+    Both therefore summarise the whole set of present agents; row 0 (the observer itself) and row 1
+    (the target) sit at fixed positions, which is how the order tells the tracker which one is the
+    target.
+
+    A row with an all-zero mask (the padding steps SB3's recurrent buffer adds between sequences)
+    is read as length 1, so it gets a finite feature that the loss mask then ignores.
+
+    Args:
+        observation_space: the grounded-state ``Dict`` space (keys ``poses``, ``mask`` and, when
+            ``use_tracker_action``, ``tracker_action``).
+        hidden_size: GRU hidden units per direction (the paper: 64, so a 128-d feature).
+        use_tracker_action: append the ``tracker_action`` one-hot (target and distractor roles).
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Dict,
+        hidden_size: int = 64,
+        use_tracker_action: bool = False,
+    ) -> None:
+        if not isinstance(observation_space, spaces.Dict):
+            raise TypeError(
+                f"observation_space must be a gymnasium Dict, got {type(observation_space).__name__}"
+            )
+        needed = ["poses", "mask"] + (["tracker_action"] if use_tracker_action else [])
+        missing = [k for k in needed if k not in observation_space.spaces]
+        if missing:
+            raise ValueError(
+                f"observation space lacks keys {missing}; it has {list(observation_space.spaces)}"
+            )
+        poses_shape = observation_space["poses"].shape
+        if len(poses_shape) != 2 or observation_space["mask"].shape != poses_shape[:1]:
+            raise ValueError(
+                f"poses must be (agents, features) and mask (agents,), got {poses_shape} and "
+                f"{observation_space['mask'].shape}"
+            )
+        if hidden_size < 1:
+            raise ValueError(f"hidden_size must be positive, got {hidden_size}")
+        action_dim = int(observation_space["tracker_action"].shape[0]) if use_tracker_action else 0
+        super().__init__(observation_space, features_dim=2 * hidden_size + action_dim)
+        self.max_agents, self.pose_features = int(poses_shape[0]), int(poses_shape[1])
+        self.use_tracker_action = use_tracker_action
+        self.gru = nn.GRU(self.pose_features, hidden_size, batch_first=True, bidirectional=True)
+
+    def forward(self, observations: dict[str, th.Tensor]) -> th.Tensor:
+        """Features ``(batch, 2 * hidden_size [+ 7])`` of a batch of grounded-state observations."""
+        poses = observations["poses"]
+        # lengths live on the CPU (pack_padded_sequence's contract); clamp keeps SB3's all-zero
+        # padding observations legal.
+        lengths = observations["mask"].sum(dim=1).round().long().clamp(1, self.max_agents).cpu()
+        shortest, longest = int(lengths.min()), int(lengths.max())
+        if shortest == longest:
+            # One length for the whole batch (every rollout step of a single env, every step of an
+            # episode): the valid prefix is a plain slice, and packing would only add overhead.
+            _, h_n = self.gru(poses[:, :shortest])
+        else:
+            packed = pack_padded_sequence(poses, lengths, batch_first=True, enforce_sorted=False)
+            _, h_n = self.gru(packed)
+        # h_n: (2, batch, hidden), [forward GRU after row n - 1, backward GRU after row 0]
+        features = th.cat([h_n[0], h_n[1]], dim=1)
+        if self.use_tracker_action:
+            features = th.cat([features, observations["tracker_action"]], dim=1)
+        return features
+
+
+def meta_policy_kwargs(role: str) -> dict[str, Any]:
+    """``policy_kwargs`` of a meta policy for sb3_contrib ``RecurrentPPO``'s ``MultiInputLstmPolicy``.
+
+    The same dict fits :class:`~sb3_avt.policies.fast_recurrent.FastMultiInputLstmPolicy`.
+    The extractor is shared by actor and critic, and each has its own LSTM(128)
+    (``enable_critic_lstm``), followed directly by a linear head (``net_arch=[]``). sb3_contrib's
+    ``shared_lstm=True`` would feed the critic a *detached* copy of the actor's LSTM output, so the
+    value loss would train neither the LSTM nor the Bi-GRU; the paper's A3C trunk is trained by both
+    losses, which a separate critic LSTM on the shared extractor approximates.
+
+    Args:
+        role: ``"tracker"``, ``"target"`` or ``"distractor"``; target and distractors also see the
+            tracker's action (SPEC section 4: the tracker acts first).
+
+    Returns:
+        A fresh dict, safe to modify.
+    """
+    if role not in META_ROLES:
+        raise ValueError(f"unknown role {role!r}; valid: {list(META_ROLES)}")
+    return {
+        "features_extractor_class": PoseSequenceExtractor,
+        "features_extractor_kwargs": {"hidden_size": 64, "use_tracker_action": META_ROLES[role]},
+        "share_features_extractor": True,
+        "lstm_hidden_size": 128,
+        "n_lstm_layers": 1,
+        "shared_lstm": False,
+        "enable_critic_lstm": True,
+        "net_arch": [],
+        "ortho_init": True,
+    }

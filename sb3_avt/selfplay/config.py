@@ -1,0 +1,143 @@
+"""Configuration of the meta stage: alternating self-play and the tracker's fine-tuning."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from sb3_avt.common.config_io import apply_overrides, build, load_preset
+from sb3_avt.envs.config import EnvConfig
+from sb3_avt.envs.single_agent import ROLES
+from sb3_avt.selfplay.zoo import STRATEGIES
+
+
+@dataclass(frozen=True)
+class GameConfig:
+    """The game the meta policies play (grounded state only)."""
+
+    scene: str = "simple_room"
+    num_distractors: tuple[int, int] = (0, 4)
+    max_steps: int = 500
+    augment: bool = False
+
+    def env_config(self, scripted: tuple[str, ...] = ()) -> EnvConfig:
+        return EnvConfig(
+            scene=self.scene,
+            num_distractors=self.num_distractors,
+            observation="state",
+            max_steps=self.max_steps,
+            augment=self.augment,
+            scripted=scripted,
+        )
+
+
+@dataclass(frozen=True)
+class PPOConfig:
+    """RecurrentPPO hyper-parameters of one role (``n_steps`` per slot)."""
+
+    learning_rate: float = 3e-4
+    n_steps: int = 128
+    batch_size: int = 512
+    n_epochs: int = 4
+    gamma: float = 0.95
+    gae_lambda: float = 0.95
+    clip_range: float = 0.2
+    ent_coef: float = 0.01
+    vf_coef: float = 0.5
+    max_grad_norm: float = 0.5
+
+    def validate(self, where: str) -> None:
+        for name in ("learning_rate", "gamma", "gae_lambda", "clip_range", "max_grad_norm"):
+            v = getattr(self, name)
+            if not v > 0:
+                raise ValueError(f"{where}.{name}={v!r} invalid; valid: > 0")
+        if not 0 < self.gamma < 1:
+            raise ValueError(f"{where}.gamma={self.gamma!r} invalid; valid: 0 < gamma < 1")
+        for name in ("n_steps", "batch_size", "n_epochs"):
+            v = getattr(self, name)
+            if v < 1:
+                raise ValueError(f"{where}.{name}={v!r} invalid; valid: a positive int")
+
+
+@dataclass(frozen=True)
+class SelfPlayConfig:
+    """Alternating self-play.
+
+    Attributes:
+        total_interactions: game steps over all phases (the paper: 2M).
+        phase_interactions: game steps of one phase before the next role trains.
+        order: the roles' training order, repeated.
+        snapshot_every: add target, distractor and tracker snapshots to the pool every this many
+            interactions (the SPEC: 50K).
+        num_games: games run side by side.
+        strategy: how the tracker's opponents are drawn from the pool each episode.
+        normalize_reward: one running reward normaliser per role.
+    """
+
+    total_interactions: int = 2_000_000
+    phase_interactions: int = 50_000
+    order: tuple[str, ...] = ("tracker", "target", "distractor")
+    snapshot_every: int = 50_000
+    num_games: int = 8
+    strategy: str = "mostly_latest"
+    normalize_reward: bool = True
+
+
+@dataclass(frozen=True)
+class FinetuneConfig:
+    """Fine-tuning the meta tracker against opponents drawn from the whole pool."""
+
+    interactions: int = 500_000
+    learning_rate: float = 5e-4
+    strategy: str = "uniform"
+    num_games: int = 8
+
+
+@dataclass(frozen=True)
+class MetaConfig:
+    """Everything the meta stage needs; ``MetaConfig.from_preset("quick")`` or ``"paper"``."""
+
+    seed: int = 0
+    zoo: str = "zoo/meta"
+    run_dir: str = "runs/meta"
+    game: GameConfig = field(default_factory=GameConfig)
+    selfplay: SelfPlayConfig = field(default_factory=SelfPlayConfig)
+    tracker: PPOConfig = field(default_factory=PPOConfig)
+    target: PPOConfig = field(default_factory=lambda: PPOConfig(ent_coef=0.03))
+    distractor: PPOConfig = field(default_factory=lambda: PPOConfig(ent_coef=0.03))
+    finetune: FinetuneConfig = field(default_factory=FinetuneConfig)
+    threads: int = 1
+    wandb: str = "offline"
+
+    def __post_init__(self) -> None:
+        self.game.env_config()  # validates scene and distractor range
+        sp = self.selfplay
+        bad = [r for r in sp.order if r not in ROLES]
+        if bad or not sp.order:
+            raise ValueError(f"selfplay.order {list(sp.order)} invalid; valid roles: {list(ROLES)}")
+        for name in ("total_interactions", "phase_interactions", "snapshot_every", "num_games"):
+            if getattr(sp, name) < 1:
+                raise ValueError(f"selfplay.{name}={getattr(sp, name)!r} invalid; valid: a positive int")
+        for where, strategy in (
+            ("selfplay.strategy", sp.strategy),
+            ("finetune.strategy", self.finetune.strategy),
+        ):
+            if strategy not in STRATEGIES:
+                raise ValueError(f"{where}={strategy!r} unknown; valid: {list(STRATEGIES)}")
+        for role in ROLES:
+            self.ppo(role).validate(role)
+        if self.wandb not in ("offline", "online", "disabled"):
+            raise ValueError(f"wandb={self.wandb!r} invalid; valid: 'offline', 'online', 'disabled'")
+        if self.threads < 1:
+            raise ValueError(f"threads={self.threads!r} invalid; valid: a positive int")
+
+    def ppo(self, role: str) -> PPOConfig:
+        if role not in ROLES:
+            raise ValueError(f"unknown role {role!r}; valid: {list(ROLES)}")
+        return getattr(self, role)
+
+    @classmethod
+    def from_preset(cls, preset: str, overrides: list[str] | tuple[str, ...] = ()) -> MetaConfig:
+        """A preset (``"quick"``, ``"paper"`` or a YAML path) with ``key.sub=value`` overrides."""
+        data: dict[str, Any] = load_preset("sb3_avt.configs", "meta", preset)
+        return build(cls, apply_overrides(data, list(overrides)))

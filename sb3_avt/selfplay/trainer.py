@@ -1,0 +1,360 @@
+"""Alternating self-play of the meta policies (SPEC section 4), resumable, with a snapshot pool.
+
+Phases train tracker, target and distractors in turn with RecurrentPPO while the other roles are
+frozen: the tracker faces target-distractor teams drawn from the pool every episode; the target
+and the distractors face the current tracker and each other's current policy. Every
+``snapshot_every`` interactions (game steps, all phases together) the three current policies are
+added to the pool, and the run is checkpointed: the three models (through a private zoo, so they
+load without unpickling) and ``state.json`` (interactions, phase, reward normalisers). A run
+killed at any point resumes from its last checkpoint; pool entries written after it are replaced
+when re-trained (same role and step), never duplicated.
+
+:class:`TrackerFinetuner` then fine-tunes the tracker against opponents drawn from the whole pool.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch as th
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.utils import set_random_seed
+from tqdm.auto import tqdm
+
+from sb3_avt.common.actors import SB3Actor
+from sb3_avt.common.config_io import save_run_info, to_dict, write_atomic
+from sb3_avt.envs.single_agent import ROLES
+from sb3_avt.policies.meta import meta_policy_kwargs
+from sb3_avt.selfplay.algorithm import SelfPlayPPO
+from sb3_avt.selfplay.config import MetaConfig
+from sb3_avt.selfplay.normalize import ReturnNormalizer
+from sb3_avt.selfplay.opponents import PoolOpponents
+from sb3_avt.selfplay.vec_env import FixedOpponents, SelfPlayVecEnv
+from sb3_avt.selfplay.zoo import Zoo, ZooError
+
+STATE_FILE = "state.json"
+
+
+class _Budget(BaseCallback):
+    """Counts game steps of one phase, stops at its budget, fires the snapshot hook, logs curriculum stats."""
+
+    def __init__(
+        self, env: SelfPlayVecEnv, budget: int, on_interactions: Callable[[int], None], bar: tqdm | None
+    ):
+        super().__init__()
+        self.env = env
+        self.budget = budget
+        self.on_interactions = on_interactions
+        self.bar = bar
+        self.done = 0
+
+    def _on_step(self) -> bool:
+        n = len(self.env.games)
+        self.done += n
+        if self.bar is not None:
+            self.bar.update(n)
+        self.on_interactions(n)
+        return self.done < self.budget
+
+    def _on_rollout_end(self) -> None:
+        stats = list(self.env.episode_stats)
+        if stats:
+            for key in ("tracker_return", "length", "success", "distractors_in_view"):
+                self.logger.record(f"selfplay/{key}", float(np.mean([s[key] for s in stats])))
+
+
+class AlternatingSelfPlay:
+    """The meta stage's self-play; ``run()`` trains until the interaction budget is spent.
+
+    Args:
+        config: the resolved :class:`MetaConfig`.
+        resume: continue from ``run_dir``'s last checkpoint (``ValueError`` if there is none).
+        progress: show a progress bar.
+        log: called with a dict of figures at every snapshot (e.g. wandb's ``log``).
+    """
+
+    def __init__(
+        self,
+        config: MetaConfig,
+        resume: bool = False,
+        progress: bool = True,
+        log: Callable[[dict], None] | None = None,
+    ) -> None:
+        self.config = config
+        self.run_dir = Path(config.run_dir)
+        self.progress = progress
+        self.log = log
+        th.set_num_threads(config.threads)
+        state_path = self.run_dir / STATE_FILE
+        if resume and not state_path.exists():
+            raise ValueError(
+                f"--resume: no checkpoint in {self.run_dir} ({STATE_FILE} missing); start without --resume"
+            )
+        if not resume and state_path.exists():
+            raise ValueError(
+                f"{self.run_dir} already holds a run; pass --resume to continue it or choose another run_dir"
+            )
+        self.pool = Zoo.create(config.zoo)
+        self.checkpoints = Zoo.create(self.run_dir / "checkpoint")
+        self.state: dict[str, Any] = (
+            json.loads(state_path.read_text()) if resume else {"interactions": 0, "phase": 0, "phase_done": 0}
+        )
+        set_random_seed(config.seed + self.state["interactions"])
+        self.normalizers = {r: ReturnNormalizer(gamma=config.ppo(r).gamma) for r in ROLES}
+        for role, saved in self.state.get("normalizers", {}).items():
+            self.normalizers[role].load_state_dict(saved)
+        game = config.game.env_config()
+        self.envs = {
+            role: SelfPlayVecEnv(
+                game,
+                role,
+                FixedOpponents({}),
+                num_games=config.selfplay.num_games,
+                seed=config.seed * 1000 + k + self.state["interactions"],
+                normalizer=self.normalizers[role] if config.selfplay.normalize_reward else None,
+            )
+            for k, role in enumerate(ROLES)
+        }
+        self.models = {role: self._model(role, resume) for role in ROLES}
+        if not resume:
+            save_run_info(self.run_dir, config, config.seed)
+            for role in ("target", "distractor", "tracker"):
+                self.pool.add(
+                    role,
+                    self.models[role],
+                    0,
+                    metrics={"note": "initial random policy"},
+                    config=to_dict(config),
+                    if_exists="skip",
+                )
+            self._checkpoint()
+
+    def _model(self, role: str, resume: bool) -> SelfPlayPPO:
+        ppo = self.config.ppo(role)
+        if resume:
+            entry = self.checkpoints.latest(role)
+            model = self.checkpoints.load(entry, env=self.envs[role])
+            model.num_timesteps = int(entry.metrics.get("num_timesteps", 0))
+            model.tensorboard_log = str(self.run_dir / "tb")
+            return model
+        return SelfPlayPPO(
+            "MultiInputLstmPolicy",
+            self.envs[role],
+            learning_rate=ppo.learning_rate,
+            n_steps=ppo.n_steps,
+            batch_size=ppo.batch_size,
+            n_epochs=ppo.n_epochs,
+            gamma=ppo.gamma,
+            gae_lambda=ppo.gae_lambda,
+            clip_range=ppo.clip_range,
+            ent_coef=ppo.ent_coef,
+            vf_coef=ppo.vf_coef,
+            max_grad_norm=ppo.max_grad_norm,
+            policy_kwargs=meta_policy_kwargs(role),
+            tensorboard_log=str(self.run_dir / "tb"),
+            seed=self.config.seed + ROLES.index(role),
+            device="cpu",
+        )
+
+    # -- opponents ------------------------------------------------------------------------------
+    def _opponents(self, role: str):
+        frozen = {r: SB3Actor(self.models[r]) for r in ROLES if r != role}
+        if role == "tracker":
+            return PoolOpponents(self.pool, self.config.selfplay.strategy)
+        return FixedOpponents(frozen)
+
+    # -- checkpoints ----------------------------------------------------------------------------
+    def _stats(self) -> dict[str, float]:
+        stats = [s for env in self.envs.values() for s in env.episode_stats]
+        if not stats:
+            return {}
+        return {
+            f"recent_{k}": float(np.mean([s[k] for s in stats]))
+            for k in ("tracker_return", "success", "distractors_in_view", "length")
+        }
+
+    def _checkpoint(self) -> None:
+        """Save the three models and the run state (state last, so it never points at missing models)."""
+        step = self.state["interactions"]
+        for role, model in self.models.items():
+            self.checkpoints.add(role, model, step, metrics={"num_timesteps": int(model.num_timesteps)})
+            for old in self.checkpoints.entries(role)[:-1]:
+                self.checkpoints.remove(role, old.step)
+        self.state["normalizers"] = {r: n.state_dict() for r, n in self.normalizers.items()}
+        write_atomic(self.run_dir / STATE_FILE, json.dumps(self.state, indent=2) + "\n")
+
+    def _on_interactions(self, n: int) -> None:
+        every = self.config.selfplay.snapshot_every
+        before = self.state["interactions"]
+        self.state["interactions"] = before + n
+        self.state["phase_done"] += n
+        if self.state["interactions"] // every > before // every:
+            step = (self.state["interactions"] // every) * every
+            metrics = self._stats()
+            for role in ("target", "distractor", "tracker"):
+                self.pool.add(role, self.models[role], step, metrics=metrics, config=to_dict(self.config))
+            self._checkpoint()
+            if self.log is not None:
+                self.log({"interactions": step, **metrics, "pool_size": len(self.pool.entries("target"))})
+
+    # -- training -------------------------------------------------------------------------------
+    def run(self) -> dict[str, Any]:
+        """Train phase after phase until ``total_interactions``; returns the final state."""
+        sp = self.config.selfplay
+        bar = tqdm(
+            total=sp.total_interactions,
+            initial=self.state["interactions"],
+            desc="self-play",
+            unit="step",
+            disable=not self.progress,
+            dynamic_ncols=True,
+        )
+        try:
+            while self.state["interactions"] < sp.total_interactions:
+                role = sp.order[self.state["phase"] % len(sp.order)]
+                budget = min(
+                    sp.phase_interactions - self.state["phase_done"],
+                    sp.total_interactions - self.state["interactions"],
+                )
+                bar.set_description(f"self-play [{role}]")
+                env, model = self.envs[role], self.models[role]
+                env.opponents = self._opponents(role)
+                model._last_obs = None  # restart the games with this phase's opponents
+                callback = _Budget(env, budget, self._on_interactions, bar)
+                model.learn(
+                    total_timesteps=10**12,
+                    callback=callback,
+                    reset_num_timesteps=False,
+                    tb_log_name=role,
+                    progress_bar=False,
+                )
+                self.state["phase"] += 1
+                self.state["phase_done"] = 0
+                self._checkpoint()
+        finally:
+            bar.close()
+        return dict(self.state)
+
+    def close(self) -> None:
+        for env in self.envs.values():
+            env.close()
+
+
+class TrackerFinetuner:
+    """Fine-tunes the pool's latest tracker against opponents drawn from the whole pool (SPEC: 0.5M, lr 5e-4).
+
+    Resumable like self-play: its checkpoint and state live in ``run_dir/finetune``. The result
+    is added to the pool as the tracker at step ``selfplay interactions + fine-tune interactions``,
+    with ``metrics["meta_tracker"] = True``.
+    """
+
+    def __init__(
+        self,
+        config: MetaConfig,
+        resume: bool = False,
+        progress: bool = True,
+        log: Callable[[dict], None] | None = None,
+    ) -> None:
+        self.config = config
+        self.progress = progress
+        self.log = log
+        th.set_num_threads(config.threads)
+        self.run_dir = Path(config.run_dir) / "finetune"
+        state_path = self.run_dir / STATE_FILE
+        if resume and not state_path.exists():
+            raise ValueError(f"--resume: no fine-tuning checkpoint in {self.run_dir}; start without --resume")
+        if not resume and state_path.exists():
+            raise ValueError(
+                f"{self.run_dir} already holds a fine-tuning run; pass --resume or choose another run_dir"
+            )
+        self.pool = Zoo.open(config.zoo)
+        if not self.pool.entries("target") or not self.pool.entries("tracker"):
+            raise ZooError(f"pool {config.zoo} has no tracker or no target snapshot: run train_meta first")
+        self.checkpoints = Zoo.create(self.run_dir / "checkpoint")
+        ft = config.finetune
+        self.env = SelfPlayVecEnv(
+            config.game.env_config(),
+            "tracker",
+            PoolOpponents(self.pool, ft.strategy),
+            num_games=ft.num_games,
+            seed=config.seed + 7919,
+            normalizer=ReturnNormalizer(gamma=config.tracker.gamma),
+        )
+        if resume:
+            self.state = json.loads(state_path.read_text())
+            source, entry = self.checkpoints, self.checkpoints.latest("tracker")
+        else:
+            source = self.pool
+            entry = max(
+                (e for e in self.pool.entries("tracker") if not e.metrics.get("meta_tracker")),
+                key=lambda e: e.step,
+            )
+            self.state = {"interactions": 0, "start_step": entry.step}
+            save_run_info(self.run_dir, config, config.seed)
+        self.model = source.load(entry, env=self.env, learning_rate=ft.learning_rate)
+        self.model.tensorboard_log = str(self.run_dir / "tb")
+        if "normalizer" in self.state:
+            self.env.normalizer.load_state_dict(self.state["normalizer"])
+        self._every = max(1, config.selfplay.snapshot_every)
+
+    def _checkpoint(self) -> None:
+        self.checkpoints.add("tracker", self.model, self.state["interactions"])
+        for old in self.checkpoints.entries("tracker")[:-1]:
+            self.checkpoints.remove("tracker", old.step)
+        self.state["normalizer"] = self.env.normalizer.state_dict()
+        write_atomic(self.run_dir / STATE_FILE, json.dumps(self.state, indent=2) + "\n")
+
+    def _on_interactions(self, n: int) -> None:
+        before = self.state["interactions"]
+        self.state["interactions"] = before + n
+        if self.state["interactions"] // self._every > before // self._every:
+            self._checkpoint()
+            stats = list(self.env.episode_stats)
+            if self.log is not None and stats:
+                self.log(
+                    {
+                        "finetune_interactions": self.state["interactions"],
+                        "finetune_success": float(np.mean([s["success"] for s in stats])),
+                    }
+                )
+
+    def run(self) -> Any:
+        """Fine-tune until the budget is spent; returns the pool entry of the meta tracker."""
+        total = self.config.finetune.interactions
+        bar = tqdm(
+            total=total,
+            initial=self.state["interactions"],
+            desc="fine-tune [tracker]",
+            unit="step",
+            disable=not self.progress,
+            dynamic_ncols=True,
+        )
+        try:
+            remaining = total - self.state["interactions"]
+            if remaining > 0:
+                callback = _Budget(self.env, remaining, self._on_interactions, bar)
+                self.model.learn(
+                    total_timesteps=10**12,
+                    callback=callback,
+                    reset_num_timesteps=False,
+                    tb_log_name="finetune",
+                    progress_bar=False,
+                )
+            self._checkpoint()
+        finally:
+            bar.close()
+        stats = list(self.env.episode_stats)
+        metrics = {
+            "meta_tracker": True,
+            "finetune_interactions": self.state["interactions"],
+            "recent_success": float(np.mean([s["success"] for s in stats])) if stats else None,
+        }
+        step = self.state["start_step"] + self.state["interactions"]
+        return self.pool.add("tracker", self.model, step, metrics=metrics, config=to_dict(self.config))
+
+    def close(self) -> None:
+        self.env.close()
