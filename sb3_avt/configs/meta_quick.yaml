@@ -8,15 +8,15 @@ game:
   max_steps: 500
 selfplay:
   total_interactions: 120000
-  phase_interactions: 20000
-  order: [tracker, target, distractor]
-  snapshot_every: 20000
+  phase_interactions: 30000
+  order: [tracker, target, tracker, distractor]
+  snapshot_every: 30000
   num_games: 8
   strategy: mostly_latest
   normalize_reward: true
-tracker: {learning_rate: 0.0005, n_steps: 128, batch_size: 512, n_epochs: 4, gamma: 0.95, ent_coef: 0.01}
-target: {learning_rate: 0.0005, n_steps: 128, batch_size: 512, n_epochs: 4, gamma: 0.95, ent_coef: 0.03}
-distractor: {learning_rate: 0.0005, n_steps: 64, batch_size: 512, n_epochs: 4, gamma: 0.95, ent_coef: 0.03}
+tracker: {learning_rate: 0.001, n_steps: 128, batch_size: 128, n_epochs: 4, gamma: 0.95, ent_coef: 0.01}
+target: {learning_rate: 0.001, n_steps: 128, batch_size: 128, n_epochs: 4, gamma: 0.95, ent_coef: 0.03}
+distractor: {learning_rate: 0.001, n_steps: 64, batch_size: 256, n_epochs: 4, gamma: 0.95, ent_coef: 0.03}
 finetune:
   interactions: 40000
   learning_rate: 0.0005

@@ -563,6 +563,7 @@ class Zoo:
         metrics: Mapping[str, Any] | None = None,
         config: Any = None,
         if_exists: str = "replace",
+        optimizer: bool = True,
     ) -> Entry:
         """Snapshot ``model`` as the ``role`` checkpoint at ``step`` interactions.
 
@@ -575,6 +576,8 @@ class Zoo:
             if_exists: when ``(role, step)`` is already listed: ``"replace"`` (the default, so a run
                 resumed from an older checkpoint overwrites what it re-trains), ``"skip"`` (keep the
                 old entry and return it) or ``"error"``.
+            optimizer: also save the optimizer state; opponent snapshots leave it out (a third of
+                the size), and :meth:`load` then starts a fresh optimizer.
         """
         _check_role(role)
         if isinstance(step, bool) or not isinstance(step, int | np.integer) or step < 0:
@@ -619,7 +622,7 @@ class Zoo:
             tmp = folder / f"{_TMP_PREFIX}{uuid.uuid4().hex}.zip"
             final: Path | None = None
             try:
-                model.save(tmp)
+                _save(model, tmp, optimizer)
                 _fsync(tmp)
                 sha = _sha256(tmp.read_bytes())
                 final = folder / f"{role}-{step:010d}-{sha[:12]}.zip"
@@ -778,8 +781,8 @@ class Zoo:
         modules, variables = model._get_torch_save_params()
         with _archive(data, path) as archive:
             for name in modules:
-                if name.endswith("optimizer") and not load_optimizer:
-                    continue
+                if name.endswith("optimizer") and (not load_optimizer or f"{name}.pth" not in archive.namelist()):
+                    continue  # not wanted, or a snapshot saved without it (``add(optimizer=False)``)
                 state = _load_tensors(archive, f"{name}.pth", path, model.device)
                 target = recursive_getattr(model, name)
                 try:
@@ -839,6 +842,24 @@ class Zoo:
             while len(self._cache) > self.cache_size:
                 self._cache.popitem(last=False)
         return policy
+
+
+def _save(model: BaseAlgorithm, path: Path, optimizer: bool) -> None:
+    """``model.save``, optionally without the optimizer state dicts.
+
+    SB3's ``save`` has no switch for the optimizer; it asks ``_get_torch_save_params`` what to
+    write, so that method is shadowed on the instance for the duration of the call.
+    """
+    if optimizer:
+        model.save(path)
+        return
+    modules, variables = model._get_torch_save_params()
+    kept = [m for m in modules if not m.endswith("optimizer")]
+    model._get_torch_save_params = lambda: (kept, variables)  # type: ignore[method-assign]
+    try:
+        model.save(path)
+    finally:
+        del model._get_torch_save_params
 
 
 def _archive(data: bytes, path: Path) -> zipfile.ZipFile:
