@@ -1,0 +1,182 @@
+"""Self-play: the single-learner VecEnv, dead-slot masking, the trainer's snapshots and resume."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import torch as th
+
+from sb3_avt.common.actors import CallableActor, RandomActor
+from sb3_avt.envs import EnvConfig
+from sb3_avt.policies.meta import meta_policy_kwargs
+from sb3_avt.selfplay.algorithm import SelfPlayPPO
+from sb3_avt.selfplay.config import MetaConfig
+from sb3_avt.selfplay.opponents import PoolOpponents
+from sb3_avt.selfplay.trainer import AlternatingSelfPlay
+from sb3_avt.selfplay.vec_env import FixedOpponents, SelfPlayVecEnv
+from sb3_avt.selfplay.zoo import Zoo, ZooError
+
+
+def _opponents(seed: int = 0) -> FixedOpponents:
+    rng = np.random.default_rng(seed)
+
+    def tracker(obs):  # a deterministic function of the observation, so its action can be checked
+        return int(np.argmax(obs["poses"][1])) % 7
+
+    return FixedOpponents({"tracker": CallableActor(tracker), "target": RandomActor(rng), "distractor": RandomActor(rng)})
+
+
+def test_target_learner_sees_the_tracker_action_it_then_executes():
+    env = SelfPlayVecEnv(EnvConfig(num_distractors=(0, 2)), "target", _opponents(), num_games=3, seed=1)
+    obs = env.reset()
+    for _ in range(40):
+        shown = obs["tracker_action"].argmax(axis=1)
+        alive = [g.agents != [] for g in env.games]
+        obs, _, dones, _ = env.step(np.full(env.num_envs, 6))
+        for k, game in enumerate(env.games):
+            if alive[k] and not dones[k]:
+                assert game._tracker_action == shown[k]
+    env.close()
+
+
+def test_distractor_slots_dead_or_alive():
+    env = SelfPlayVecEnv(EnvConfig(num_distractors=(0, 3)), "distractor", _opponents(), num_games=4, seed=2)
+    assert env.num_envs == 12
+    obs = env.reset()
+    for _ in range(30):
+        counts = [g.num_distractors for g in env.games]
+        valid = np.array([j < counts[g] for g in range(4) for j in range(3)])
+        np.testing.assert_array_equal(obs["mask"].sum(axis=1) > 0, valid)
+        assert np.all(obs["poses"][~valid] == 0)
+        obs, rewards, dones, infos = env.step(np.random.default_rng(0).integers(7, size=12))
+        assert np.all(rewards[~valid] == 0.0)
+        for s in np.flatnonzero(~valid):
+            assert "episode" not in infos[s]
+    env.close()
+
+
+def test_bad_learner_and_scripted_learner():
+    with pytest.raises(ValueError, match="unknown learner role 'referee'"):
+        SelfPlayVecEnv(EnvConfig(), "referee", _opponents())
+    with pytest.raises(ValueError, match="is scripted"):
+        SelfPlayVecEnv(EnvConfig(scripted=("target",)), "target", _opponents())
+    with pytest.raises(ValueError, match="high end of at least 1"):
+        SelfPlayVecEnv(EnvConfig(num_distractors=0), "distractor", _opponents())
+
+
+def test_dead_slots_never_enter_the_loss():
+    th.manual_seed(0)
+    env = SelfPlayVecEnv(EnvConfig(num_distractors=(0, 2)), "distractor", _opponents(), num_games=3, seed=3)
+    model = SelfPlayPPO("MultiInputLstmPolicy", env, n_steps=32, batch_size=64, policy_kwargs=meta_policy_kwargs("distractor"), seed=0)
+    model.learn(32 * env.num_envs)
+    buffer = model.rollout_buffer
+    seen_dead = seen_live = 0
+    for batch in buffer.get(64):
+        mask = batch.mask.numpy() > 0
+        live_obs = batch.observations["mask"].numpy().sum(axis=1) > 0
+        assert not np.any(mask & ~live_obs), "a dead or padding step is weighted in the loss"
+        seen_dead += int(np.sum(~live_obs))
+        seen_live += int(np.sum(mask))
+    assert seen_dead > 0 and seen_live > 0
+    env.close()
+
+
+def test_pool_opponents_team_and_errors(tmp_path):
+    zoo = Zoo.create(tmp_path / "pool")
+    source = PoolOpponents(zoo, "uniform")
+    with pytest.raises(ZooError, match="target"):
+        source.draw(["target", "distractor"], np.random.default_rng(0))
+    env = SelfPlayVecEnv(EnvConfig(num_distractors=1), "target", _opponents(), num_games=1)
+    target = SelfPlayPPO("MultiInputLstmPolicy", env, n_steps=8, batch_size=8, policy_kwargs=meta_policy_kwargs("target"))
+    for step in (0, 100):
+        zoo.add("target", target, step, optimizer=False)
+        zoo.add("distractor", target, step, optimizer=False)
+    for s in range(10):
+        source.draw(["target", "distractor"], np.random.default_rng(s))
+    assert all(d["target"] == d["distractor"] for d in source.drawn)
+    env.close()
+
+
+def test_pool_of_another_observation_space_is_refused(tmp_path):
+    import gymnasium as gym
+    from sb3_contrib import RecurrentPPO
+
+    zoo = Zoo.create(tmp_path / "pool")
+    other = RecurrentPPO("MlpLstmPolicy", gym.make("CartPole-v1"), n_steps=8, batch_size=8)
+    zoo.add("target", other, 0)
+    with pytest.raises(ZooError, match="space"):
+        PoolOpponents(zoo, "latest").draw(["target"], np.random.default_rng(0))
+
+
+def _tiny(tmp_path, total: int, **extra) -> MetaConfig:
+    overrides = [
+        f"run_dir={tmp_path / 'run'}",
+        f"zoo={tmp_path / 'zoo'}",
+        f"selfplay.total_interactions={total}",
+        "selfplay.phase_interactions=200",
+        "selfplay.snapshot_every=100",
+        "selfplay.num_games=2",
+        "game.num_distractors=[0, 2]",
+        "wandb=disabled",
+    ]
+    for role in ("tracker", "target", "distractor"):
+        overrides += [f"{role}.n_steps=16", f"{role}.batch_size=32", f"{role}.n_epochs=1"]
+    overrides += [f"{k}={v}" for k, v in extra.items()]
+    return MetaConfig.from_preset("quick", overrides)
+
+
+def _steps(zoo: Zoo, role: str) -> list[int]:
+    return [e.step for e in zoo.entries(role)]
+
+
+def test_trainer_snapshots_and_resumes_after_a_kill(tmp_path):
+    config = _tiny(tmp_path, total=800)
+    trainer = AlternatingSelfPlay(config, progress=False)
+    original = trainer._on_interactions
+
+    def killed(n):
+        original(n)
+        if trainer.state["interactions"] >= 530:
+            raise KeyboardInterrupt  # a kill in the middle of the third phase
+
+    trainer._on_interactions = killed
+    with pytest.raises(KeyboardInterrupt):
+        trainer.run()
+    trainer.close()
+    before = {r: _steps(Zoo.open(config.zoo), r) for r in ("tracker", "target", "distractor")}
+    assert before["target"] == [0, 100, 200, 300, 400, 500]
+    state = json.loads((tmp_path / "run" / "state.json").read_text())
+    assert state["interactions"] == 500 and state["phase"] == 2
+
+    with pytest.raises(ValueError, match="--resume"):
+        AlternatingSelfPlay(config, progress=False)
+    resumed = AlternatingSelfPlay(config, resume=True, progress=False)
+    final = resumed.run()
+    resumed.close()
+    assert final["interactions"] >= 800 and final["phase"] == 4
+    zoo = Zoo.open(config.zoo)
+    for role in ("tracker", "target", "distractor"):
+        steps = _steps(zoo, role)
+        assert steps == sorted(set(steps)), "duplicated pool entries"
+        assert steps[: len(before[role])] == before[role], "a pool entry was lost"
+        assert steps[-1] == 800
+    zoo.verify()
+    saved = (tmp_path / "run" / "config.yaml").read_text()
+    assert "total_interactions: 800" in saved and (tmp_path / "run" / "run.json").exists()
+
+
+def test_config_errors():
+    with pytest.raises(ValueError, match="unknown preset 'huge'.*paper.*quick"):
+        MetaConfig.from_preset("huge")
+    with pytest.raises(ValueError, match=r"selfplay.order \['tracker', 'coach'\] invalid"):
+        MetaConfig.from_preset("quick", ["selfplay.order=[tracker, coach]"])
+    with pytest.raises(ValueError, match="selfplay.strategy='best' unknown"):
+        MetaConfig.from_preset("quick", ["selfplay.strategy=best"])
+    with pytest.raises(ValueError, match="unknown key 'gamma'"):
+        MetaConfig.from_preset("quick", ["selfplay.gamma=0.9"])
+    with pytest.raises(ValueError, match="num_distractors"):
+        MetaConfig.from_preset("quick", ["game.num_distractors=[0, 7]"])
+    assert MetaConfig.from_preset("paper").selfplay.total_interactions == 2_000_000
+    assert MetaConfig.from_preset("paper").finetune.interactions == 500_000
