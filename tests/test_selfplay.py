@@ -180,3 +180,25 @@ def test_config_errors():
         MetaConfig.from_preset("quick", ["game.num_distractors=[0, 7]"])
     assert MetaConfig.from_preset("paper").selfplay.total_interactions == 2_000_000
     assert MetaConfig.from_preset("paper").finetune.interactions == 500_000
+
+
+def test_finetune_and_evaluate_meta_on_a_tiny_pool(tmp_path):
+    from sb3_avt.evaluate_meta import main as evaluate_meta
+    from sb3_avt.finetune_tracker import main as finetune
+
+    config = _tiny(tmp_path, total=200)
+    trainer = AlternatingSelfPlay(config, progress=False)
+    trainer.run()
+    trainer.close()
+    overrides = [f"run_dir={tmp_path / 'run'}", f"zoo={tmp_path / 'zoo'}", "wandb=disabled",
+                 "finetune.interactions=64", "finetune.num_games=2", "tracker.n_steps=16", "tracker.batch_size=32"]
+    args = ["--no-progress"] + [x for o in overrides for x in ("--set", o)]
+    entry = finetune(args)
+    assert entry.metrics["meta_tracker"] and entry.step == 200 + entry.metrics["finetune_interactions"]
+    out = tmp_path / "results"
+    result = evaluate_meta(["--zoo", str(tmp_path / "zoo"), "--out", str(out), "--episodes", "2",
+                            "--curriculum-episodes", "2", "--curriculum-points", "2", "--no-progress"])
+    assert set(result["table"]) == {"Nav-0", "Nav-1", "Nav-2", "Nav-3", "Nav-4", "Meta-2"}
+    assert {r["step"] for r in result["curriculum"]} == {0, 200}
+    for name in ("meta_tracker.json", "curriculum.json", "curriculum.png", "README.md"):
+        assert (out / name).exists()

@@ -9,6 +9,7 @@ from gymnasium import spaces
 
 from sb3_avt.common.actors import Actor, SB3Actor
 from sb3_avt.envs.observations import state_space
+from sb3_avt.selfplay.vec_env import FixedOpponents
 from sb3_avt.selfplay.zoo import Entry, Zoo, ZooError
 
 
@@ -73,3 +74,12 @@ class PoolOpponents:
         if len(self.drawn) < 10_000:
             self.drawn.append(steps)
         return out
+
+
+def snapshot_team(zoo: Zoo, step: int, roles: Sequence[str] = ("target", "distractor"), deterministic: bool = False) -> FixedOpponents:
+    """The pool's snapshots of ``roles`` at ``step``, as fixed opponents (one curriculum stage)."""
+    actors = {}
+    for role in roles:
+        policy = zoo.load_policy(zoo.get(role, step), expect_observation_space=state_space())
+        actors[role] = SB3Actor(policy, deterministic=deterministic)
+    return FixedOpponents(actors)

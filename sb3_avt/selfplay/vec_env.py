@@ -33,7 +33,7 @@ from sb3_avt.envs.config import EnvConfig
 from sb3_avt.envs.observations import with_tracker_action
 from sb3_avt.envs.single_agent import ROLES, role_of
 from sb3_avt.envs.tracking_env import TRACKER, TrackingParallelEnv, distractor_name
-from sb3_avt.evaluation.metrics import EpisodeAccumulator
+from sb3_avt.evaluation.metrics import EpisodeAccumulator, EpisodeRecord
 from sb3_avt.selfplay.normalize import ReturnNormalizer
 
 
@@ -128,6 +128,9 @@ class SelfPlayVecEnv(VecEnv):
         self._lengths = np.zeros(self.num_envs, dtype=np.int64)
         self._trackers = [EpisodeAccumulator(config.max_steps) for _ in self.games]
         self.episode_stats: deque[dict[str, float]] = deque(maxlen=stats_window)
+        #: Every finished episode's record, per game, in order (read by the batched evaluator).
+        self.records: list[list[EpisodeRecord]] = [[] for _ in self.games]
+        self.keep_records = False
         self._actions: np.ndarray | None = None
 
     # -- helpers -----------------------------------------------------------------------------------
@@ -266,6 +269,8 @@ class SelfPlayVecEnv(VecEnv):
 
     def _finish_game(self, g: int, final_obs: dict[str, Any], terminated: bool, infos: list[dict]) -> None:
         record = self._trackers[g].record()
+        if self.keep_records:
+            self.records[g].append(record)
         self.episode_stats.append(
             {
                 "tracker_return": record.episode_return,
