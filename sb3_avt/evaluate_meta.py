@@ -20,7 +20,13 @@ import torch as th
 
 from sb3_avt.common.config_io import write_atomic
 from sb3_avt.evaluation.follower import PrivilegedFollower
-from sb3_avt.evaluation.meta import curriculum, meta_tracker_entry, meta_tracker_table, plot_curriculum, sb3_tracker
+from sb3_avt.evaluation.meta import (
+    curriculum,
+    meta_tracker_entry,
+    meta_tracker_table,
+    plot_curriculum,
+    sb3_tracker,
+)
 from sb3_avt.evaluation.report import markdown_table, write_json
 from sb3_avt.selfplay.zoo import Zoo
 
@@ -34,11 +40,15 @@ def _curriculum_steps(zoo: Zoo, points: int) -> list[int]:
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--zoo", default="zoo/meta", help="the pool written by train_meta / finetune_tracker")
     parser.add_argument("--out", type=Path, default=Path("results/meta"), help="output folder")
     parser.add_argument("--episodes", type=int, default=100, help="episodes per setting")
-    parser.add_argument("--curriculum-episodes", type=int, default=50, help="episodes per snapshot and tracker")
+    parser.add_argument(
+        "--curriculum-episodes", type=int, default=50, help="episodes per snapshot and tracker"
+    )
     parser.add_argument("--curriculum-points", type=int, default=9, help="pool snapshots in the curriculum")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=1, help="torch threads")
@@ -51,12 +61,26 @@ def main(argv: list[str] | None = None) -> dict:
     progress = not args.no_progress
     table = meta_tracker_table(tracker, zoo, args.episodes, seed=args.seed, progress=progress)
     name = f"meta tracker ({entry.file})"
-    write_json(args.out / "meta_tracker.json", {"tracker": name, "episodes": args.episodes, "seed": args.seed, "rows": table})
+    write_json(
+        args.out / "meta_tracker.json",
+        {"tracker": name, "episodes": args.episodes, "seed": args.seed, "rows": table},
+    )
     steps = _curriculum_steps(zoo, args.curriculum_points)
-    rows = curriculum({"meta tracker": tracker, "privileged follower": PrivilegedFollower()}, zoo, steps,
-                      args.curriculum_episodes, seed=args.seed, progress=progress)
-    write_json(args.out / "curriculum.json", {"episodes": args.curriculum_episodes, "num_distractors": 2, "rows": rows})
-    fig = plot_curriculum(rows, title=f"Curriculum of {zoo.root.name}: snapshot teams (target + 2 distractors)")
+    rows = curriculum(
+        {"meta tracker": tracker, "privileged follower": PrivilegedFollower()},
+        zoo,
+        steps,
+        args.curriculum_episodes,
+        seed=args.seed,
+        progress=progress,
+    )
+    write_json(
+        args.out / "curriculum.json",
+        {"episodes": args.curriculum_episodes, "num_distractors": 2, "rows": rows},
+    )
+    fig = plot_curriculum(
+        rows, title=f"Curriculum of {zoo.root.name}: snapshot teams (target + 2 distractors)"
+    )
     fig.savefig(args.out / "curriculum.png", dpi=110)
     command = " ".join(["python -m sb3_avt.evaluate_meta", *(argv if argv is not None else sys.argv[1:])])
     by_tracker = {}

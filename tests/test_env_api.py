@@ -134,3 +134,22 @@ def test_single_agent_view_runs_with_sb3_checker():
     env = SingleAgentEnv(parallel_env(num_distractors=(0, 2), scripted=("target", "distractor")), "tracker")
     check_env(env, skip_render_check=True)
     env.close()
+
+
+def test_opponents_see_the_learner_trackers_action_of_the_same_step():
+    seen = []
+
+    class Recorder:
+        def reset(self, agents):
+            pass
+
+        def act(self, observations):
+            seen.append(int(np.argmax(observations["target"]["tracker_action"])))
+            return {a: 6 for a in observations}
+
+    env = SingleAgentEnv(parallel_env(num_distractors=0), "tracker", {"target": Recorder()})
+    env.reset(seed=0)
+    for action in (3, 5, 0, 2):
+        env.step(action)
+    assert seen == [3, 5, 0, 2]
+    env.close()

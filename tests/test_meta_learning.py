@@ -19,15 +19,25 @@ from sb3_avt.selfplay.zoo import Zoo
 def test_quick_recipe_beats_random(tmp_path):
     config = MetaConfig.from_preset(
         "quick",
-        [f"run_dir={tmp_path / 'run'}", f"zoo={tmp_path / 'zoo'}", "wandb=disabled",
-         "selfplay.total_interactions=50000", "selfplay.phase_interactions=50000", "selfplay.order=[tracker]"],
+        [
+            f"run_dir={tmp_path / 'run'}",
+            f"zoo={tmp_path / 'zoo'}",
+            "wandb=disabled",
+            "selfplay.total_interactions=80000",
+            "selfplay.phase_interactions=80000",
+            "selfplay.order=[tracker]",
+        ],
     )
     trainer = AlternatingSelfPlay(config, progress=False)
     trainer.run()
     trainer.close()
     zoo = Zoo.open(config.zoo)
     nav1 = EnvConfig(num_distractors=1, scripted=("target", "distractor"))
-    trained = summarise(evaluate_batched(sb3_tracker(zoo, meta_tracker_entry(zoo)), nav1, 10, seed=5, progress=False))
-    random = summarise(evaluate_batched(RandomActor(np.random.default_rng(0)), nav1, 10, seed=5, progress=False))
+    trained = summarise(
+        evaluate_batched(sb3_tracker(zoo, meta_tracker_entry(zoo)), nav1, 10, seed=5, progress=False)
+    )
+    random = summarise(
+        evaluate_batched(RandomActor(np.random.default_rng(0)), nav1, 10, seed=5, progress=False)
+    )
     assert trained["EL"] > 1.5 * random["EL"], (trained, random)
     assert trained["AR"] > random["AR"] + 50, (trained, random)

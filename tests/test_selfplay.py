@@ -25,7 +25,9 @@ def _opponents(seed: int = 0) -> FixedOpponents:
     def tracker(obs):  # a deterministic function of the observation, so its action can be checked
         return int(np.argmax(obs["poses"][1])) % 7
 
-    return FixedOpponents({"tracker": CallableActor(tracker), "target": RandomActor(rng), "distractor": RandomActor(rng)})
+    return FixedOpponents(
+        {"tracker": CallableActor(tracker), "target": RandomActor(rng), "distractor": RandomActor(rng)}
+    )
 
 
 def test_target_learner_sees_the_tracker_action_it_then_executes():
@@ -69,7 +71,14 @@ def test_bad_learner_and_scripted_learner():
 def test_dead_slots_never_enter_the_loss():
     th.manual_seed(0)
     env = SelfPlayVecEnv(EnvConfig(num_distractors=(0, 2)), "distractor", _opponents(), num_games=3, seed=3)
-    model = SelfPlayPPO("MultiInputLstmPolicy", env, n_steps=32, batch_size=64, policy_kwargs=meta_policy_kwargs("distractor"), seed=0)
+    model = SelfPlayPPO(
+        "MultiInputLstmPolicy",
+        env,
+        n_steps=32,
+        batch_size=64,
+        policy_kwargs=meta_policy_kwargs("distractor"),
+        seed=0,
+    )
     model.learn(32 * env.num_envs)
     buffer = model.rollout_buffer
     seen_dead = seen_live = 0
@@ -89,7 +98,9 @@ def test_pool_opponents_team_and_errors(tmp_path):
     with pytest.raises(ZooError, match="target"):
         source.draw(["target", "distractor"], np.random.default_rng(0))
     env = SelfPlayVecEnv(EnvConfig(num_distractors=1), "target", _opponents(), num_games=1)
-    target = SelfPlayPPO("MultiInputLstmPolicy", env, n_steps=8, batch_size=8, policy_kwargs=meta_policy_kwargs("target"))
+    target = SelfPlayPPO(
+        "MultiInputLstmPolicy", env, n_steps=8, batch_size=8, policy_kwargs=meta_policy_kwargs("target")
+    )
     for step in (0, 100):
         zoo.add("target", target, step, optimizer=False)
         zoo.add("distractor", target, step, optimizer=False)
@@ -190,14 +201,34 @@ def test_finetune_and_evaluate_meta_on_a_tiny_pool(tmp_path):
     trainer = AlternatingSelfPlay(config, progress=False)
     trainer.run()
     trainer.close()
-    overrides = [f"run_dir={tmp_path / 'run'}", f"zoo={tmp_path / 'zoo'}", "wandb=disabled",
-                 "finetune.interactions=64", "finetune.num_games=2", "tracker.n_steps=16", "tracker.batch_size=32"]
+    overrides = [
+        f"run_dir={tmp_path / 'run'}",
+        f"zoo={tmp_path / 'zoo'}",
+        "wandb=disabled",
+        "finetune.interactions=64",
+        "finetune.num_games=2",
+        "tracker.n_steps=16",
+        "tracker.batch_size=32",
+    ]
     args = ["--no-progress"] + [x for o in overrides for x in ("--set", o)]
     entry = finetune(args)
     assert entry.metrics["meta_tracker"] and entry.step == 200 + entry.metrics["finetune_interactions"]
     out = tmp_path / "results"
-    result = evaluate_meta(["--zoo", str(tmp_path / "zoo"), "--out", str(out), "--episodes", "2",
-                            "--curriculum-episodes", "2", "--curriculum-points", "2", "--no-progress"])
+    result = evaluate_meta(
+        [
+            "--zoo",
+            str(tmp_path / "zoo"),
+            "--out",
+            str(out),
+            "--episodes",
+            "2",
+            "--curriculum-episodes",
+            "2",
+            "--curriculum-points",
+            "2",
+            "--no-progress",
+        ]
+    )
     assert set(result["table"]) == {"Nav-0", "Nav-1", "Nav-2", "Nav-3", "Nav-4", "Meta-2"}
     assert {r["step"] for r in result["curriculum"]} == {0, 200}
     for name in ("meta_tracker.json", "curriculum.json", "curriculum.png", "README.md"):

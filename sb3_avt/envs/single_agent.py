@@ -105,7 +105,10 @@ class SingleAgentEnv(gym.Env):
             if a == TRACKER and self._pending_tracker is not None:
                 actions[a] = self._pending_tracker
             else:
-                by_role.setdefault(role_of(a), {})[a] = self._obs[a]
+                obs_a = self._obs[a]
+                if self.agent == TRACKER:  # the learner tracker acts first: the others see its action
+                    obs_a = with_tracker_action(obs_a, actions[TRACKER])
+                by_role.setdefault(role_of(a), {})[a] = obs_a
         for role, obs in by_role.items():
             actions.update(self.opponents[role].act(obs))
         obs, rewards, terms, truncs, infos = self.env.step(actions)

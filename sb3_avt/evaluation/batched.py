@@ -47,7 +47,9 @@ def evaluate_batched(
         raise ValueError(f"n_episodes={n_episodes!r} invalid; valid: a positive int")
     needs = [r for r in ("target", "distractor") if r not in config.scripted]
     if needs and opponents is None:
-        raise ValueError(f"roles {needs} are not scripted: give opponents= (e.g. PoolOpponents) or script them")
+        raise ValueError(
+            f"roles {needs} are not scripted: give opponents= (e.g. PoolOpponents) or script them"
+        )
     num_games = min(num_games, n_episodes)
     quota = math.ceil(n_episodes / num_games)
     env = SelfPlayVecEnv(config, "tracker", opponents or FixedOpponents({}), num_games=num_games, seed=seed)

@@ -17,11 +17,12 @@ evaluation tables. Each step it
 
 The grounded state has no walls. When the target seems to move faster than any scripted player can,
 the tracker's own assumed motion must be wrong, i.e. it is pushing against something: the
-follower then assumes it stands still and does not back up for a while (backing blind into a wall
-while the target walks past is how a naive follower loses it).
+follower then assumes it stands still and stops driving in that direction for a while (backing
+blind into a wall while the target walks past is how a naive follower loses it).
 
-Measured (simple room, scripted target, 50-600 episodes): SR 1.0 in Nav-0; see the evaluation
-report for Nav-1..4.
+Why a lookahead and not a PD rule on ``(rho - 2.5, theta)`` picking the nearest action: the PD rule
+lost 7 of 600 Nav-0 episodes in tuning (a target that turns round and walks past the tracker outruns
+its 45 deg/s turn); this controller won all of 600 Nav-0 episodes (seeds 0..599) in the simple room.
 """
 
 from __future__ import annotations
@@ -44,6 +45,7 @@ from sb3_avt.envs.constants import (
     THETA_MAX,
     VIEW_RANGE,
 )
+from sb3_avt.envs.dynamics import wrap_angle
 
 #: Actions that move the tracker forward, and backward.
 _FORWARD, _BACKWARD = [0, 2, 3], [1]
@@ -61,6 +63,8 @@ class FollowerConfig:
         contact_distance: centre distance under which two players are counted as touching.
         contact_penalty: score added per step the tracker is predicted to touch another player.
         occlusion_penalty: score added per step a distractor is predicted in front of the target.
+        occlusion_radius: a distractor whose centre passes this close to the line of sight to the
+            target is counted as hiding it (a player's radius is 0.25).
         speed_smoothing: weight of the newest speed measurement in each player's running estimate.
         max_player_speed: fastest a scripted player moves (2.0 m/s x 1.2 jitter); a faster apparent
             target means the tracker did not move as commanded.
@@ -73,7 +77,8 @@ class FollowerConfig:
     out_of_view_penalty: float = 3.0
     contact_distance: float = 2.0 * PLAYER_RADIUS + 0.15
     contact_penalty: float = 1.0
-    occlusion_penalty: float = 1.0
+    occlusion_penalty: float = 3.0
+    occlusion_radius: float = 0.4
     speed_smoothing: float = 0.3
     max_player_speed: float = 2.5
     blocked_steps: int = 10
@@ -90,8 +95,8 @@ class _Memory:
     """What the follower keeps between the steps of one episode, for one agent."""
 
     positions: np.ndarray  # (N, 2) last relative positions of the other players
+    speeds: np.ndarray  # (N,) running speed estimates
     velocity: np.ndarray = field(default_factory=lambda: np.zeros(2))  # own smoothed (v, w) estimate
-    speeds: np.ndarray | None = None  # (N,) running speed estimates
     blocked: int = 0  # steps left without moving in the blocked direction
     blocked_actions: list[int] = field(default_factory=list)
 
@@ -132,7 +137,7 @@ class PrivilegedFollower:
     :meth:`reset` between episodes). Deterministic: the same observations give the same actions.
 
     Args:
-        config: lookahead settings; the defaults reach SR 1.0 in Nav-0 of the simple room.
+        config: lookahead settings; the defaults won 600 of 600 Nav-0 episodes in the simple room.
     """
 
     def __init__(self, config: FollowerConfig | None = None) -> None:
@@ -155,8 +160,7 @@ class PrivilegedFollower:
         positions, headings = _read(obs)
         memory = self._memory.get(agent)
         if memory is None:
-            memory = self._memory[agent] = _Memory(positions=positions)
-            memory.speeds = np.full(len(positions), 1.0)
+            memory = self._memory[agent] = _Memory(positions=positions, speeds=np.ones(len(positions)))
         else:
             self._update_speeds(memory, positions)
         path, yaw = _tracker_rollouts(memory.velocity, cfg.horizon)
@@ -175,13 +179,13 @@ class PrivilegedFollower:
         v, w = memory.velocity
         turn = w * DT
         # The tracker turned, then moved along its new heading (dynamics.integrate).
-        moved = v * DT * np.array([math.cos(turn), math.sin(turn)]) + _rotate(positions, turn)
         still = _rotate(positions, turn)
+        moved = still + v * DT * np.array([math.cos(turn), math.sin(turn)])
         speed = np.linalg.norm(moved - memory.positions, axis=1) / DT
         if len(speed) and speed[0] > cfg.max_player_speed:
             speed_still = np.linalg.norm(still - memory.positions, axis=1) / DT
             if speed_still[0] < speed[0]:
-                # Blocked: the tracker did not move as commanded (a wall or a player behind it).
+                # Blocked: the tracker did not move as commanded (a wall or a player in its way).
                 speed = speed_still
                 memory.velocity = np.array([0.0, w])
                 memory.blocked = cfg.blocked_steps
@@ -190,7 +194,12 @@ class PrivilegedFollower:
         memory.speeds = (1.0 - cfg.speed_smoothing) * memory.speeds + cfg.speed_smoothing * speed
 
     def _score(
-        self, path: np.ndarray, yaw: np.ndarray, positions: np.ndarray, headings: np.ndarray, speeds: np.ndarray
+        self,
+        path: np.ndarray,
+        yaw: np.ndarray,
+        positions: np.ndarray,
+        headings: np.ndarray,
+        speeds: np.ndarray,
     ) -> np.ndarray:
         """Discounted lookahead score ``(A,)`` of each action (lower is better)."""
         cfg = self.config
@@ -198,8 +207,7 @@ class PrivilegedFollower:
         others = positions[None] + steps[:, None, None] * (speeds[:, None] * headings)[None]  # (H, N, 2)
         rel = others[None] - path[:, :, None, :]  # (A, H, N, 2)
         rho = np.hypot(rel[..., 0], rel[..., 1])
-        bearing = np.arctan2(rel[..., 1], rel[..., 0]) - yaw[..., None]
-        bearing = (bearing + np.pi) % (2.0 * np.pi) - np.pi
+        bearing = wrap_angle(np.arctan2(rel[..., 1], rel[..., 0]) - yaw[..., None])
         rho_t, theta_t = rho[..., 0], bearing[..., 0]
         cost = np.abs(rho_t - RHO_STAR) / RHO_MAX + np.abs(theta_t) / THETA_MAX
         # Out of view: a step penalty plus the excess bearing, so that turning back is worth it even
@@ -209,8 +217,10 @@ class PrivilegedFollower:
         cost = cost + cfg.out_of_view_penalty * (out_of_view + excess / THETA_MAX)
         cost = cost + cfg.contact_penalty * (rho < cfg.contact_distance).any(axis=-1)
         if rho.shape[-1] > 1:
-            rho_d, gap = rho[..., 1:], np.abs((bearing[..., 1:] - theta_t[..., None] + np.pi) % (2.0 * np.pi) - np.pi)
-            blocking = (rho_d < rho_t[..., None]) & (gap < np.arctan2(PLAYER_RADIUS, np.maximum(rho_d, 1e-6)))
+            rho_d = rho[..., 1:]
+            gap = np.abs(wrap_angle(bearing[..., 1:] - theta_t[..., None]))
+            hides = gap < np.arctan2(cfg.occlusion_radius, np.maximum(rho_d, 1e-6))
+            blocking = (rho_d < rho_t[..., None]) & hides
             cost = cost + cfg.occlusion_penalty * blocking.any(axis=-1)
         return cost @ (cfg.discount ** np.arange(cfg.horizon))
 

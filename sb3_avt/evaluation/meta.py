@@ -57,11 +57,15 @@ def meta_tracker_table(
     rows: dict[str, dict[str, Any]] = {}
     for k in nav:
         config = EnvConfig(scene=scene, num_distractors=k, scripted=NAV)
-        rows[f"Nav-{k}"] = summarise(evaluate_batched(tracker, config, n_episodes, seed=seed, progress=progress, desc=f"Nav-{k}"))
+        rows[f"Nav-{k}"] = summarise(
+            evaluate_batched(tracker, config, n_episodes, seed=seed, progress=progress, desc=f"Nav-{k}")
+        )
     for k in meta:
         config = EnvConfig(scene=scene, num_distractors=k)
         source = PoolOpponents(zoo, strategy)
-        records = evaluate_batched(tracker, config, n_episodes, opponents=source, seed=seed, progress=progress, desc=f"Meta-{k}")
+        records = evaluate_batched(
+            tracker, config, n_episodes, opponents=source, seed=seed, progress=progress, desc=f"Meta-{k}"
+        )
         rows[f"Meta-{k}"] = summarise(records)
     return rows
 
@@ -81,8 +85,15 @@ def curriculum(
         team = snapshot_team(zoo, step)
         for name, tracker in trackers.items():
             config = EnvConfig(num_distractors=num_distractors)
-            records = evaluate_batched(tracker, config, n_episodes, opponents=team, seed=seed, progress=progress,
-                                       desc=f"step {step} {name}")
+            records = evaluate_batched(
+                tracker,
+                config,
+                n_episodes,
+                opponents=team,
+                seed=seed,
+                progress=progress,
+                desc=f"step {step} {name}",
+            )
             rows.append({"step": step, "tracker": name, **summarise(records)})
     return rows
 
@@ -94,7 +105,14 @@ def plot_curriculum(rows: Sequence[Mapping[str, Any]], title: str = "Curriculum 
         mine = [r for r in rows if r["tracker"] == name]
         x = [r["step"] / 1e6 for r in mine]
         ax_f.plot(x, [r["Freq"] for r in mine], marker="o", label=name)
-        ax_s.errorbar(x, [r["SR"] for r in mine], yerr=[r.get("SR_se") or 0.0 for r in mine], marker="o", capsize=3, label=name)
+        ax_s.errorbar(
+            x,
+            [r["SR"] for r in mine],
+            yerr=[r.get("SR_se") or 0.0 for r in mine],
+            marker="o",
+            capsize=3,
+            label=name,
+        )
     ax_f.set_xlabel("pool snapshot (M interactions)")
     ax_f.set_ylabel("distractors in view per step")
     ax_s.set_xlabel("pool snapshot (M interactions)")

@@ -56,7 +56,9 @@ class EpisodeRecord:
 
     def __post_init__(self) -> None:
         if self.success != (self.failure is None):
-            raise ValueError(f"a success has failure=None and a failure a kind; got {self.success=}, {self.failure=}")
+            raise ValueError(
+                f"a success has failure=None and a failure a kind; got {self.success=}, {self.failure=}"
+            )
         if self.failure is not None and self.failure not in FAILURE_KINDS:
             raise ValueError(f"unknown failure kind {self.failure!r}; valid: {list(FAILURE_KINDS)} or None")
 
@@ -117,7 +119,10 @@ class EpisodeAccumulator:
 
 
 def record_episode(
-    rewards: Sequence[float], infos: Sequence[Mapping[str, Any]], max_steps: int = MAX_STEPS, seed: int | None = None
+    rewards: Sequence[float],
+    infos: Sequence[Mapping[str, Any]],
+    max_steps: int = MAX_STEPS,
+    seed: int | None = None,
 ) -> EpisodeRecord:
     """The record of a whole episode given as lists of the tracker's step rewards and infos."""
     if len(rewards) != len(infos):

@@ -76,7 +76,9 @@ class PoolOpponents:
         return out
 
 
-def snapshot_team(zoo: Zoo, step: int, roles: Sequence[str] = ("target", "distractor"), deterministic: bool = False) -> FixedOpponents:
+def snapshot_team(
+    zoo: Zoo, step: int, roles: Sequence[str] = ("target", "distractor"), deterministic: bool = False
+) -> FixedOpponents:
     """The pool's snapshots of ``roles`` at ``step``, as fixed opponents (one curriculum stage)."""
     actors = {}
     for role in roles:

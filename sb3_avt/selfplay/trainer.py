@@ -197,7 +197,14 @@ class AlternatingSelfPlay:
             step = (self.state["interactions"] // every) * every
             metrics = self._stats()
             for role in ("target", "distractor", "tracker"):
-                self.pool.add(role, self.models[role], step, metrics=metrics, config=to_dict(self.config), optimizer=False)
+                self.pool.add(
+                    role,
+                    self.models[role],
+                    step,
+                    metrics=metrics,
+                    config=to_dict(self.config),
+                    optimizer=False,
+                )
             self._checkpoint()
             if self.log is not None:
                 self.log({"interactions": step, **metrics, "pool_size": len(self.pool.entries("target"))})

@@ -781,7 +781,9 @@ class Zoo:
         modules, variables = model._get_torch_save_params()
         with _archive(data, path) as archive:
             for name in modules:
-                if name.endswith("optimizer") and (not load_optimizer or f"{name}.pth" not in archive.namelist()):
+                if name.endswith("optimizer") and (
+                    not load_optimizer or f"{name}.pth" not in archive.namelist()
+                ):
                     continue  # not wanted, or a snapshot saved without it (``add(optimizer=False)``)
                 state = _load_tensors(archive, f"{name}.pth", path, model.device)
                 target = recursive_getattr(model, name)

@@ -1,0 +1,188 @@
+"""Evaluate a tracker in the paper's settings: AR, EL, SR, the mislead / lost split and Freq.
+
+    python -m sb3_avt.evaluate --tracker follower --settings nav-0 nav-1 nav-2 nav-3 nav-4 \\
+        --episodes 100 --seed 0 --scene simple_room --out results/follower_nav.json
+    python -m sb3_avt.evaluate --model runs/tracker.zip --settings nav-2 --out results/tracker.json
+
+Trackers: ``follower`` (the privileged hand-written controller, grounded state), ``random``, or an
+SB3 checkpoint given with ``--model`` (PPO or RecurrentPPO; actions are sampled, as the SPEC's
+evaluation does, unless ``--deterministic``). SB3's loader unpickles parts of the file: only load
+checkpoints you made yourself. Episode ``i`` of every setting uses env seed ``seed + i``. Settings
+``nav-x`` script the target and ``x`` distractors with the navigator; ``meta-x`` settings need
+opponent policies, which this entry point does not load (call
+:func:`sb3_avt.evaluation.runner.evaluate` with ``opponents=``, or use ``sb3_avt.evaluate_meta``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+from sb3_avt.common.actors import RandomActor
+from sb3_avt.common.config_io import git_revision
+from sb3_avt.envs.config import OBSERVATIONS, RENDERERS
+from sb3_avt.envs.constants import MAX_STEPS
+from sb3_avt.envs.scenes import SCENES
+from sb3_avt.evaluation.follower import PrivilegedFollower
+from sb3_avt.evaluation.report import print_table, save_results
+from sb3_avt.evaluation.runner import EvaluationResult, Setting, evaluate_settings
+
+TRACKERS = ("follower", "random")
+ALGOS = ("auto", "ppo", "recurrent_ppo")
+DEFAULT_SETTINGS = ("nav-0", "nav-1", "nav-2", "nav-3", "nav-4")
+#: Replaces the training schedules stored in a checkpoint, which evaluation never calls.
+SAFE_CUSTOM_OBJECTS = {"learning_rate": 0.0, "lr_schedule": lambda _: 0.0, "clip_range": lambda _: 0.0}
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="python -m sb3_avt.evaluate",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    who = p.add_mutually_exclusive_group()
+    who.add_argument(
+        "--tracker", choices=TRACKERS, default="follower", help="built-in tracker (default: follower)"
+    )
+    who.add_argument("--model", type=Path, help="an SB3 .zip checkpoint of a tracker (replaces --tracker)")
+    p.add_argument(
+        "--algo", choices=ALGOS, default="auto", help="class of --model; auto reads it from the file"
+    )
+    p.add_argument("--deterministic", action="store_true", help="--model takes its most likely action")
+    p.add_argument(
+        "--settings", nargs="+", default=list(DEFAULT_SETTINGS), help="e.g. nav-0 nav-2 (default: nav-0..4)"
+    )
+    p.add_argument("--episodes", type=int, default=100, help="episodes per setting (default: 100)")
+    p.add_argument("--seed", type=int, default=0, help="episode i uses env seed seed + i (default: 0)")
+    p.add_argument("--scene", choices=sorted(SCENES), default="simple_room")
+    p.add_argument(
+        "--observation", choices=OBSERVATIONS, help="tracker input (default: state, or the model's)"
+    )
+    p.add_argument("--image-size", type=int, default=120)
+    p.add_argument("--augment", action="store_true", help="randomise textures and light per episode")
+    p.add_argument("--max-steps", type=int, default=MAX_STEPS)
+    p.add_argument("--renderer", choices=RENDERERS, default="auto")
+    p.add_argument("--threads", type=int, default=1, help="torch threads for --model")
+    p.add_argument("--out", type=Path, help="write the results as JSON here")
+    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    return p
+
+
+def checkpoint_algo(path: Path) -> str:
+    """``"recurrent_ppo"`` or ``"ppo"``, read from the policy class recorded in an SB3 checkpoint."""
+    try:
+        with zipfile.ZipFile(path) as z:
+            data = json.loads(z.read("data"))
+    except (OSError, KeyError, zipfile.BadZipFile, json.JSONDecodeError) as e:
+        raise ValueError(f"{path}: not an SB3 checkpoint ({e})") from None
+    policy = data.get("policy_class", {})
+    described = json.dumps(policy).lower() if isinstance(policy, dict) else str(policy).lower()
+    return "recurrent_ppo" if "recurrent" in described or "lstm" in described else "ppo"
+
+
+def load_model(path: Path, algo: str = "auto") -> Any:
+    """An SB3 PPO or RecurrentPPO model from ``path``, on the CPU, without its training schedules."""
+    if not path.is_file():
+        raise ValueError(f"--model {path}: no such file")
+    if algo == "auto":
+        algo = checkpoint_algo(path)
+    from sb3_contrib import RecurrentPPO
+    from stable_baselines3 import PPO
+
+    algorithm = RecurrentPPO if algo == "recurrent_ppo" else PPO
+    return algorithm.load(path, device="cpu", custom_objects=SAFE_CUSTOM_OBJECTS)
+
+
+def observation_of(space: spaces.Space) -> str:
+    """The env ``observation`` argument whose tracker space matches a model's observation space."""
+    if isinstance(space, spaces.Dict):
+        return "both" if "image" in space.spaces else "state"
+    if isinstance(space, spaces.Box) and len(space.shape) == 3:
+        return "image"
+    raise ValueError(
+        f"a model observing {space} cannot track here; valid: the grounded state, an image, or both"
+    )
+
+
+def build_tracker(args: argparse.Namespace) -> tuple[Any, str, str]:
+    """The tracker, a description for the results file, and the observation it needs."""
+    if args.model is not None:
+        import torch
+
+        torch.set_num_threads(args.threads)
+        model = load_model(args.model, args.algo)
+        return model, f"{type(model).__name__} {args.model}", observation_of(model.observation_space)
+    if args.tracker == "follower":
+        return PrivilegedFollower(), "privileged follower", "state"
+    return RandomActor(np.random.default_rng(args.seed)), "random", "state"
+
+
+def main(argv: list[str] | None = None) -> dict[str, EvaluationResult]:
+    """Parse, build the tracker, evaluate each setting, print the table and save the JSON."""
+    parser = _parser()
+    args = parser.parse_args(argv)
+    try:
+        settings = [Setting.parse(s) for s in args.settings]
+    except ValueError as e:
+        parser.error(str(e))
+    meta = [s.name for s in settings if s.kind == "meta"]
+    if meta:
+        parser.error(
+            f"settings {meta} need opponent policies, which this entry point does not load; use "
+            "sb3_avt.evaluation.runner.evaluate(..., opponents=...) or python -m sb3_avt.evaluate_meta"
+        )
+    if args.episodes < 1:
+        parser.error(f"--episodes {args.episodes}: valid: a positive int")
+    tracker, name, needed = build_tracker(args)
+    observation = args.observation or needed
+    if args.tracker == "follower" and args.model is None and observation == "image":
+        parser.error("the follower reads the grounded state: use --observation state or both")
+    env_kwargs = {
+        "scene": args.scene,
+        "observation": observation,
+        "image_size": args.image_size,
+        "augment": args.augment,
+        "max_steps": args.max_steps,
+        "renderer": args.renderer,
+    }
+    metadata = {
+        "command": " ".join(["python -m sb3_avt.evaluate", *(argv if argv is not None else sys.argv[1:])]),
+        "git_revision": git_revision(),
+        "tracker": name,
+        "episodes": args.episodes,
+        "seed": args.seed,
+        "env_kwargs": env_kwargs,
+        "deterministic": args.deterministic,
+    }
+    results: dict[str, EvaluationResult] = {}
+
+    def save(result: EvaluationResult) -> None:
+        results[result.setting] = result
+        if args.out is not None:  # after every setting, so a long run keeps what it finished
+            save_results(results, args.out, metadata)
+
+    evaluate_settings(
+        tracker,
+        settings,
+        on_result=save,
+        n_episodes=args.episodes,
+        seed=args.seed,
+        env_kwargs=env_kwargs,
+        deterministic=args.deterministic,
+        progress=not args.no_progress,
+    )
+    print_table(results, title=f"{name}, {args.scene}, {args.episodes} episodes, seed {args.seed}")
+    if args.out is not None:
+        print(f"results written to {args.out}")
+    return results
+
+
+if __name__ == "__main__":
+    main()
