@@ -51,7 +51,14 @@ def _parser() -> argparse.ArgumentParser:
     who.add_argument(
         "--tracker", choices=TRACKERS, default="follower", help="built-in tracker (default: follower)"
     )
-    who.add_argument("--model", type=Path, help="an SB3 .zip checkpoint of a tracker (replaces --tracker)")
+    who.add_argument(
+        "--model", type=Path,
+        help="an SB3 .zip of your own (SB3's loader unpickles parts of it: only for files you trust)",
+    )
+    who.add_argument(
+        "--zoo", type=Path,
+        help="a pool folder: evaluate its meta tracker, loaded from parameters only (safe for any pool)",
+    )
     p.add_argument(
         "--algo", choices=ALGOS, default="auto", help="class of --model; auto reads it from the file"
     )
@@ -113,6 +120,16 @@ def observation_of(space: spaces.Space) -> str:
 
 def build_tracker(args: argparse.Namespace) -> tuple[Any, str, str]:
     """The tracker, a description for the results file, and the observation it needs."""
+    if args.zoo is not None:
+        import torch
+
+        from sb3_avt.evaluation.meta import meta_tracker_entry, sb3_tracker
+        from sb3_avt.selfplay.zoo import Zoo
+
+        torch.set_num_threads(args.threads)
+        zoo = Zoo.open(args.zoo)
+        entry = meta_tracker_entry(zoo)
+        return sb3_tracker(zoo, entry), f"{args.zoo}/{entry.file}", "state"
     if args.model is not None:
         import torch
 
@@ -142,7 +159,7 @@ def main(argv: list[str] | None = None) -> dict[str, EvaluationResult]:
         parser.error(f"--episodes {args.episodes}: valid: a positive int")
     tracker, name, needed = build_tracker(args)
     observation = args.observation or needed
-    if args.tracker == "follower" and args.model is None and observation == "image":
+    if args.tracker == "follower" and args.model is None and args.zoo is None and observation == "image":
         parser.error("the follower reads the grounded state: use --observation state or both")
     env_kwargs = {
         "scene": args.scene,
