@@ -52,11 +52,13 @@ def _parser() -> argparse.ArgumentParser:
         "--tracker", choices=TRACKERS, default="follower", help="built-in tracker (default: follower)"
     )
     who.add_argument(
-        "--model", type=Path,
+        "--model",
+        type=Path,
         help="an SB3 .zip of your own (SB3's loader unpickles parts of it: only for files you trust)",
     )
     who.add_argument(
-        "--zoo", type=Path,
+        "--zoo",
+        type=Path,
         help="a pool folder: evaluate its meta tracker, loaded from parameters only (safe for any pool)",
     )
     p.add_argument(

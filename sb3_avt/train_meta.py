@@ -12,29 +12,12 @@ git revision, seed, checkpoints, tensorboard logs, wandb offline files) to ``run
 
 from __future__ import annotations
 
-import argparse
-
-from sb3_avt.common.cli import add_config_arguments, start_wandb
-from sb3_avt.common.config_io import to_dict
-from sb3_avt.selfplay.config import MetaConfig
+from sb3_avt.common.cli import run_stage
 from sb3_avt.selfplay.trainer import AlternatingSelfPlay
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    add_config_arguments(parser)
-    args = parser.parse_args(argv)
-    config = MetaConfig.from_preset(args.preset, args.overrides)
-    log, run = start_wandb(config.wandb, "sb3_avt-meta", config.run_dir, to_dict(config))
-    trainer = AlternatingSelfPlay(config, resume=args.resume, progress=not args.no_progress, log=log)
-    try:
-        state = trainer.run()
-    finally:
-        trainer.close()
-        if run is not None:
-            run.finish()
+    config, state = run_stage(__doc__, "sb3_avt-meta", AlternatingSelfPlay, argv)
     print(
         f"self-play done: {state['interactions']} interactions, {state['phase']} phases; pool: {config.zoo}"
     )

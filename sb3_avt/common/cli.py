@@ -42,3 +42,23 @@ def start_wandb(
     os.makedirs(run_dir, exist_ok=True)
     run = wandb.init(project=project, dir=run_dir, mode=mode, config=config, reinit="finish_previous")
     return run.log, run
+
+
+def run_stage(doc: str, project: str, make: Callable[..., Any], argv: list[str] | None = None) -> Any:
+    """Parse a stage's arguments, build its runner with ``make(config, resume=, progress=, log=)``,
+    run it with wandb around it, and close it whatever happens; returns what ``run()`` returned."""
+    from sb3_avt.common.config_io import to_dict
+    from sb3_avt.selfplay.config import MetaConfig
+
+    parser = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_config_arguments(parser)
+    args = parser.parse_args(argv)
+    config = MetaConfig.from_preset(args.preset, args.overrides)
+    log, run = start_wandb(config.wandb, project, config.run_dir, to_dict(config))
+    runner = make(config, resume=args.resume, progress=not args.no_progress, log=log)
+    try:
+        return config, runner.run()
+    finally:
+        runner.close()
+        if run is not None:
+            run.finish()

@@ -39,6 +39,31 @@ from sb3_avt.selfplay.zoo import Zoo, ZooError
 STATE_FILE = "state.json"
 
 
+def _open_state(run_dir: Path, resume: bool, fresh: dict[str, Any], what: str) -> dict[str, Any]:
+    """The run state in ``run_dir``: loaded with ``resume``, else ``fresh``; never overwrites a run."""
+    path = run_dir / STATE_FILE
+    if resume and not path.exists():
+        raise ValueError(
+            f"--resume: no {what} checkpoint in {run_dir} ({STATE_FILE} missing); start without --resume"
+        )
+    if not resume and path.exists():
+        raise ValueError(
+            f"{run_dir} already holds a {what} run; pass --resume to continue it or choose another run_dir"
+        )
+    return json.loads(path.read_text()) if resume else dict(fresh)
+
+
+def _save_checkpoint(
+    checkpoints: Zoo, models: dict[str, Any], step: int, state: dict[str, Any], run_dir: Path
+) -> None:
+    """Save ``models`` at ``step`` (dropping older checkpoints), then ``state``, so it never names missing models."""
+    for role, model in models.items():
+        checkpoints.add(role, model, step, metrics={"num_timesteps": int(model.num_timesteps)})
+        for old in checkpoints.entries(role)[:-1]:
+            checkpoints.remove(role, old.step)
+    write_atomic(run_dir / STATE_FILE, json.dumps(state, indent=2) + "\n")
+
+
 class _Budget(BaseCallback):
     """Counts game steps of one phase, stops at its budget, fires the snapshot hook, logs curriculum stats."""
 
@@ -89,20 +114,11 @@ class AlternatingSelfPlay:
         self.progress = progress
         self.log = log
         th.set_num_threads(config.threads)
-        state_path = self.run_dir / STATE_FILE
-        if resume and not state_path.exists():
-            raise ValueError(
-                f"--resume: no checkpoint in {self.run_dir} ({STATE_FILE} missing); start without --resume"
-            )
-        if not resume and state_path.exists():
-            raise ValueError(
-                f"{self.run_dir} already holds a run; pass --resume to continue it or choose another run_dir"
-            )
+        self.state = _open_state(
+            self.run_dir, resume, {"interactions": 0, "phase": 0, "phase_done": 0}, "self-play"
+        )
         self.pool = Zoo.create(config.zoo)
         self.checkpoints = Zoo.create(self.run_dir / "checkpoint")
-        self.state: dict[str, Any] = (
-            json.loads(state_path.read_text()) if resume else {"interactions": 0, "phase": 0, "phase_done": 0}
-        )
         set_random_seed(config.seed + self.state["interactions"])
         self.normalizers = {r: ReturnNormalizer(gamma=config.ppo(r).gamma) for r in ROLES}
         for role, saved in self.state.get("normalizers", {}).items():
@@ -179,14 +195,9 @@ class AlternatingSelfPlay:
         }
 
     def _checkpoint(self) -> None:
-        """Save the three models and the run state (state last, so it never points at missing models)."""
-        step = self.state["interactions"]
-        for role, model in self.models.items():
-            self.checkpoints.add(role, model, step, metrics={"num_timesteps": int(model.num_timesteps)})
-            for old in self.checkpoints.entries(role)[:-1]:
-                self.checkpoints.remove(role, old.step)
+        """Save the three models and the run state (see :func:`_save_checkpoint`)."""
         self.state["normalizers"] = {r: n.state_dict() for r, n in self.normalizers.items()}
-        write_atomic(self.run_dir / STATE_FILE, json.dumps(self.state, indent=2) + "\n")
+        _save_checkpoint(self.checkpoints, self.models, self.state["interactions"], self.state, self.run_dir)
 
     def _on_interactions(self, n: int) -> None:
         every = self.config.selfplay.snapshot_every
@@ -272,13 +283,7 @@ class TrackerFinetuner:
         self.log = log
         th.set_num_threads(config.threads)
         self.run_dir = Path(config.run_dir) / "finetune"
-        state_path = self.run_dir / STATE_FILE
-        if resume and not state_path.exists():
-            raise ValueError(f"--resume: no fine-tuning checkpoint in {self.run_dir}; start without --resume")
-        if not resume and state_path.exists():
-            raise ValueError(
-                f"{self.run_dir} already holds a fine-tuning run; pass --resume or choose another run_dir"
-            )
+        self.state = _open_state(self.run_dir, resume, {}, "fine-tuning")
         self.pool = Zoo.open(config.zoo)
         if not self.pool.entries("target") or not self.pool.entries("tracker"):
             raise ZooError(f"pool {config.zoo} has no tracker or no target snapshot: run train_meta first")
@@ -293,7 +298,6 @@ class TrackerFinetuner:
             normalizer=ReturnNormalizer(gamma=config.tracker.gamma),
         )
         if resume:
-            self.state = json.loads(state_path.read_text())
             source, entry = self.checkpoints, self.checkpoints.latest("tracker")
         else:
             source = self.pool
@@ -310,11 +314,10 @@ class TrackerFinetuner:
         self._every = max(1, config.selfplay.snapshot_every)
 
     def _checkpoint(self) -> None:
-        self.checkpoints.add("tracker", self.model, self.state["interactions"])
-        for old in self.checkpoints.entries("tracker")[:-1]:
-            self.checkpoints.remove("tracker", old.step)
         self.state["normalizer"] = self.env.normalizer.state_dict()
-        write_atomic(self.run_dir / STATE_FILE, json.dumps(self.state, indent=2) + "\n")
+        _save_checkpoint(
+            self.checkpoints, {"tracker": self.model}, self.state["interactions"], self.state, self.run_dir
+        )
 
     def _on_interactions(self, n: int) -> None:
         before = self.state["interactions"]
