@@ -4,6 +4,8 @@
   ``policy_kwargs`` (SPEC section 4).
 - :mod:`~sb3_avt.policies.fast_recurrent`: recurrent actor-critic policies whose training pass runs
   each LSTM once per minibatch instead of once per time step.
+- :mod:`~sb3_avt.policies.visual`: the visual tracker (ConvNet, ConvLSTM recurrent attention,
+  LSTM(256)) as a recurrent actor-critic policy (SPEC section 5).
 """
 
 from sb3_avt.policies.fast_recurrent import (
@@ -17,6 +19,13 @@ from sb3_avt.policies.fast_recurrent import (
     fused_lstm_sequence,
 )
 from sb3_avt.policies.meta import META_ROLES, PoseSequenceExtractor, meta_policy_kwargs
+from sb3_avt.policies.visual import (
+    VALID_IMAGE_SIZES,
+    RecurrentAttentionCore,
+    TrackerCNN,
+    VisualLstmPolicy,
+    VisualTrackerPolicy,
+)
 
 __all__ = [
     "META_ROLES",
@@ -30,4 +39,9 @@ __all__ = [
     "PoseSequenceExtractor",
     "fused_lstm_sequence",
     "meta_policy_kwargs",
+    "VALID_IMAGE_SIZES",
+    "RecurrentAttentionCore",
+    "TrackerCNN",
+    "VisualLstmPolicy",
+    "VisualTrackerPolicy",
 ]
