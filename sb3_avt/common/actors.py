@@ -15,6 +15,7 @@ from collections.abc import Callable, Mapping, Sequence
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
+import torch as th
 
 from sb3_avt.envs.constants import NUM_ACTIONS
 
@@ -78,7 +79,8 @@ class SB3Actor:
         self.model = model
         self.deterministic = deterministic
         policy = getattr(model, "policy", model)
-        self.recurrent = hasattr(policy, "lstm_actor") or getattr(policy, "recurrent", False)
+        self._policy = policy
+        self.recurrent = hasattr(policy, "lstm_actor") and hasattr(policy, "get_distribution")
         self._state: dict[str, Any] = {}
         self._start: dict[str, bool] = {}
 
@@ -112,13 +114,39 @@ class SB3Actor:
         else:
             state = tuple(np.concatenate([s[i] for s in states], axis=1) for i in range(len(states[0])))
         starts = np.array([self._start[a] for a in agents], dtype=bool)
-        actions, new_state = self.model.predict(
-            obs, state=state, episode_start=starts, deterministic=self.deterministic
-        )
+        actions, new_state = self._recurrent_predict(obs, state, starts)
         for k, a in enumerate(agents):
             self._state[a] = tuple(s[:, k : k + 1] for s in new_state)
             self._start[a] = False
         return {a: int(x) for a, x in zip(agents, np.asarray(actions).reshape(-1), strict=True)}
+
+    def _recurrent_predict(
+        self, obs: Any, state: Any, starts: np.ndarray
+    ) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
+        """sb3-contrib's ``RecurrentActorCriticPolicy.predict`` for a batch that is always vectorised.
+
+        Why not ``predict``: frozen opponents call this every step, and the stock wrapper's
+        vectorisation checks and copies cost about a third of the call. Same computation
+        (``obs_to_tensor``, then ``get_distribution`` from the given state with the episode starts
+        zeroing it), same random draws; ``tests/test_actors.py`` pins it against ``predict``.
+        """
+        policy = self._policy
+        policy.set_training_mode(False)
+        obs_t, _ = policy.obs_to_tensor(obs)
+        if state is None:
+            shape = (policy.lstm_actor.num_layers, len(starts), policy.lstm_actor.hidden_size)
+            state = (np.zeros(shape, dtype=np.float32), np.zeros(shape, dtype=np.float32))
+        device = policy.device
+        with th.no_grad():
+            lstm_state = (
+                th.as_tensor(state[0], dtype=th.float32, device=device),
+                th.as_tensor(state[1], dtype=th.float32, device=device),
+            )
+            dist, (h, c) = policy.get_distribution(
+                obs_t, lstm_state, th.as_tensor(starts, dtype=th.float32, device=device)
+            )
+            actions = dist.get_actions(deterministic=self.deterministic)
+        return actions.cpu().numpy(), (h.cpu().numpy(), c.cpu().numpy())
 
     @staticmethod
     def _fill(states: list[Any]) -> tuple[np.ndarray, ...]:
