@@ -29,8 +29,8 @@ NAV = ("target", "distractor")
 
 
 def meta_tracker_entry(zoo: Zoo) -> Entry:
-    """The pool's fine-tuned meta tracker, else its latest tracker snapshot."""
-    trackers = zoo.entries("tracker")
+    """The pool's fine-tuned meta tracker, else its latest self-play tracker (never a distilled student)."""
+    trackers = [e for e in zoo.entries("tracker") if not e.metrics.get("student")]
     if not trackers:
         raise ZooError(f"pool {zoo.root} has no tracker: run python -m sb3_avt.train_meta first")
     tuned = [e for e in trackers if e.metrics.get("meta_tracker")]

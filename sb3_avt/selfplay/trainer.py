@@ -14,7 +14,6 @@ when re-trained (same role and step), never duplicated.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -26,7 +25,8 @@ from stable_baselines3.common.utils import set_random_seed
 from tqdm.auto import tqdm
 
 from sb3_avt.common.actors import SB3Actor
-from sb3_avt.common.config_io import save_run_info, to_dict, write_atomic
+from sb3_avt.common.config_io import save_run_info, to_dict
+from sb3_avt.common.run_state import open_run_state, save_run_checkpoint
 from sb3_avt.envs.single_agent import ROLES
 from sb3_avt.policies.meta import meta_policy_kwargs
 from sb3_avt.selfplay.algorithm import SelfPlayPPO
@@ -35,33 +35,6 @@ from sb3_avt.selfplay.normalize import ReturnNormalizer
 from sb3_avt.selfplay.opponents import PoolOpponents
 from sb3_avt.selfplay.vec_env import FixedOpponents, SelfPlayVecEnv
 from sb3_avt.selfplay.zoo import Zoo, ZooError
-
-STATE_FILE = "state.json"
-
-
-def _open_state(run_dir: Path, resume: bool, fresh: dict[str, Any], what: str) -> dict[str, Any]:
-    """The run state in ``run_dir``: loaded with ``resume``, else ``fresh``; never overwrites a run."""
-    path = run_dir / STATE_FILE
-    if resume and not path.exists():
-        raise ValueError(
-            f"--resume: no {what} checkpoint in {run_dir} ({STATE_FILE} missing); start without --resume"
-        )
-    if not resume and path.exists():
-        raise ValueError(
-            f"{run_dir} already holds a {what} run; pass --resume to continue it or choose another run_dir"
-        )
-    return json.loads(path.read_text()) if resume else dict(fresh)
-
-
-def _save_checkpoint(
-    checkpoints: Zoo, models: dict[str, Any], step: int, state: dict[str, Any], run_dir: Path
-) -> None:
-    """Save ``models`` at ``step`` (dropping older checkpoints), then ``state``, so it never names missing models."""
-    for role, model in models.items():
-        checkpoints.add(role, model, step, metrics={"num_timesteps": int(model.num_timesteps)})
-        for old in checkpoints.entries(role)[:-1]:
-            checkpoints.remove(role, old.step)
-    write_atomic(run_dir / STATE_FILE, json.dumps(state, indent=2) + "\n")
 
 
 class _Budget(BaseCallback):
@@ -114,7 +87,7 @@ class AlternatingSelfPlay:
         self.progress = progress
         self.log = log
         th.set_num_threads(config.threads)
-        self.state = _open_state(
+        self.state = open_run_state(
             self.run_dir, resume, {"interactions": 0, "phase": 0, "phase_done": 0}, "self-play"
         )
         self.pool = Zoo.create(config.zoo)
@@ -195,9 +168,11 @@ class AlternatingSelfPlay:
         }
 
     def _checkpoint(self) -> None:
-        """Save the three models and the run state (see :func:`_save_checkpoint`)."""
+        """Save the three models and the run state (see :func:`~sb3_avt.common.run_state.save_run_checkpoint`)."""
         self.state["normalizers"] = {r: n.state_dict() for r, n in self.normalizers.items()}
-        _save_checkpoint(self.checkpoints, self.models, self.state["interactions"], self.state, self.run_dir)
+        save_run_checkpoint(
+            self.checkpoints, self.models, self.state["interactions"], self.state, self.run_dir
+        )
 
     def _on_interactions(self, n: int) -> None:
         every = self.config.selfplay.snapshot_every
@@ -283,7 +258,7 @@ class TrackerFinetuner:
         self.log = log
         th.set_num_threads(config.threads)
         self.run_dir = Path(config.run_dir) / "finetune"
-        self.state = _open_state(self.run_dir, resume, {}, "fine-tuning")
+        self.state = open_run_state(self.run_dir, resume, {}, "fine-tuning")
         self.pool = Zoo.open(config.zoo)
         if not self.pool.entries("target") or not self.pool.entries("tracker"):
             raise ZooError(f"pool {config.zoo} has no tracker or no target snapshot: run train_meta first")
@@ -315,7 +290,7 @@ class TrackerFinetuner:
 
     def _checkpoint(self) -> None:
         self.state["normalizer"] = self.env.normalizer.state_dict()
-        _save_checkpoint(
+        save_run_checkpoint(
             self.checkpoints, {"tracker": self.model}, self.state["interactions"], self.state, self.run_dir
         )
 

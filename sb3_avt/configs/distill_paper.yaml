@@ -1,0 +1,50 @@
+# Distillation at the SPEC's budget (section 5): 2M env steps, 4 samplers running the student
+# (beta 0: the student's sampled action is executed), 2 distractors from the pool every episode in
+# the augmented room, buffer of the last 500 episodes, batches of 8 windows of 25 steps (truncated
+# BPTT), Adam lr 1e-4, loss KL(teacher || student). Ratio bounds (not in the paper): 0.005..0.02
+# updates per collected step, i.e. each collected step is trained on 1 to 4 times (8 x 25 = 200
+# steps per update). A GPU learner (device auto) is assumed; the samplers run on the CPUs.
+seed: 0
+zoo: zoo/meta
+teacher_step: null
+run_dir: runs/distill
+total_steps: 2000000
+checkpoint_every: 50000
+eval_every: 100000
+eval_setting: nav-2
+eval_episodes: 20
+log_every: 20
+threads: 1
+wandb: offline
+game:
+  scene: simple_room
+  num_distractors: 2
+  image_size: 120
+  augment: true
+  max_steps: 500
+  renderer: auto
+student:
+  attention: true
+  lstm_hidden_size: 256
+sampler:
+  num_samplers: 4
+  games_per_sampler: 1
+  strategy: uniform
+  device: cpu
+  publish_every: 20
+  queue_size: 8
+  threads: 1
+  beta: {kind: constant, start: 0.0}
+learner:
+  learning_rate: 0.0001
+  batch_size: 8
+  window: 25
+  buffer_episodes: 500
+  learning_starts: 8
+  min_updates_per_step: 0.005
+  max_updates_per_step: 0.02
+  flip_prob: 0.5
+  flip_burn_in: 0
+  max_grad_norm: 10.0
+  device: auto
+  compress_level: 1

@@ -1,0 +1,46 @@
+# Distillation in minutes on a CPU, for the demo and smoke runs: one sampler process with two games,
+# short episodes, small batches. It exercises the whole pipeline; it does not make a good student.
+seed: 0
+zoo: zoo/meta_quick
+teacher_step: null
+run_dir: runs/distill_quick
+total_steps: 4000
+checkpoint_every: 1000
+eval_every: 0
+eval_setting: nav-2
+eval_episodes: 5
+log_every: 5
+threads: 1
+wandb: offline
+game:
+  scene: simple_room
+  num_distractors: 2
+  image_size: 120
+  augment: true
+  max_steps: 200
+  renderer: auto
+student:
+  attention: true
+  lstm_hidden_size: 256
+sampler:
+  num_samplers: 1
+  games_per_sampler: 2
+  strategy: uniform
+  device: cpu
+  publish_every: 5
+  queue_size: 8
+  threads: 1
+  beta: {kind: linear, start: 1.0, end: 0.0, steps: 2000}
+learner:
+  learning_rate: 0.0001
+  batch_size: 4
+  window: 20
+  buffer_episodes: 100
+  learning_starts: 2
+  min_updates_per_step: 0.002
+  max_updates_per_step: 0.01
+  flip_prob: 0.5
+  flip_burn_in: 0
+  max_grad_norm: 10.0
+  device: auto
+  compress_level: 1

@@ -1,0 +1,56 @@
+"""Stage 2: distil the meta tracker (teacher, grounded state) into the visual tracker (student) by DAgger.
+
+    python -m sb3_avt.distill --preset quick --set zoo=zoo/meta_quick      # minutes, CPU
+    python -m sb3_avt.distill --preset paper                               # the SPEC's 2M steps
+    python -m sb3_avt.distill --preset paper --resume                      # after an interruption
+    python -m sb3_avt.distill --set sampler.num_samplers=0 --set total_steps=2000
+
+Reads the pool of stage 1 (``zoo``: its fine-tuned meta tracker teaches, its target-distractor
+teams play), writes the run folder ``run_dir`` (resolved config, command, git revision, seed,
+checkpoints, tensorboard, wandb offline files) and adds the final student to the pool as role
+``tracker`` with ``metrics.student = true``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from sb3_avt.common.cli import add_config_arguments, start_wandb
+from sb3_avt.common.config_io import to_dict
+from sb3_avt.distill.config import DistillConfig
+from sb3_avt.distill.trainer import DaggerTrainer, make_evaluator
+from sb3_avt.selfplay.zoo import Entry, ZooError
+
+
+def main(argv: list[str] | None = None) -> Entry:
+    """Parse, build the trainer (checking pool, teacher and config), run, print the student's entry."""
+    parser = argparse.ArgumentParser(
+        prog="python -m sb3_avt.distill",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    add_config_arguments(parser)
+    args = parser.parse_args(argv)
+    try:
+        config = DistillConfig.from_preset(args.preset, args.overrides)
+        evaluate = make_evaluator(config) if config.eval_every else None
+        trainer = DaggerTrainer(config, resume=args.resume, progress=not args.no_progress, evaluate=evaluate)
+    except (ValueError, ZooError) as e:
+        parser.error(str(e))
+    log, run = start_wandb(config.wandb, "sb3_avt-distill", config.run_dir, to_dict(config))
+    trainer.log = log
+    try:
+        entry = trainer.run()
+    finally:
+        trainer.close()
+        if run is not None:
+            run.finish()
+    print(
+        f"student: {config.zoo}/{entry.file} (step {entry.step}, {trainer.steps} steps, {trainer.learner.updates} updates)"
+    )
+    return entry
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])

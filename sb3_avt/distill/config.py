@@ -1,0 +1,232 @@
+"""Configuration of the distillation stage (SPEC section 5): DAgger from the meta tracker to the student."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from sb3_avt.common.config_io import apply_overrides, build, load_preset
+from sb3_avt.distill.beta import BetaSchedule, make_beta
+from sb3_avt.envs.config import EnvConfig
+from sb3_avt.evaluation.runner import Setting
+from sb3_avt.policies.visual import VALID_IMAGE_SIZES
+from sb3_avt.selfplay.zoo import STRATEGIES
+
+DEVICES = ("auto", "cpu", "cuda")
+
+
+@dataclass(frozen=True)
+class DistillGameConfig:
+    """The game the student plays: the augmented training room with the image and the grounded state.
+
+    Attributes:
+        scene: the training scene (the SPEC: the simple room).
+        num_distractors: fixed at 2 in this stage (SPEC section 5); a ``(low, high)`` range is allowed.
+        image_size: side of the tracker's image; the student takes 115..122 (the paper: 120).
+        augment: random illumination and textures every episode (SPEC section 5).
+        max_steps: episode length limit (the SPEC: 500).
+        renderer: ``"auto"``, ``"tiny"`` (CPU) or ``"egl"`` (GPU).
+    """
+
+    scene: str = "simple_room"
+    num_distractors: int | tuple[int, int] = 2
+    image_size: int = 120
+    augment: bool = True
+    max_steps: int = 500
+    renderer: str = "auto"
+
+    def env_config(self) -> EnvConfig:
+        return EnvConfig(
+            scene=self.scene,
+            num_distractors=self.num_distractors,
+            observation="both",
+            image_size=self.image_size,
+            augment=self.augment,
+            max_steps=self.max_steps,
+            renderer=self.renderer,
+        )
+
+
+@dataclass(frozen=True)
+class BetaConfig:
+    """DAgger's mixing schedule: the executed action is the teacher's with probability beta.
+
+    Attributes:
+        kind: ``"constant"`` (``start``), ``"linear"`` (``start`` to ``end`` over ``steps``) or
+            ``"exponential"`` (``start * decay ** (step / steps)``, floored at ``end``).
+        start, end, steps, decay: see ``kind``; ``steps`` counts collected env steps.
+    """
+
+    kind: str = "constant"
+    start: float = 0.0
+    end: float = 0.0
+    steps: int = 100_000
+    decay: float = 0.5
+
+
+@dataclass(frozen=True)
+class SamplerConfig:
+    """The samplers: processes that run the student in games and collect teacher-labelled episodes.
+
+    Attributes:
+        num_samplers: sampler processes (the SPEC: 4); 0 runs one sampler inside the learner's process.
+        games_per_sampler: games each sampler steps side by side (batched student inference).
+        strategy: how target-distractor teams are drawn from the pool each episode.
+        device: where the samplers run the student and the teacher (``"cpu"`` or ``"cuda"``).
+        publish_every: learner updates between two publications of the student's parameters.
+        queue_size: finished episodes the queue to the learner holds before samplers block.
+        threads: torch threads per sampler process.
+        beta: the mixing schedule (the SPEC: the student's action is executed, beta 0).
+    """
+
+    num_samplers: int = 4
+    games_per_sampler: int = 1
+    strategy: str = "uniform"
+    device: str = "cpu"
+    publish_every: int = 20
+    queue_size: int = 8
+    threads: int = 1
+    beta: BetaConfig = field(default_factory=BetaConfig)
+
+
+@dataclass(frozen=True)
+class LearnerConfig:
+    """The learner: truncated BPTT over buffer windows, loss KL(teacher || student).
+
+    Attributes:
+        learning_rate: Adam's step size (the SPEC: 1e-4).
+        batch_size: windows per batch (the SPEC: 8 sequences).
+        window: steps per window, the truncated-BPTT length (the SPEC: 20-30).
+        buffer_episodes: episodes the buffer keeps, newest replacing oldest (the SPEC: 500).
+        learning_starts: episodes in the buffer before the first update.
+        min_updates_per_step, max_updates_per_step: bounds on learner updates per collected env
+            step (``max * batch_size * window`` is the replay ratio); see :mod:`sb3_avt.distill.trainer`.
+        flip_prob: fraction of windows flipped left-right (images and teacher labels).
+        flip_burn_in: loss steps masked at the start of a flipped window that starts mid-episode
+            (it starts from a zero state, see :mod:`sb3_avt.distill.learner`).
+        max_grad_norm: gradient-norm clip (0: none; not in the SPEC, a safety net).
+        device: ``"auto"`` (CUDA when present), ``"cpu"`` or ``"cuda"``.
+        compress_level: zlib level of the stored frames (1: fast, lossless).
+    """
+
+    learning_rate: float = 1e-4
+    batch_size: int = 8
+    window: int = 25
+    buffer_episodes: int = 500
+    learning_starts: int = 4
+    min_updates_per_step: float = 0.005
+    max_updates_per_step: float = 0.02
+    flip_prob: float = 0.5
+    flip_burn_in: int = 0
+    max_grad_norm: float = 10.0
+    device: str = "auto"
+    compress_level: int = 1
+
+
+@dataclass(frozen=True)
+class StudentConfig:
+    """The student network (:class:`~sb3_avt.policies.visual.VisualTrackerPolicy`)."""
+
+    attention: bool = True
+    lstm_hidden_size: int = 256
+
+
+@dataclass(frozen=True)
+class DistillConfig:
+    """Everything the distillation stage needs; ``DistillConfig.from_preset("quick")`` or ``"paper"``.
+
+    Attributes:
+        seed: seeds games, pool draws, samplers and the learner.
+        zoo: the pool of stage 1: teacher (its meta tracker) and target-distractor teams; the final
+            student is added to it as role ``"tracker"`` with ``metrics["student"] = True``.
+        teacher_step: the pool step of the teacher; ``None``: the fine-tuned meta tracker.
+        run_dir: checkpoints, resolved config, tensorboard and wandb files.
+        total_steps: env steps to collect (the SPEC: 2M).
+        checkpoint_every: env steps between checkpoints.
+        eval_every: env steps between evaluations (0: none); ``eval_setting`` for ``eval_episodes``.
+        log_every: learner updates between two log lines.
+        threads: torch threads of the learner process.
+        wandb: ``"offline"`` (the default), ``"online"`` or ``"disabled"``.
+    """
+
+    seed: int = 0
+    zoo: str = "zoo/meta"
+    teacher_step: int | None = None
+    run_dir: str = "runs/distill"
+    total_steps: int = 2_000_000
+    checkpoint_every: int = 50_000
+    eval_every: int = 0
+    eval_setting: str = "nav-2"
+    eval_episodes: int = 10
+    log_every: int = 10
+    threads: int = 1
+    wandb: str = "offline"
+    game: DistillGameConfig = field(default_factory=DistillGameConfig)
+    student: StudentConfig = field(default_factory=StudentConfig)
+    sampler: SamplerConfig = field(default_factory=SamplerConfig)
+    learner: LearnerConfig = field(default_factory=LearnerConfig)
+
+    def __post_init__(self) -> None:
+        game = self.game
+        if game.image_size not in VALID_IMAGE_SIZES:
+            raise ValueError(
+                f"game.image_size={game.image_size!r}: the student's network takes image sides "
+                f"{VALID_IMAGE_SIZES[0]}..{VALID_IMAGE_SIZES[-1]} (the paper uses 120)"
+            )
+        game.env_config()  # validates scene, distractors, max_steps, renderer
+        _positive(self, "total_steps", "checkpoint_every", "log_every", "threads", "eval_episodes")
+        _positive(
+            self.sampler, "games_per_sampler", "publish_every", "queue_size", "threads", where="sampler"
+        )
+        _positive(self.learner, "batch_size", "window", "buffer_episodes", where="learner")
+        _positive(self.student, "lstm_hidden_size", where="student")
+        if self.eval_every < 0 or self.sampler.num_samplers < 0 or self.learner.learning_starts < 0:
+            raise ValueError("eval_every, sampler.num_samplers and learner.learning_starts must be >= 0")
+        if self.sampler.strategy not in STRATEGIES:
+            raise ValueError(f"sampler.strategy={self.sampler.strategy!r} unknown; valid: {list(STRATEGIES)}")
+        if self.sampler.device not in ("cpu", "cuda") or self.learner.device not in DEVICES:
+            raise ValueError(
+                f"sampler.device={self.sampler.device!r} (valid: 'cpu', 'cuda') or learner.device="
+                f"{self.learner.device!r} (valid: {list(DEVICES)}) invalid"
+            )
+        self.beta_schedule()  # validates the schedule's kind and values
+        lr = self.learner
+        if not lr.learning_rate > 0 or lr.max_grad_norm < 0:
+            raise ValueError(
+                f"learner.learning_rate={lr.learning_rate!r} (valid: > 0) or learner.max_grad_norm="
+                f"{lr.max_grad_norm!r} (valid: >= 0, 0 = no clipping) invalid"
+            )
+        if not 0 <= lr.min_updates_per_step <= lr.max_updates_per_step or lr.max_updates_per_step <= 0:
+            raise ValueError(
+                f"learner.min_updates_per_step={lr.min_updates_per_step!r} and max_updates_per_step="
+                f"{lr.max_updates_per_step!r} invalid; valid: 0 <= min <= max, max > 0"
+            )
+        if not 0.0 <= lr.flip_prob <= 1.0 or not 0 <= lr.flip_burn_in < lr.window:
+            raise ValueError(
+                f"learner.flip_prob={lr.flip_prob!r} (valid: 0..1) or flip_burn_in={lr.flip_burn_in!r} "
+                f"(valid: 0 <= burn-in < window={lr.window}) invalid"
+            )
+        if not 0 <= lr.compress_level <= 9:
+            raise ValueError(f"learner.compress_level={lr.compress_level!r} invalid; valid: 0..9")
+        Setting.parse(self.eval_setting)  # 'nav-x' or 'meta-x'
+        if self.wandb not in ("offline", "online", "disabled"):
+            raise ValueError(f"wandb={self.wandb!r} invalid; valid: 'offline', 'online', 'disabled'")
+
+    def beta_schedule(self) -> BetaSchedule:
+        """The samplers' beta schedule (a callable of the collected env steps)."""
+        b = self.sampler.beta
+        return make_beta(b.kind, b.start, b.end, b.steps, b.decay)
+
+    @classmethod
+    def from_preset(cls, preset: str, overrides: list[str] | tuple[str, ...] = ()) -> DistillConfig:
+        """A preset (``"quick"``, ``"paper"`` or a YAML path) with ``key.sub=value`` overrides."""
+        data: dict[str, Any] = load_preset("sb3_avt.configs", "distill", preset)
+        return build(cls, apply_overrides(data, list(overrides)))
+
+
+def _positive(obj: Any, *names: str, where: str = "") -> None:
+    for name in names:
+        value = getattr(obj, name)
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            label = f"{where}.{name}" if where else name
+            raise ValueError(f"{label}={value!r} invalid; valid: a positive int")

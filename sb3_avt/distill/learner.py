@@ -1,0 +1,158 @@
+"""The DAgger learner: truncated BPTT over buffer windows, loss KL(teacher || student), flip augmentation.
+
+One update draws ``B`` windows of ``T`` steps from the :class:`~sb3_avt.distill.buffer.EpisodeBuffer`,
+runs the student over each window in one fused call from the window's stored recurrent state
+(zeros where the window starts an episode), and minimises the mean over valid steps of
+``KL(p_teacher || p_student) = sum_a p_t(a) (log p_t(a) - log p_s(a))`` with Adam (the SPEC:
+lr 1e-4). Padding steps past an episode end are masked out.
+
+Left-right flip augmentation (half of the windows by default): the images are mirrored horizontally
+and the teacher's probabilities remapped with ``FLIP_ACTIONS`` (turning left becomes turning right,
+``p'[a] = p[FLIP_ACTIONS[a]]``; the map is an involution, so flipping twice is the identity).
+The stored recurrent state is *not* valid for a flipped window: it summarises the unflipped history,
+and no symmetry of the network maps it to the state the mirrored history would have produced (the
+ConvLSTM map is not equivariant to mirroring and the LSTM(256) state has no spatial layout at all).
+So a flipped window starts from a zero state, as if it began an episode, and, with
+``flip_burn_in=k``, the loss of its first ``k`` steps is masked when it does not really begin an
+episode (the student gets a few steps to build its state before being graded). Windows that do
+begin an episode start from zeros anyway, so for them the flip is exact.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+import torch as th
+
+from sb3_avt.distill.buffer import WindowBatch
+from sb3_avt.envs.constants import FLIP_ACTIONS
+from sb3_avt.policies.visual import VisualTrackerPolicy
+
+
+def flip_windows(batch: WindowBatch, flipped: np.ndarray, burn_in: int = 0) -> WindowBatch:
+    """A copy of ``batch`` with the windows where ``flipped`` mirrored (see the module docstring).
+
+    Args:
+        batch: the windows.
+        flipped: ``(B,)`` bool, which windows to mirror.
+        burn_in: loss steps masked at the start of flipped windows that start mid-episode.
+    """
+    flipped = np.asarray(flipped, dtype=bool)
+    if flipped.shape != (batch.batch_size,):
+        raise ValueError(f"flipped must be ({batch.batch_size},) bool, got shape {flipped.shape}")
+    images = batch.images.copy()
+    probs = batch.teacher_probs.copy()
+    actions, student_actions = batch.actions.copy(), batch.student_actions.copy()
+    starts, mask = batch.episode_starts.copy(), batch.mask.copy()
+    h, c = (s.copy() for s in batch.states)
+    images[flipped] = images[flipped][:, :, :, ::-1]  # (B, T, H, W, 3): mirror W
+    probs[flipped] = probs[flipped][..., FLIP_ACTIONS]
+    actions[flipped] = FLIP_ACTIONS[actions[flipped]]
+    student_actions[flipped] = FLIP_ACTIONS[student_actions[flipped]]
+    mid_episode = flipped & (starts[:, 0] == 0.0)
+    if burn_in > 0:
+        mask[mid_episode, :burn_in] = False
+    starts[flipped, 0] = 1.0
+    h[flipped] = 0.0
+    c[flipped] = 0.0
+    return replace(
+        batch,
+        images=images,
+        teacher_probs=probs,
+        actions=actions,
+        student_actions=student_actions,
+        episode_starts=starts,
+        mask=mask,
+        states=(h, c),
+    )
+
+
+def kl_teacher_student(teacher_probs: th.Tensor, student_log_probs: th.Tensor, mask: th.Tensor) -> th.Tensor:
+    """Mean over ``mask`` of ``KL(teacher || student)``; ``0 log 0 = 0``.
+
+    Args:
+        teacher_probs: ``(N, A)`` probabilities.
+        student_log_probs: ``(N, A)`` log-probabilities (normalised).
+        mask: ``(N,)`` bool or 0/1, the steps that count.
+    """
+    kl = (th.xlogy(teacher_probs, teacher_probs) - teacher_probs * student_log_probs).sum(dim=-1)
+    weights = mask.to(kl.dtype)
+    return (kl * weights).sum() / weights.sum().clamp_min(1.0)
+
+
+class DaggerLearner:
+    """Trains the student on buffer windows (see the module docstring).
+
+    Args:
+        student: the student policy; its SB3 Adam optimizer is used (lr set by the caller).
+        flip_prob: probability that a window is flipped left-right.
+        flip_burn_in: see :func:`flip_windows`.
+        max_grad_norm: clip the gradient norm (0: no clipping).
+    """
+
+    def __init__(
+        self,
+        student: VisualTrackerPolicy,
+        flip_prob: float = 0.5,
+        flip_burn_in: int = 0,
+        max_grad_norm: float = 0.0,
+    ) -> None:
+        if not 0.0 <= flip_prob <= 1.0:
+            raise ValueError(f"flip_prob={flip_prob!r} invalid; valid: 0..1")
+        self.student = student
+        self.flip_prob = flip_prob
+        self.flip_burn_in = flip_burn_in
+        self.max_grad_norm = max_grad_norm
+        self.updates = 0
+
+    def augment(self, batch: WindowBatch, rng: np.random.Generator) -> tuple[WindowBatch, int]:
+        """Flip each window with probability ``flip_prob`` (drawn from ``rng``); also returns how many."""
+        flipped = rng.random(batch.batch_size) < self.flip_prob
+        if not flipped.any():
+            return batch, 0
+        return flip_windows(batch, flipped, self.flip_burn_in), int(flipped.sum())
+
+    def log_probs(self, batch: WindowBatch) -> th.Tensor:
+        """The student's log-probabilities ``(B * T, A)`` over the batch, one fused recurrent call."""
+        device = self.student.device
+        b_size, T = batch.mask.shape
+        # uint8 on the device; SB3's preprocessing scales it to [0, 1] (sequence-major: b * T + t).
+        images = th.as_tensor(batch.images.reshape(b_size * T, *batch.images.shape[2:]), device=device)
+        h, c = (th.as_tensor(s, device=device).unsqueeze(0) for s in batch.states)
+        starts = th.as_tensor(batch.episode_starts.reshape(-1), device=device)
+        distribution, _ = self.student.get_distribution({"image": images}, (h, c), starts)
+        return distribution.distribution.logits
+
+    def loss(self, batch: WindowBatch) -> th.Tensor:
+        """KL(teacher || student) over the valid steps of ``batch`` (no augmentation)."""
+        device = self.student.device
+        probs = th.as_tensor(batch.teacher_probs.reshape(-1, batch.teacher_probs.shape[-1]), device=device)
+        mask = th.as_tensor(batch.mask.reshape(-1), device=device)
+        return kl_teacher_student(probs, self.log_probs(batch), mask)
+
+    def update(self, batch: WindowBatch, rng: np.random.Generator | None = None) -> dict[str, Any]:
+        """One Adam step on ``batch`` (augmented with ``rng`` when given); returns its figures."""
+        flipped = 0
+        if rng is not None:
+            batch, flipped = self.augment(batch, rng)
+        self.student.set_training_mode(True)
+        loss = self.loss(batch)
+        optimizer = self.student.optimizer
+        optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        if self.max_grad_norm > 0:
+            grad_norm = float(th.nn.utils.clip_grad_norm_(self.student.parameters(), self.max_grad_norm))
+        else:
+            grad_norm = float(
+                th.norm(th.stack([p.grad.norm() for p in self.student.parameters() if p.grad is not None]))
+            )
+        optimizer.step()
+        self.updates += 1
+        return {
+            "kl": float(loss.detach()),
+            "grad_norm": grad_norm,
+            "valid_steps": int(batch.mask.sum()),
+            "flipped": flipped,
+        }

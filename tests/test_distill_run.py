@@ -1,0 +1,237 @@
+"""DAgger end to end, tiny: the sampler's episodes and labels, stored states, the CLI with --resume, bad input."""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import os
+import zipfile
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch as th
+from gymnasium import spaces
+from sb3_contrib import RecurrentPPO
+
+from sb3_avt.distill.__main__ import main
+from sb3_avt.distill.beta import ConstantBeta
+from sb3_avt.distill.config import DistillConfig
+from sb3_avt.distill.models import make_student_policy, state_dict_to_numpy, teacher_entry
+from sb3_avt.distill.sampler import make_sampler
+from sb3_avt.distill.trainer import DaggerTrainer, make_evaluator
+from sb3_avt.envs.observations import both_space, state_space
+from sb3_avt.policies.meta import meta_policy_kwargs
+from sb3_avt.selfplay.zoo import Zoo, ZooError
+
+th.set_num_threads(1)
+
+MAX_STEPS, WINDOW = 12, 5
+
+
+def meta_model(role: str, seed: int) -> RecurrentPPO:
+    """An untrained meta policy of ``role`` (built without an env: only its spaces matter)."""
+    model = RecurrentPPO(
+        "MultiInputLstmPolicy",
+        None,  # type: ignore[arg-type]
+        n_steps=8,
+        batch_size=8,
+        policy_kwargs=meta_policy_kwargs(role),
+        seed=seed,
+        _init_setup_model=False,
+    )
+    model.observation_space, model.action_space, model.n_envs = state_space(), spaces.Discrete(7), 1
+    model._setup_model()
+    return model
+
+
+@pytest.fixture(scope="module")
+def pool(tmp_path_factory):
+    zoo = Zoo.create(tmp_path_factory.mktemp("pool") / "meta")
+    for step in (0, 100):
+        zoo.add("target", meta_model("target", step), step, optimizer=False)
+        zoo.add("distractor", meta_model("distractor", step + 1), step, optimizer=False)
+    zoo.add("tracker", meta_model("tracker", 5), 100, optimizer=False)
+    zoo.add("tracker", meta_model("tracker", 6), 150, metrics={"meta_tracker": True}, optimizer=False)
+    return zoo
+
+
+def tiny(tmp_path, pool, **extra) -> list[str]:
+    overrides = {
+        "zoo": str(pool.root),
+        "run_dir": str(tmp_path / "run"),
+        "total_steps": 2 * MAX_STEPS,
+        "checkpoint_every": MAX_STEPS,
+        "log_every": 1,
+        "wandb": "disabled",
+        "game.max_steps": MAX_STEPS,
+        "game.renderer": "tiny",
+        "student.attention": False,
+        "sampler.num_samplers": 0,
+        "sampler.games_per_sampler": 1,
+        "learner.batch_size": 2,
+        "learner.window": WINDOW,
+        "learner.learning_starts": 1,
+        "learner.max_updates_per_step": 0.1,
+        "learner.min_updates_per_step": 0.0,
+        "learner.device": "cpu",
+        "eval_every": MAX_STEPS,
+        "eval_episodes": 1,
+    }
+    overrides.update(extra)
+    return [item for k, v in overrides.items() for item in ("--set", f"{k}={v}")]
+
+
+def test_sampler_collects_labelled_episodes_with_the_states_the_student_had(pool):
+    config = DistillConfig.from_preset(
+        "quick", ["game.max_steps=20", "learner.window=6", "game.renderer=tiny"]
+    )
+    th.manual_seed(0)
+    student = make_student_policy(config)
+    sampler = make_sampler(config, pool, teacher_entry(pool), student, seed=3)
+    sampler.beta = ConstantBeta(0.5)
+    episodes = sampler.collect(min_episodes=2)  # two games, so one call ends at least two episodes
+    sampler.close()
+    episode = episodes[0]
+    n = episode.length
+    assert 1 <= n <= 20 and episode.frame_shape == (120, 120, 3)
+    assert episode.teacher_probs.shape == (n, 7) and episode.teacher_probs.dtype == np.float32
+    np.testing.assert_allclose(episode.teacher_probs.sum(axis=1), 1.0, atol=1e-5)
+    assert episode.actions.shape == episode.student_actions.shape == (n,)
+    assert episode.episode_starts.tolist() == [True] + [False] * (n - 1)
+    assert episode.states.shape == (-(-n // 6), 2, student.lstm_actor.hidden_size)
+    assert episode.states.dtype == np.float16 and not episode.states[0].any()
+    assert 0.0 < episode.info["student_action_share"] <= 1.0 and episode.info["beta"] == 0.5
+    # Re-run the student over the stored frames from zeros: the stored states are the ones it had.
+    images = episode.images()
+    state = (th.zeros(1, 1, student.lstm_actor.hidden_size),) * 2
+    with th.no_grad():
+        for t in range(n):
+            if t % 6 == 0:
+                stored = th.as_tensor(episode.states[t // 6].astype(np.float32))
+                np.testing.assert_allclose(stored[0], state[0][0, 0], atol=2e-3, rtol=2e-3)
+                np.testing.assert_allclose(stored[1], state[1][0, 0], atol=2e-3, rtol=2e-3)
+            obs, _ = student.obs_to_tensor({"image": images[t : t + 1]})
+            _, state = student.get_distribution(obs, state, th.tensor([float(t == 0)]))
+
+
+def test_cli_runs_resumes_and_adds_the_student_to_the_pool(tmp_path, pool, capsys):
+    args = tiny(tmp_path, pool)
+    entry = main([*args, "--no-progress"])
+    assert entry.role == "tracker" and entry.metrics["student"] is True
+    assert entry.metrics["teacher_step"] == 150 and entry.step == 150 + entry.metrics["distill_steps"]
+    assert pool.load_policy(entry, expect_observation_space=both_space(120)) is not None
+    run = tmp_path / "run"
+    state = json.loads((run / "state.json").read_text())
+    assert state["steps"] >= 2 * MAX_STEPS - MAX_STEPS and state["updates"] >= 1
+    assert state["updates"] <= 0.1 * state["steps"] + 1  # the ratio bound
+    assert (run / "config.yaml").is_file() and (run / "run.json").is_file() and any((run / "tb").iterdir())
+    assert "student:" in capsys.readouterr().out
+    checkpoint = Zoo.open(run / "checkpoint").latest("tracker")
+    with zipfile.ZipFile(run / "checkpoint" / checkpoint.file) as archive:
+        assert "policy.optimizer.pth" in archive.namelist()  # --resume keeps Adam's moments
+    with pytest.raises(SystemExit):  # an existing run without --resume is refused
+        main([*args, "--no-progress"])
+    more = tiny(tmp_path, pool, total_steps=state["steps"] + MAX_STEPS)
+    resumed = main([*more, "--no-progress", "--resume"])
+    after = json.loads((run / "state.json").read_text())
+    assert after["steps"] > state["steps"] and after["updates"] > state["updates"]
+    assert resumed.metrics["distill_steps"] == after["steps"]
+    assert teacher_entry(pool).step == 150  # a student never becomes the teacher
+
+
+def test_sampler_processes(tmp_path, pool):
+    """One spawned sampler process feeds the learner (the multi-process path)."""
+    config = DistillConfig.from_preset(
+        "quick", [a for a in tiny(tmp_path, pool, **{"sampler.num_samplers": 1}) if a != "--set"]
+    )
+    trainer = DaggerTrainer(config, progress=False)
+    ingested = []
+    original = trainer._ingest
+    trainer._ingest = lambda episode, bar: (ingested.append(episode.info), original(episode, bar))
+    try:
+        entry = trainer.run()
+    finally:
+        trainer.close()
+    assert trainer.steps >= 2 * MAX_STEPS - MAX_STEPS and entry.metrics["student"] is True
+    assert ingested and all(info["pid"] != os.getpid() for info in ingested)  # from the sampler process
+    assert trainer.learner.updates >= 1
+    assert not multiprocessing.active_children()  # the sampler process was ended
+
+
+def test_bad_input_is_refused_before_sampling(tmp_path, pool, capsys):
+    with pytest.raises(SystemExit):
+        main(tiny(tmp_path, pool, **{"game.image_size": 100}))
+    assert "115..122" in capsys.readouterr().err
+    empty = Zoo.create(tmp_path / "empty")
+    empty.add("tracker", meta_model("tracker", 0), 0, optimizer=False)
+    config = DistillConfig.from_preset("quick", [f"zoo={empty.root}", f"run_dir={tmp_path / 'r1'}"])
+    with pytest.raises(ZooError, match="no 'target' snapshot"):
+        DaggerTrainer(config, progress=False)
+    other = Zoo.create(tmp_path / "other")
+    cartpole = RecurrentPPO("MlpLstmPolicy", gym.make("CartPole-v1"), n_steps=8, batch_size=8)
+    other.add("tracker", cartpole, 0, optimizer=False)
+    config = DistillConfig.from_preset("quick", [f"zoo={other.root}", f"run_dir={tmp_path / 'r2'}"])
+    with pytest.raises(ZooError, match="grounded state"):
+        DaggerTrainer(config, progress=False)
+    with pytest.raises(ZooError, match="no meta tracker"):
+        DaggerTrainer(
+            DistillConfig.from_preset(
+                "quick", [f"zoo={Zoo.create(tmp_path / 'none').root}", f"run_dir={tmp_path / 'r3'}"]
+            )
+        )
+    with pytest.raises(ZooError, match="no pool"):
+        DaggerTrainer(
+            DistillConfig.from_preset("quick", [f"zoo={tmp_path / 'missing'}", f"run_dir={tmp_path / 'r4'}"])
+        )
+    for bad in ("learner.window=0", "sampler.beta.kind=cosine", "learner.flip_prob=2", "eval_setting=meta-9"):
+        with pytest.raises(ValueError):
+            DistillConfig.from_preset("quick", [bad])
+    assert not (tmp_path / "r1").exists() and not (tmp_path / "r2").exists()  # nothing written
+
+
+def test_a_failing_sampler_process_reports_its_error(tmp_path, pool):
+    from sb3_avt.distill.workers import SamplerError, SamplerProcesses
+
+    config = DistillConfig.from_preset(
+        "quick", [f"zoo={tmp_path / 'gone'}", "sampler.num_samplers=1", "student.attention=false"]
+    )
+    params = state_dict_to_numpy(make_student_policy(config))
+    processes = SamplerProcesses(config, teacher_step=150, params=params)
+    try:
+        with pytest.raises(SamplerError, match="no pool"):
+            for _ in range(60):
+                processes.get(timeout=1.0)
+    finally:
+        processes.close()
+    assert not any(p.is_alive() for p in processes.processes)
+
+
+def test_help(capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--help"])
+    assert exit_info.value.code == 0 and "--resume" in capsys.readouterr().out
+
+
+def test_evaluation_hook(tmp_path, pool):
+    config = DistillConfig.from_preset("quick", ["game.max_steps=6", "eval_episodes=1", "game.renderer=tiny"])
+    figures = make_evaluator(config)(make_student_policy(config), 0)
+    assert set(figures) == {"AR", "EL", "SR"} and 1 <= figures["EL"] <= 6
+
+
+def test_sampler_runs_twice_the_same(pool):
+    config = DistillConfig.from_preset(
+        "quick",
+        ["game.max_steps=8", "student.attention=false", "game.renderer=tiny", "sampler.games_per_sampler=1"],
+    )
+    runs = []
+    for _ in range(2):
+        th.manual_seed(0)  # the pool opponents sample with torch
+        zoo = Zoo.open(pool.root)  # its own policy cache, so both runs build (and seed) the same way
+        sampler = make_sampler(config, zoo, teacher_entry(zoo), make_student_policy(config), seed=5)
+        runs.append(sampler.collect(min_episodes=1)[0])
+        sampler.close()
+    a, b = runs
+    np.testing.assert_array_equal(a.actions, b.actions)
+    np.testing.assert_array_equal(a.teacher_probs, b.teacher_probs)
+    np.testing.assert_array_equal(a.images(), b.images())
