@@ -5,15 +5,21 @@
 Writes to ``--out``: ``meta_tracker.json`` (Nav-0..4 and Meta-2, AR / EL / SR, mislead / lost,
 Freq), ``curriculum.json`` and ``curriculum.png`` (for pool snapshots at increasing steps: the
 snapshot team's distractors in view and the SR of the meta tracker and of the privileged
-follower), and ``README.md`` with both tables and the command that made them. Actions are
-sampled from the policies, as the SPEC's evaluation does.
+follower), and ``README.md`` with the tables and the commands that made them. Actions are sampled
+from the policies, as the SPEC's evaluation does.
+
+The work splits into parts that can run in separate processes (one core each) and then be
+assembled: ``--parts table``, ``--parts curriculum --curriculum-trackers follower`` (needs no meta
+tracker, so it can run while the tracker is still being fine-tuned), ``--parts report``.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch as th
@@ -30,6 +36,9 @@ from sb3_avt.evaluation.meta import (
 from sb3_avt.evaluation.report import markdown_table, write_json
 from sb3_avt.selfplay.zoo import Zoo
 
+PARTS = ("table", "curriculum", "report")
+CURRICULUM_TRACKERS = {"meta": "meta tracker", "follower": "privileged follower"}
+
 
 def _curriculum_steps(zoo: Zoo, points: int) -> list[int]:
     steps = sorted({e.step for e in zoo.entries("target")} & {e.step for e in zoo.entries("distractor")})
@@ -39,75 +48,122 @@ def _curriculum_steps(zoo: Zoo, points: int) -> list[int]:
     return [steps[k] for k in picks]
 
 
+def _read(path: Path) -> dict[str, Any] | None:
+    return json.loads(path.read_text()) if path.exists() else None
+
+
+def _merge_curriculum(path: Path, rows: list[dict[str, Any]], meta: dict[str, Any]) -> None:
+    """Add rows to ``curriculum.json``, replacing rows of the same (step, tracker)."""
+    old = _read(path) or {"rows": [], "commands": []}
+    keys = {(r["step"], r["tracker"]) for r in rows}
+    kept = [r for r in old["rows"] if (r["step"], r["tracker"]) not in keys]
+    merged = sorted(kept + rows, key=lambda r: (r["tracker"], r["step"]))
+    write_json(path, {**meta, "rows": merged, "commands": [*old.get("commands", []), meta["command"]]})
+
+
+def write_report(out: Path, zoo_path: str) -> str:
+    """``README.md`` and ``curriculum.png`` from the JSON files present in ``out``."""
+    text = ["# Meta stage results", "", f"Pool: `{zoo_path}`. Actions sampled from the policies.", ""]
+    table = _read(out / "meta_tracker.json")
+    if table is not None:
+        text += [
+            "## The meta tracker",
+            "",
+            f"`{table['command']}`: tracker `{table['tracker']}`, {table['episodes']} episodes per setting; "
+            "Meta-x teams drawn uniformly from the whole pool per episode.",
+            "",
+            markdown_table(table["rows"]),
+            "",
+        ]
+    cur = _read(out / "curriculum.json")
+    if cur is not None:
+        fig = plot_curriculum(cur["rows"], title="Curriculum: pool snapshot teams (target + 2 distractors)")
+        fig.savefig(out / "curriculum.png", dpi=110)
+        text += [
+            f"## Curriculum: snapshot teams of the pool (Meta-2, {cur['episodes']} episodes each)",
+            "",
+            "Made by " + "; ".join(f"`{c}`" for c in cur["commands"]) + ".",
+            "",
+            "![curriculum](curriculum.png)",
+            "",
+        ]
+        by_tracker: dict[str, dict[str, Any]] = {}
+        for r in cur["rows"]:
+            by_tracker.setdefault(r["tracker"], {})[f"{r['step']:,}"] = r
+        for name, rows in by_tracker.items():
+            text += [f"### {name}", "", markdown_table(rows, label="snapshot step"), ""]
+    report = "\n".join(text)
+    write_atomic(out / "README.md", report)
+    return report
+
+
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--zoo", default="zoo/meta", help="the pool written by train_meta / finetune_tracker")
     parser.add_argument("--out", type=Path, default=Path("results/meta"), help="output folder")
+    parser.add_argument(
+        "--parts", nargs="+", choices=PARTS, default=list(PARTS), help="what to do (default: all)"
+    )
     parser.add_argument("--episodes", type=int, default=100, help="episodes per setting")
     parser.add_argument(
         "--curriculum-episodes", type=int, default=50, help="episodes per snapshot and tracker"
     )
     parser.add_argument("--curriculum-points", type=int, default=9, help="pool snapshots in the curriculum")
+    parser.add_argument(
+        "--curriculum-trackers",
+        nargs="+",
+        choices=sorted(CURRICULUM_TRACKERS),
+        default=sorted(CURRICULUM_TRACKERS),
+        help="trackers of the curriculum",
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=1, help="torch threads")
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
     th.set_num_threads(args.threads)
-    zoo = Zoo.open(args.zoo)
-    entry = meta_tracker_entry(zoo)
-    tracker = sb3_tracker(zoo, entry)
-    progress = not args.no_progress
-    table = meta_tracker_table(tracker, zoo, args.episodes, seed=args.seed, progress=progress)
-    name = f"meta tracker ({entry.file})"
-    write_json(
-        args.out / "meta_tracker.json",
-        {"tracker": name, "episodes": args.episodes, "seed": args.seed, "rows": table},
-    )
-    steps = _curriculum_steps(zoo, args.curriculum_points)
-    rows = curriculum(
-        {"meta tracker": tracker, "privileged follower": PrivilegedFollower()},
-        zoo,
-        steps,
-        args.curriculum_episodes,
-        seed=args.seed,
-        progress=progress,
-    )
-    write_json(
-        args.out / "curriculum.json",
-        {"episodes": args.curriculum_episodes, "num_distractors": 2, "rows": rows},
-    )
-    fig = plot_curriculum(
-        rows, title=f"Curriculum of {zoo.root.name}: snapshot teams (target + 2 distractors)"
-    )
-    fig.savefig(args.out / "curriculum.png", dpi=110)
     command = " ".join(["python -m sb3_avt.evaluate_meta", *(argv if argv is not None else sys.argv[1:])])
-    by_tracker = {}
-    for r in rows:
-        by_tracker.setdefault(r["tracker"], {})[f"{r['step']:,}"] = r
-    text = [
-        "# Meta stage results",
-        "",
-        f"Made by `{command}` from the pool `{args.zoo}`; tracker `{entry.file}` (step {entry.step:,}).",
-        f"{args.episodes} episodes per setting, actions sampled from the policy; Meta-x teams drawn uniformly from the pool.",
-        "",
-        "## The meta tracker",
-        "",
-        markdown_table(table),
-        "",
-        f"## Curriculum: snapshot teams of the pool (Meta-2, {args.curriculum_episodes} episodes each)",
-        "",
-        "![curriculum](curriculum.png)",
-        "",
-    ]
-    for tracker_name, tr_rows in by_tracker.items():
-        text += [f"### {tracker_name}", "", markdown_table(tr_rows, label="snapshot step"), ""]
-    write_atomic(args.out / "README.md", "\n".join(text))
-    print(markdown_table(table))
-    for tracker_name, tr_rows in by_tracker.items():
-        print(f"\n{tracker_name}\n" + markdown_table(tr_rows, label="snapshot step"))
-    return {"table": table, "curriculum": rows}
+    zoo = Zoo.open(args.zoo)
+    progress = not args.no_progress
+    result: dict[str, Any] = {}
+    needs_meta = "table" in args.parts or ("curriculum" in args.parts and "meta" in args.curriculum_trackers)
+    if needs_meta:
+        entry = meta_tracker_entry(zoo)
+        tracker = sb3_tracker(zoo, entry)
+    if "table" in args.parts:
+        table = meta_tracker_table(tracker, zoo, args.episodes, seed=args.seed, progress=progress)
+        write_json(
+            args.out / "meta_tracker.json",
+            {
+                "tracker": entry.file,
+                "step": entry.step,
+                "episodes": args.episodes,
+                "seed": args.seed,
+                "command": command,
+                "rows": table,
+            },
+        )
+        print(markdown_table(table))
+        result["table"] = table
+    if "curriculum" in args.parts:
+        trackers = {
+            CURRICULUM_TRACKERS[k]: (tracker if k == "meta" else PrivilegedFollower())
+            for k in args.curriculum_trackers
+        }
+        steps = _curriculum_steps(zoo, args.curriculum_points)
+        rows = curriculum(trackers, zoo, steps, args.curriculum_episodes, seed=args.seed, progress=progress)
+        meta = {
+            "episodes": args.curriculum_episodes,
+            "num_distractors": 2,
+            "seed": args.seed,
+            "command": command,
+        }
+        _merge_curriculum(args.out / "curriculum.json", rows, meta)
+        result["curriculum"] = rows
+    if "report" in args.parts:
+        print(write_report(args.out, args.zoo))
+    return result
 
 
 if __name__ == "__main__":
