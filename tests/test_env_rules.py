@@ -159,6 +159,20 @@ def test_occluded_target_is_not_visible():
     env.close()
 
 
+def test_a_player_against_the_camera_fills_the_view():
+    env = _env(1)
+    # Bodies touching (0.5 m): the camera, 0.3 m ahead of the tracker's centre, is inside the target.
+    env.set_world_poses(np.array([[0.0, 0.0, 0.0], [0.5, 0.0, 0.0], [3.0, 0.0, 0.0]]))
+    assert env.visible.tolist() == [False, True, False]
+    # A distractor pressed against the camera hides a target that would otherwise be in view.
+    env.set_world_poses(np.array([[0.0, 0.0, 0.0], [3.0, 0.0, 0.0], [0.5, 0.0, 0.0]]))
+    assert env.visible.tolist() == [False, False, True]
+    # Touching from behind holds no camera: the target behind is out of the cone, as before.
+    env.set_world_poses(np.array([[0.0, 0.0, 0.0], [-0.5, 0.0, 0.0], [3.0, 0.0, 0.0]]))
+    assert env.visible.tolist() == [False, False, True]
+    env.close()
+
+
 def test_cone_and_range_limit_visibility():
     env = _env(0)
     for (x, y), seen in [((2.5, 0.0), True), ((2.0, 2.2), False), ((6.5, 0.0), True), ((2.0, -2.2), False)]:

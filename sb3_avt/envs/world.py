@@ -270,12 +270,21 @@ class World:
     def visible(self, poses: np.ndarray, rho: np.ndarray, theta: np.ndarray, active: int) -> np.ndarray:
         """Which active players the tracker (row 0) sees: inside the 90-degree cone and the 7 m range,
         and not occluded (at least one ray from the camera to the player's legs, torso or head hits it
-        first)."""
+        first). A player whose body holds the camera fills the view: it alone is seen."""
         seen = np.zeros(active, dtype=bool)
+        eye = self.camera_position(poses[0])
+        # A player pressed against the tracker can hold the camera inside its collision cylinder (the
+        # camera sits 0.3 m ahead of the body centre, two bodies touch at 0.5 m). Rays cast from inside
+        # a shape never hit it, so without this rule that player would read as invisible and would
+        # also hide nothing: the view is in fact full of it. Found because learned targets exploited
+        # it (hugging the tracker counted as "lost"). Such a player is seen, and it hides the others.
+        inside = np.hypot(poses[1:active, 0] - eye[0], poses[1:active, 1] - eye[1]) < PLAYER_RADIUS
+        if inside.any():
+            seen[1 + int(np.argmax(inside))] = True
+            return seen
         candidates = [k for k in range(1, active) if rho[k] <= VIEW_RANGE and abs(theta[k]) < HALF_FOV]
         if not candidates:
             return seen
-        eye = self.camera_position(poses[0])
         starts, ends = [], []
         for k in candidates:
             for h in _RAY_HEIGHTS:

@@ -9,6 +9,7 @@ from gymnasium import spaces
 
 from sb3_avt.common.actors import Actor, SB3Actor
 from sb3_avt.envs.observations import state_space
+from sb3_avt.selfplay.snapshot_bank import BankActor, SnapshotBank, bankable
 from sb3_avt.selfplay.vec_env import FixedOpponents
 from sb3_avt.selfplay.zoo import Entry, Zoo, ZooError
 
@@ -27,6 +28,9 @@ class PoolOpponents:
         fixed: actors for roles not taken from the pool (e.g. the learner's own current policy).
         deterministic: take the most likely action instead of sampling (the SPEC samples).
         observation_space: checked against every loaded snapshot.
+        batched: hold meta-policy snapshots in one :class:`SnapshotBank` per role, so that all
+            games run one forward pass per role whatever snapshots they drew (same actions as
+            ``SB3Actor`` up to float rounding; other policies fall back to ``SB3Actor``).
     """
 
     def __init__(
@@ -36,22 +40,33 @@ class PoolOpponents:
         fixed: Mapping[str, Actor] | None = None,
         deterministic: bool = False,
         observation_space: spaces.Space | None = None,
+        batched: bool = True,
     ) -> None:
         self.zoo = zoo
+        self.batched = batched
+        self._banks: dict[str, SnapshotBank] = {}
         self.strategy = strategy
         self.fixed = dict(fixed or {})
         self.deterministic = deterministic
         self.observation_space = observation_space if observation_space is not None else state_space()
-        self._actors: dict[tuple[str, int, str], SB3Actor] = {}
+        self._actors: dict[tuple[str, int, str], Actor] = {}
         self.drawn: list[dict[str, int]] = []
 
-    def _actor(self, entry: Entry) -> SB3Actor:
+    def _actor(self, entry: Entry) -> Actor:
         key = (entry.role, entry.step, entry.sha256)
         if key not in self._actors:
             if len(self._actors) >= 64:
                 self._actors.pop(next(iter(self._actors)))
             policy = self.zoo.load_policy(entry, expect_observation_space=self.observation_space)
-            self._actors[key] = SB3Actor(policy, deterministic=self.deterministic)
+            if self.batched and bankable(policy):
+                bank = self._banks.get(entry.role)
+                if bank is None or len(bank) >= 256:  # a full bank is left to the actors holding it
+                    bank = self._banks[entry.role] = SnapshotBank(
+                        policy.features_extractor.use_tracker_action
+                    )
+                self._actors[key] = BankActor(bank, bank.add(policy), deterministic=self.deterministic)
+            else:
+                self._actors[key] = SB3Actor(policy, deterministic=self.deterministic)
         return self._actors[key]
 
     def draw(self, roles: Sequence[str], rng: np.random.Generator) -> dict[str, Actor]:

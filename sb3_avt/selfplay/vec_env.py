@@ -3,7 +3,9 @@
 One learner role (tracker, target or distractor) is trained; every other role is played by frozen
 opponents that act inside ``step``. Per game and episode an :class:`OpponentSource` picks the
 opponents (for example a team sampled from the zoo); agents of all games that share an opponent
-are run in one batched ``predict`` call, each with its own recurrent state.
+are run in one batched ``predict`` call, each with its own recurrent state; actors of pool
+snapshots that share a :class:`~sb3_avt.selfplay.snapshot_bank.SnapshotBank` (every snapshot of a
+role) run in one grouped pass, whatever snapshot each game drew.
 
 The tracker acts first (SPEC section 4): whenever the tracker is an opponent, its action for the
 coming step is chosen as soon as its observation exists, and written into the ``tracker_action``
@@ -35,6 +37,7 @@ from sb3_avt.envs.single_agent import ROLES, role_of
 from sb3_avt.envs.tracking_env import TRACKER, TrackingParallelEnv, distractor_name
 from sb3_avt.evaluation.metrics import EpisodeAccumulator, EpisodeRecord
 from sb3_avt.selfplay.normalize import ReturnNormalizer
+from sb3_avt.selfplay.snapshot_bank import act_many
 
 
 class OpponentSource(Protocol):
@@ -164,9 +167,20 @@ class SelfPlayVecEnv(VecEnv):
             obs[key] = self._obs[g][a]
             names[key] = (g, a)
         out: dict[tuple[int, str], int] = {}
+        # Actors sharing a ``batch_group`` (a SnapshotBank: pool snapshots of one role) run together.
+        shared: dict[int, tuple[Any, list[tuple[Actor, dict[str, Any], dict[str, tuple[int, str]]]]]] = {}
         for actor, obs, names in groups.values():
+            group = getattr(actor, "batch_group", None)
+            if group is not None:
+                shared.setdefault(id(group), (group, []))[1].append((actor, obs, names))
+                continue
             for key, action in actor.act(obs).items():
                 out[names[key]] = int(action)
+        for _, items in shared.values():
+            results = act_many([(actor, obs) for actor, obs, _ in items])
+            for (_, _, names), actions in zip(items, results, strict=True):
+                for key, action in actions.items():
+                    out[names[key]] = int(action)
         return out
 
     def _tracker_first(self, games: Sequence[int]) -> None:
