@@ -1,0 +1,487 @@
+"""The results folder as one report: every results file found, laid beside the paper's tables.
+
+:func:`collect_results` reads the JSON files under ``results/`` that the stage entry points write
+(it never trains nor evaluates):
+
+- :func:`~sb3_avt.evaluation.report.save_results` files (``python -m sb3_avt.evaluate``, the
+  two-stage baselines, ...): one :class:`~sb3_avt.evaluation.paper.Measured` per setting;
+- the meta tracker's table of ``python -m sb3_avt.evaluate_meta`` (``meta_tracker.json``,
+  ``{"tracker": ..., "rows": {"Nav-0": summary, ...}}``);
+- curriculum files of ``evaluate_meta`` (``curriculum.json``, ``{"rows": [{"step", "tracker", ...}]}``).
+
+Files it cannot read are skipped with a :class:`ResultsFileWarning`; JSON of other shapes (e.g.
+training curves) is listed, not parsed. :func:`write_report` writes ``README.md`` (every paper
+table beside ours, the curriculum, links to the plots present) and ``normalised_reward.png``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import warnings
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from sb3_avt.common.config_io import write_atomic
+from sb3_avt.evaluation.paper import (
+    PAPER_TABLES,
+    Measured,
+    comparison_markdown,
+    measured_index,
+    method,
+    method_of,
+    plot_normalised_reward,
+    scene_of,
+    unplaced,
+)
+from sb3_avt.evaluation.report import load_results, markdown_table
+from sb3_avt.evaluation.runner import Setting
+
+if TYPE_CHECKING:
+    from sb3_avt.selfplay.zoo import Zoo
+
+README = "README.md"
+NORMALISED_PLOT = "normalised_reward.png"
+DEFAULT_SCENE = "simple_room"
+
+#: How each stage makes its JSON (the report only reads them).
+STAGE_COMMANDS = (
+    (
+        "meta tracker (teacher): Nav-0..4, Meta-2; pool curriculum",
+        "python -m sb3_avt.evaluate_meta --zoo zoo/meta --out results/meta",
+        "`meta/meta_tracker.json`, `meta/curriculum.json`, `meta/curriculum.png`",
+    ),
+    (
+        "privileged follower, or any checkpoint, in Nav-x",
+        "python -m sb3_avt.evaluate --tracker follower --episodes 100 --out results/follower/nav.json",
+        "`follower/nav.json` (`--model CKPT` or `--zoo POOL` for others; `--scene urban --settings nav-4`"
+        " and `--scene parking --settings nav-2` for the transfer table)",
+    ),
+    (
+        "two-stage baselines (OpenCV CSRT / KCF / MIL + box controller)",
+        "the entry point of sb3_avt.baselines",
+        "`baselines/*.json` (save_results format; the tracker named in the metadata)",
+    ),
+    (
+        "adversarial testing (frozen tracker vs. learning target and distractors)",
+        "python -m sb3_avt.adversarial_test --tracker meta --tracker follower --zoo zoo/meta",
+        "`adversarial/adversarial.json`, `adversarial/adversarial.png`",
+    ),
+    (
+        "this report",
+        "python -m sb3_avt.report --results results",
+        "`README.md`, `normalised_reward.png`",
+    ),
+)
+
+
+class ResultsFileWarning(UserWarning):
+    """A file under the results folder could not be read and was skipped."""
+
+
+@dataclass
+class ResultsFile:
+    """What :func:`collect_results` made of one JSON file.
+
+    Attributes:
+        name: the path relative to the results folder.
+        kind: ``"results"``, ``"meta_table"``, ``"curriculum"``, ``"other"`` or ``"skipped"``.
+        method: the method key of its rows (tables only).
+        tracker: the file's description of the tracker.
+        settings: ``"scene/setting"`` of each row read.
+        commands: the commands that made it, as its metadata records them.
+        note: why it was skipped, or what it is.
+    """
+
+    name: str
+    kind: str
+    method: str | None = None
+    tracker: str = ""
+    settings: list[str] = field(default_factory=list)
+    commands: list[str] = field(default_factory=list)
+    note: str = ""
+
+
+@dataclass
+class Curriculum:
+    """Rows of a curriculum file (one per snapshot step and tracker) and where its plot is."""
+
+    name: str
+    rows: list[dict[str, Any]]
+    episodes: Any = None
+    plot: str | None = None
+
+
+@dataclass
+class CollectedResults:
+    """Everything found under a results folder.
+
+    Attributes:
+        root: the folder.
+        measured: one entry per tracker, scene and setting read.
+        files: one entry per JSON file, in path order.
+        curricula: the curriculum files.
+        plots: PNG files found (relative paths), the report's own excluded.
+    """
+
+    root: Path
+    measured: list[Measured] = field(default_factory=list)
+    files: list[ResultsFile] = field(default_factory=list)
+    curricula: list[Curriculum] = field(default_factory=list)
+    plots: list[str] = field(default_factory=list)
+
+    @property
+    def skipped(self) -> list[ResultsFile]:
+        """The files that could not be read."""
+        return [f for f in self.files if f.kind == "skipped"]
+
+    def index(self) -> dict[tuple[str, str, str], Measured]:
+        """:func:`~sb3_avt.evaluation.paper.measured_index` of :attr:`measured`."""
+        return measured_index(self.measured)
+
+
+def _scene(*candidates: Any) -> str:
+    for c in candidates:
+        if c:
+            return scene_of(c)
+    return DEFAULT_SCENE
+
+
+def _is_summary(value: Any) -> bool:
+    return isinstance(value, Mapping) and "AR" in value
+
+
+def _commands(meta: Mapping[str, Any]) -> list[str]:
+    out = [str(c) for c in meta.get("commands", []) if c]
+    if meta.get("command") and str(meta["command"]) not in out:
+        out.insert(0, str(meta["command"]))
+    return out
+
+
+def _read_results(
+    path: Path, name: str, chosen: str | None, out: CollectedResults, entry: ResultsFile
+) -> None:
+    results, meta = load_results(path)
+    entry.kind, entry.tracker, entry.commands = "results", str(meta.get("tracker", "")), _commands(meta)
+    entry.method = chosen or method_of(meta, name)
+    file_scene = (meta.get("env_kwargs") or {}).get("scene") or meta.get("scene")
+    for key, result in results.items():
+        setting = Setting.parse(result.setting or key).name
+        scene = _scene((result.config.get("env_kwargs") or {}).get("scene"), file_scene)
+        out.measured.append(Measured(entry.method, scene, setting, result.summary, name, entry.tracker))
+        entry.settings.append(f"{scene}/{setting}")
+
+
+def _read_meta_table(
+    data: Mapping[str, Any], name: str, chosen: str | None, out: CollectedResults, entry: ResultsFile
+) -> None:
+    meta = {k: v for k, v in data.items() if k != "rows"}
+    entry.kind, entry.tracker, entry.commands = "meta_table", str(meta.get("tracker", "")), _commands(meta)
+    entry.method = chosen or method_of(meta, name)
+    scene = _scene(data.get("scene"))
+    parsed = [(Setting.parse(k).name, dict(s)) for k, s in data["rows"].items()]  # all or nothing
+    for setting, summary in parsed:
+        out.measured.append(Measured(entry.method, scene, setting, summary, name, entry.tracker))
+        entry.settings.append(f"{scene}/{setting}")
+
+
+def _read_one(path: Path, name: str, chosen: str | None, out: CollectedResults) -> ResultsFile:
+    entry = ResultsFile(name, "other")
+    data = json.loads(path.read_text())
+    if isinstance(data, Mapping) and "results" in data and "format_version" in data:
+        _read_results(path, name, chosen, out, entry)
+    elif isinstance(data, Mapping) and isinstance(data.get("rows"), Mapping) and data["rows"]:
+        if not all(_is_summary(s) for s in data["rows"].values()):
+            raise ValueError("'rows' is not a mapping of settings to summaries (AR, EL, SR, ...)")
+        _read_meta_table(data, name, chosen, out, entry)
+    elif (
+        isinstance(data, Mapping)
+        and isinstance(data.get("rows"), list)
+        and all(isinstance(r, Mapping) and {"step", "tracker", "SR"} <= set(r) for r in data["rows"])
+    ):
+        entry.kind, entry.commands = "curriculum", _commands(data)
+        entry.tracker = ", ".join(dict.fromkeys(str(r["tracker"]) for r in data["rows"]))
+        plot = path.with_suffix(".png")
+        out.curricula.append(
+            Curriculum(
+                name,
+                [dict(r) for r in data["rows"]],
+                data.get("episodes"),
+                plot.relative_to(out.root).as_posix() if plot.is_file() else None,
+            )
+        )
+    else:
+        entry.note = "not a results table"
+    return entry
+
+
+def collect_results(root: str | os.PathLike, methods: Mapping[str, str] | None = None) -> CollectedResults:
+    """Read every JSON file under ``root`` (recursively, hidden folders excluded).
+
+    Args:
+        root: the results folder, e.g. ``"results"``.
+        methods: method keys for given files (paths relative to ``root``), overriding what
+            :func:`~sb3_avt.evaluation.paper.method_of` reads from their metadata.
+
+    Returns:
+        What was found; unreadable files are listed with ``kind="skipped"``.
+
+    Warns:
+        ResultsFileWarning: for each file that is not valid JSON, has an unsupported format
+            version, or whose rows do not parse.
+
+    Raises:
+        FileNotFoundError: ``root`` is not a folder.
+    """
+    root = Path(root)
+    if not root.is_dir():
+        raise FileNotFoundError(f"results folder {root} does not exist; run the stage evaluations first")
+    out = CollectedResults(root)
+    methods = dict(methods or {})
+    for path in sorted(root.rglob("*.json")):
+        name = path.relative_to(root).as_posix()
+        if any(part.startswith(".") for part in Path(name).parts):
+            continue
+        kept = len(out.measured)
+        try:
+            entry = _read_one(path, name, methods.pop(name, None), out)
+        except (OSError, ValueError, KeyError, TypeError, AttributeError) as e:
+            del out.measured[kept:]  # a file counts whole or not at all
+            reason = f"{type(e).__name__}: {e}"
+            warnings.warn(f"{root / name}: skipped ({reason})", ResultsFileWarning, stacklevel=2)
+            entry = ResultsFile(name, "skipped", note=reason)
+        out.files.append(entry)
+    if methods:
+        warnings.warn(
+            f"--method given for files not found: {sorted(methods)}", ResultsFileWarning, stacklevel=2
+        )
+    out.plots = sorted(
+        p.relative_to(root).as_posix()
+        for p in root.rglob("*.png")
+        if p.name != NORMALISED_PLOT or p.parent != root
+    )
+    return out
+
+
+def curriculum_steps(zoo: Zoo, points: int = 9) -> list[int]:
+    """Up to ``points`` snapshot steps with both a target and a distractor, evenly spread over the pool.
+
+    Args:
+        zoo: the pool.
+        points: how many steps at most (the first and the last always among them).
+    """
+    if points < 1:
+        raise ValueError(f"points={points!r} invalid; valid: a positive int")
+    steps = sorted({e.step for e in zoo.entries("target")} & {e.step for e in zoo.entries("distractor")})
+    if len(steps) <= points:
+        return steps
+    picks = np.unique(np.round(np.linspace(0, len(steps) - 1, points)).astype(int))
+    return [steps[k] for k in picks]
+
+
+def _num(value: Any, fmt: str, se: Any = None) -> str:
+    if value is None:
+        return "-"
+    return fmt.format(value) + (" ± " + fmt.format(se) if se else "")
+
+
+def curriculum_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
+    """Snapshot by snapshot: each tracker's SR, mislead, lost, and the distractors in its view (Freq).
+
+    Args:
+        rows: :func:`~sb3_avt.evaluation.meta.curriculum` rows (``step``, ``tracker`` and a summary).
+    """
+    trackers = list(dict.fromkeys(str(r["tracker"]) for r in rows))
+    by_key = {(r["step"], str(r["tracker"])): r for r in rows}
+    header = ["snapshot step"] + [f"{k} ({t})" for t in trackers for k in ("SR", "mislead", "lost", "Freq")]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for step in sorted({r["step"] for r in rows}):
+        cells = [f"{step:,}"]
+        for t in trackers:
+            r = by_key.get((step, t), {})
+            cells += [
+                _num(r.get("SR"), "{:.2f}", r.get("SR_se")),
+                _num(r.get("mislead"), "{:.2f}"),
+                _num(r.get("lost"), "{:.2f}"),
+                _num(r.get("Freq"), "{:.2f}"),
+            ]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def files_markdown(found: CollectedResults) -> str:
+    """A Markdown table of the JSON files read: kind, method, tracker, rows and the commands that made them."""
+    lines = ["| file | kind | method | tracker | rows | made by |", "|---|---|---|---|---|---|"]
+    for f in found.files:
+        made = "; ".join(f"`{c}`" for c in f.commands) or "-"
+        rows = ", ".join(f.settings) if f.settings else (f.note or "-")
+        who = method(f.method).name if f.method else "-"
+        lines.append(f"| `{f.name}` | {f.kind} | {who} | {f.tracker or '-'} | {rows} | {made} |")
+    return "\n".join(lines)
+
+
+def _curriculum_section(found: CollectedResults) -> list[str]:
+    text = ["## Curriculum of the pool (the paper's evolution figure)", ""]
+    if not found.curricula:
+        return [*text, "Not measured: run `python -m sb3_avt.evaluate_meta --parts curriculum`.", ""]
+    text += [
+        "For pool snapshots at increasing steps, a team of the snapshot's target and two distractors "
+        "plays against each tracker: Freq (distractors in the tracker's view per step) should rise "
+        "and a tracker's SR fall with the snapshot's age, while the meta tracker holds on "
+        "(the paper: SR >= 0.98).",
+        "",
+    ]
+    for cur in found.curricula:
+        episodes = f", {cur.episodes} episodes per snapshot and tracker" if cur.episodes else ""
+        text += [f"### `{cur.name}`{episodes}", ""]
+        if cur.plot:
+            text += [f"![curriculum]({cur.plot})", ""]
+        text += [curriculum_markdown(cur.rows), ""]
+    return text
+
+
+def _is_adversarial(path: str) -> bool:
+    return Path(path).parts[0].startswith("adversarial")
+
+
+def _adversarial_section(found: CollectedResults) -> list[str]:
+    text = ["## Adversarial testing", ""]
+    plots = [p for p in found.plots if _is_adversarial(p)]
+    if not plots:
+        return [
+            *text,
+            "Not measured: no plots in `adversarial/` yet (`python -m sb3_avt.adversarial_test`).",
+            "",
+        ]
+    text += [
+        "The frozen tracker's reward while the target and distractors, initialised from the meta "
+        "policies, learn to beat it (mean and standard error over seeds), as in the paper's figure.",
+        "",
+    ]
+    for p in plots:
+        text += [f"![{Path(p).parent.as_posix()}]({p})", ""]
+    return text
+
+
+def _stage_readmes(found: CollectedResults) -> list[str]:
+    readmes = sorted(
+        p.relative_to(found.root).as_posix() for p in found.root.glob("*/**/README.md") if p.is_file()
+    )
+    if not readmes:
+        return []
+    return ["## The stages' own reports", "", *(f"- [{r}]({r})" for r in readmes), ""]
+
+
+def report_markdown(found: CollectedResults, plot: str | None = NORMALISED_PLOT) -> str:
+    """The README text of a results folder: the commands, every paper table beside ours, the curriculum, the plots.
+
+    Args:
+        found: what :func:`collect_results` read.
+        plot: the normalised-reward plot's path relative to the folder (``None``: not linked).
+    """
+    index = found.index()
+    text = [
+        "# Results beside the paper",
+        "",
+        "Written by `python -m sb3_avt.report --results "
+        f"{found.root.as_posix()}` from the JSON files listed at the end; do not edit by hand. The report "
+        "only reads those files (it runs in seconds); each stage's own command makes them:",
+        "",
+        "| what | command | writes |",
+        "|---|---|---|",
+        *(
+            f"| {what} | {f'`{cmd}`' if cmd.startswith('python') else cmd} | {writes} |"
+            for what, cmd, writes in STAGE_COMMANDS
+        ),
+        "",
+        "Columns: the paper's AR / EL / SR beside ours (± standard error), our failure split "
+        "(mislead: a distractor out-scored the target at the end; lost) and Freq (distractors in view "
+        "per step), and the normalised reward (AR over the teacher's AR in the same setting, as the "
+        "paper normalises it). Rows of ours without results read *not measured*; the paper's rows we "
+        "do not reproduce read *paper only*.",
+        "",
+    ]
+    for table in PAPER_TABLES.values():
+        text += [f"## {table.title}", "", f"The paper's {table.source}.", ""]
+        if table.key == "simple_room" and plot:
+            text += [f"![normalised reward against the number of distractors]({plot})", ""]
+        text += [comparison_markdown(table, index, level=3)]
+    rest = unplaced(index)
+    if rest:
+        text += [
+            "## Other results (no counterpart in the paper's tables)",
+            "",
+            markdown_table(
+                {f"{method(m.method).name}, {m.scene}, {m.setting}": m.summary for m in rest},
+                label="method, scene, setting",
+            ),
+            "",
+        ]
+    text += _curriculum_section(found)
+    text += _adversarial_section(found)
+    linked = {c.plot for c in found.curricula} | {p for p in found.plots if _is_adversarial(p)}
+    other = [p for p in found.plots if p not in linked]
+    if other:
+        text += ["## Other plots", "", *(f"- [{p}]({p})" for p in other), ""]
+    text += _stage_readmes(found)
+    text += ["## Files read", "", files_markdown(found), ""]
+    if found.skipped:
+        text += ["Skipped (could not be read):", ""]
+        text += [f"- `{f.name}`: {f.note}" for f in found.skipped] + [""]
+    return "\n".join(text)
+
+
+def write_report(
+    root: str | os.PathLike, methods: Mapping[str, str] | None = None, draw_missing_curriculum: bool = True
+) -> tuple[str, CollectedResults]:
+    """Write ``README.md`` and ``normalised_reward.png`` into the results folder ``root``.
+
+    Args:
+        root: the results folder.
+        methods: method keys for given files, as for :func:`collect_results`.
+        draw_missing_curriculum: draw a curriculum file's plot beside it when it has none.
+
+    Returns:
+        The README text, and what was read.
+    """
+    import matplotlib.pyplot as plt
+
+    root = Path(root)
+    found = collect_results(root, methods)
+    for cur in found.curricula:
+        if cur.plot is None and draw_missing_curriculum and cur.rows:
+            from sb3_avt.evaluation.meta import plot_curriculum  # torch and SB3: only when needed
+
+            fig = plot_curriculum(cur.rows)
+            target = (root / cur.name).with_suffix(".png")
+            fig.savefig(target, dpi=110)
+            plt.close(fig)
+            cur.plot = target.relative_to(root).as_posix()
+            found.plots = sorted({*found.plots, cur.plot})
+    fig = plot_normalised_reward(found.measured)
+    fig.savefig(root / NORMALISED_PLOT, dpi=110)
+    plt.close(fig)
+    text = report_markdown(found)
+    write_atomic(root / README, text)
+    return text, found
+
+
+__all__ = [
+    "NORMALISED_PLOT",
+    "README",
+    "STAGE_COMMANDS",
+    "CollectedResults",
+    "Curriculum",
+    "ResultsFile",
+    "ResultsFileWarning",
+    "collect_results",
+    "curriculum_markdown",
+    "curriculum_steps",
+    "files_markdown",
+    "report_markdown",
+    "write_report",
+]

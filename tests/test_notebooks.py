@@ -1,0 +1,123 @@
+"""The notebooks run on a tiny pool and a hand-made results folder, and are stored without outputs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import nbformat
+import pytest
+from gymnasium import spaces
+from nbclient import NotebookClient
+from sb3_contrib import RecurrentPPO
+
+from sb3_avt.envs.observations import state_space
+from sb3_avt.evaluation.metrics import EpisodeRecord, summarise
+from sb3_avt.evaluation.report import save_results, write_json
+from sb3_avt.evaluation.runner import EvaluationResult
+from sb3_avt.policies.meta import meta_policy_kwargs
+from sb3_avt.selfplay.zoo import Zoo
+
+REPO = Path(__file__).resolve().parents[1]
+NOTEBOOKS = sorted((REPO / "notebooks").glob("*.ipynb"))
+TIMEOUT_S = 300
+
+
+def meta_model(role: str, seed: int) -> RecurrentPPO:
+    """An untrained meta policy of ``role`` (built without an env: only its spaces matter)."""
+    model = RecurrentPPO(
+        "MultiInputLstmPolicy",
+        None,  # type: ignore[arg-type]
+        n_steps=8,
+        batch_size=8,
+        policy_kwargs=meta_policy_kwargs(role),
+        seed=seed,
+        _init_setup_model=False,
+    )
+    model.observation_space, model.action_space, model.n_envs = state_space(), spaces.Discrete(7), 1
+    model._setup_model()
+    return model
+
+
+@pytest.fixture(scope="module")
+def tiny_pool(tmp_path_factory) -> Zoo:
+    """Two snapshots of target and distractor, a self-play tracker and a fine-tuned meta tracker."""
+    zoo = Zoo.create(tmp_path_factory.mktemp("pool") / "meta")
+    for step in (0, 100):
+        zoo.add("target", meta_model("target", step), step, optimizer=False)
+        zoo.add("distractor", meta_model("distractor", step + 1), step, optimizer=False)
+    zoo.add("tracker", meta_model("tracker", 5), 100, optimizer=False)
+    zoo.add("tracker", meta_model("tracker", 6), 150, metrics={"meta_tracker": True}, optimizer=False)
+    return zoo
+
+
+@pytest.fixture(scope="module")
+def results_dir(tmp_path_factory) -> Path:
+    """A results folder with one hand-made results file (the student in Nav-2), a teacher table and a curriculum."""
+    root = tmp_path_factory.mktemp("results")
+    records = [EpisodeRecord(180.0 + k, 500, True, None, 0.6, 0, 2, k) for k in range(3)]
+    result = EvaluationResult("nav-2", records, summarise(records), {"env_kwargs": {"scene": "simple_room"}})
+    save_results([result], root / "student" / "nav.json", {"tracker": "student", "command": "by hand"})
+    teacher = summarise([EpisodeRecord(360.0, 500, True, None, 0.6, 0, 2, 0)])
+    write_json(
+        root / "meta" / "meta_tracker.json", {"tracker": "tracker/tracker-1.zip", "rows": {"Nav-2": teacher}}
+    )
+    rows = [{"step": s, "tracker": "meta tracker", **teacher} for s in (0, 100)]
+    write_json(root / "meta" / "curriculum.json", {"episodes": 1, "rows": rows})
+    return root
+
+
+def _run(name: str) -> nbformat.NotebookNode:
+    nb = nbformat.read(REPO / "notebooks" / name, as_version=4)
+    NotebookClient(
+        nb, timeout=TIMEOUT_S, kernel_name="python3", resources={"metadata": {"path": str(REPO)}}
+    ).execute()
+    return nb
+
+
+def _outputs(nb: nbformat.NotebookNode, mime: str) -> list[str]:
+    return [
+        str(out["data"][mime])
+        for cell in nb.cells
+        if cell.cell_type == "code"
+        for out in cell.get("outputs", [])
+        if mime in out.get("data", {})
+    ]
+
+
+@pytest.fixture
+def notebook_env(monkeypatch, tiny_pool, results_dir):
+    monkeypatch.setenv("SB3_AVT_ZOO", str(tiny_pool.root))
+    monkeypatch.setenv("SB3_AVT_EPISODES", "1")
+    monkeypatch.setenv("SB3_AVT_POINTS", "2")
+    monkeypatch.setenv("SB3_AVT_RESULTS", str(results_dir))
+    for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        monkeypatch.setenv(var, "1")
+
+
+def test_curriculum_notebook_runs_on_a_tiny_pool(notebook_env):
+    nb = _run("curriculum.ipynb")
+    tables = _outputs(nb, "text/markdown")
+    assert any(
+        "snapshot step" in t and "SR (meta tracker)" in t and "SR (privileged follower)" in t for t in tables
+    )
+    assert any("| 100 |" in t for t in tables)  # the second snapshot of the tiny pool
+    assert len(_outputs(nb, "image/png")) >= 2  # the tiny pool's curriculum and the stored one
+
+
+def test_results_notebook_shows_our_rows_beside_the_paper(notebook_env):
+    nb = _run("results.ipynb")
+    tables = "\n".join(_outputs(nb, "text/markdown"))
+    # the hand-made student row of Nav-2 beside the paper's 303 / 438 / 0.76, normalised by the teacher
+    assert "| Ours (visual student, DAgger) | 303 | 438 | 0.76 | 181 ± 1 |" in tables
+    assert "0.50 |" in tables and "not measured" in tables and "student/nav.json" in tables
+    assert _outputs(nb, "image/png"), "no normalised-reward figure"
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_notebooks_are_stored_without_outputs(path):
+    nb = nbformat.read(path, as_version=4)
+    nbformat.validate(nb)
+    for cell in nb.cells:
+        if cell.cell_type == "code":
+            assert cell.outputs == [] and cell.execution_count is None, f"{path.name}: clear the outputs"
+            assert "def " not in cell.source and "class " not in cell.source, "notebooks hold no logic"

@@ -1,0 +1,237 @@
+"""The paper's figures as data, our results beside them, and the report of a results folder."""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+import warnings
+from pathlib import Path
+
+import pytest
+
+from sb3_avt.evaluation.metrics import EpisodeRecord, summarise
+from sb3_avt.evaluation.paper import (
+    ABLATION,
+    PAPER_TABLES,
+    SIMPLE_ROOM,
+    TRANSFER,
+    Figures,
+    Measured,
+    comparison_rows,
+    measured_index,
+    method_of,
+    normalised_curves,
+    normalised_reward,
+    paper_normalised_reward,
+    scene_of,
+)
+from sb3_avt.evaluation.report import save_results, write_json
+from sb3_avt.evaluation.results_report import (
+    ResultsFileWarning,
+    collect_results,
+    curriculum_markdown,
+)
+from sb3_avt.evaluation.runner import EvaluationResult
+from sb3_avt.report import main
+
+REPO = Path(__file__).resolve().parents[1]
+PAPER_TEX = REPO.parent / "shared" / "paper" / "distraction_robust_avt.tex"
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+def test_paper_tables_hold_the_spec_figures():
+    assert SIMPLE_ROOM.figures("Ours", "Nav-4") == Figures(250, 401, 0.54)
+    assert SIMPLE_ROOM.figures("Teacher", "nav-4") == Figures(407, 500, 1.00)
+    assert SIMPLE_ROOM.figures("ATOM", "Nav-4") == Figures(103, 318, 0.38)
+    assert ABLATION.figures("Ours", "Meta-2") == Figures(141, 396, 0.44)
+    assert TRANSFER.figures("Ours", "Urban City") == Figures(227, 381, 0.51)
+    assert TRANSFER.figures("Ours", "Parking Lot") == Figures(186, 331, 0.39)
+    assert [c.setting for c in SIMPLE_ROOM.columns] == [f"nav-{k}" for k in range(5)]
+    assert [c.key for c in TRANSFER.columns] == [("urban", "nav-4"), ("parking", "nav-2")]
+    assert SIMPLE_ROOM.figures("SARL", "Nav-0") is not None and SIMPLE_ROOM.figures("nobody", "Nav-0") is None
+    with pytest.raises(KeyError, match="Nav-5"):
+        SIMPLE_ROOM.figures("Ours", "Nav-5")
+
+
+def test_paper_normalised_reward_is_the_papers():
+    # the paper's text: "in the four distractors room ... 0.61 vs. 0.25"
+    assert paper_normalised_reward("Ours", "simple_room", "nav-4") == pytest.approx(0.61, abs=0.005)
+    assert paper_normalised_reward("ATOM", "simple_room", "nav-4") == pytest.approx(0.25, abs=0.005)
+    assert paper_normalised_reward("Teacher", "simple_room", "nav-0") == 1.0
+    assert paper_normalised_reward("Ours", "urban", "nav-4") is None  # no teacher row there
+
+
+def _tex_rows(text: str) -> dict[str, set[tuple[float, ...]]]:
+    rows: dict[str, set[tuple[float, ...]]] = {}
+    for line in text.splitlines():
+        if "&" not in line or "\\\\" not in line:
+            continue
+        cells = [c.strip() for c in line.split("\\\\")[0].split("&")]
+        name = re.sub(r"\\multicolumn\{\d+\}\{[^}]*\}\{(.*)\}", r"\1", cells[0]).strip()
+        try:
+            values = tuple(float(c.replace("\\bf", "").strip()) for c in cells[1:])
+        except ValueError:
+            continue  # a header row
+        rows.setdefault(name, set()).add(values)
+    return rows
+
+
+@pytest.mark.skipif(not PAPER_TEX.is_file(), reason="the paper's LaTeX source is not beside the repository")
+def test_transcription_matches_the_latex_source():
+    tex = _tex_rows(PAPER_TEX.read_text())
+    for table in PAPER_TABLES.values():
+        for name, figures in table.rows.items():
+            flat = tuple(v for f in figures for v in (f.AR, f.EL, f.SR))
+            assert flat in tex.get(name, set()), f"{table.key}: row {name!r} differs from the paper"
+
+
+def test_method_of_reads_metadata_then_the_file_name():
+    assert method_of({"tracker": "privileged follower"}) == "follower"
+    assert method_of({"tracker": "tracker/tracker-0002500000-ff92965b9726.zip"}) == "teacher"
+    assert method_of({"tracker": "zoo/meta/tracker/tracker-0000100000-aa.zip"}) == "teacher"
+    assert method_of({"tracker": "RecurrentPPO runs/distill/student.zip"}) == "ours"
+    assert method_of({}, "baselines/csrt_nav.json") == "csrt"
+    assert method_of({"tracker": "OpenCV KCF + box controller"}) == "kcf"
+    assert method_of({"method": "w/o recurrent attention", "tracker": "student"}) == "no_attention"
+    assert method_of({"tracker": "something else"}) == "something else"
+    assert scene_of("Urban City") == "urban" and scene_of("parking_lot") == "parking"
+    with pytest.raises(ValueError, match="valid"):
+        scene_of("moon")
+
+
+def _summary(ar: float, episodes: int = 4, failures: int = 1) -> dict:
+    records = [
+        EpisodeRecord(
+            ar,
+            500 if k >= failures else 120,
+            k >= failures,
+            None if k >= failures else "mislead",
+            1.5,
+            0,
+            4,
+            k,
+        )
+        for k in range(episodes)
+    ]
+    return summarise(records)
+
+
+def test_comparison_rows_and_normalised_reward():
+    measured = measured_index(
+        [
+            Measured("teacher", "simple_room", "nav-4", _summary(300.0)),
+            Measured("ours", "simple_room", "nav-4", _summary(150.0)),
+            Measured("follower", "simple_room", "nav-2", _summary(100.0)),
+        ]
+    )
+    assert normalised_reward(measured, "ours", "simple_room", "nav-4") == pytest.approx(0.5)
+    assert normalised_reward(measured, "follower", "simple_room", "nav-2") is None  # no teacher there
+    rows = {r[0]: r for r in comparison_rows(SIMPLE_ROOM, "Nav-4", measured)}
+    ours = rows["Ours (visual student, DAgger)"]
+    assert ours[1:4] == ["250", "401", "0.54"] and ours[4] == "150" and ours[7] == "0.25"  # mislead
+    assert ours[-2:] == ["0.61", "0.50"]
+    assert rows["CSRT + box controller (two-stage)"][4] == "not measured"
+    assert rows["ATOM (paper only)"][4] == "-"
+    assert normalised_curves(measured) == {"teacher": [(4, 1.0)], "ours": [(4, 0.5)]}
+
+
+def _hand_made_results(root: Path) -> None:
+    records = [EpisodeRecord(200.0 + k, 500, True, None, 1.0, 0, 4, k) for k in range(3)]
+    result = EvaluationResult("nav-4", records, summarise(records), {"env_kwargs": {"scene": "simple_room"}})
+    save_results(
+        [result], root / "student" / "nav.json", {"tracker": "RecurrentPPO student.zip", "command": "by hand"}
+    )
+    write_json(
+        root / "meta" / "meta_tracker.json",
+        {
+            "tracker": "tracker/tracker-0000000100-abc.zip",
+            "command": "by hand",
+            "rows": {"Nav-4": _summary(400.0), "Meta-4": _summary(50.0)},
+        },
+    )
+    write_json(
+        root / "meta" / "curriculum.json",
+        {
+            "episodes": 2,
+            "command": "by hand",
+            "rows": [{"step": s, "tracker": "meta tracker", **_summary(100.0 + s)} for s in (0, 100)],
+        },
+    )
+    (root / "broken").mkdir()
+    (root / "broken" / "bad.json").write_text("{not json")
+    write_json(root / "broken" / "old.json", {"format_version": 99, "results": {}})
+    write_json(root / "adversarial" / "curves.json", {"curves": [1, 2, 3]})
+    (root / "adversarial" / "adversarial.png").write_bytes(PNG_MAGIC)
+
+
+def test_report_writes_the_readme_beside_the_paper_and_skips_unreadable_files(tmp_path, capsys):
+    _hand_made_results(tmp_path)
+    with pytest.warns(ResultsFileWarning) as caught:
+        found = main(["--results", str(tmp_path)])
+    messages = " ".join(str(w.message) for w in caught)
+    assert "bad.json" in messages and "old.json" in messages and len(caught) == 2
+    assert {f.name for f in found.skipped} == {"broken/bad.json", "broken/old.json"}
+    kinds = {f.name: f.kind for f in found.files}
+    assert kinds["adversarial/curves.json"] == "other" and kinds["meta/curriculum.json"] == "curriculum"
+
+    readme = (tmp_path / "README.md").read_text()
+    # our student's row of Nav-4 beside the paper's 250 / 401 / 0.54, normalised by our teacher (201 / 400)
+    assert re.search(
+        r"\| Ours \(visual student, DAgger\) \| 250 \| 401 \| 0\.54 \| 201 ± 1 \| 500 \| 1\.00 .*\| 0\.61 \| 0\.50 \|",
+        readme,
+    )
+    assert "| Teacher (meta tracker, grounded state) | 407 | 500 | 1.00 | 400 |" in readme
+    assert (
+        "not measured" in readme and "Meta-2" in readme and "Urban City" in readme and "Parking Lot" in readme
+    )
+    assert "mislead" in readme and "lost" in readme
+    assert "broken/bad.json" in readme  # listed as skipped
+    assert "| Teacher (meta tracker, grounded state), simple_room, meta-4 | 50.0 |" in readme  # in no table
+    assert "python -m sb3_avt.evaluate_meta" in readme  # how the JSON is made
+    assert "![adversarial](adversarial/adversarial.png)" in readme
+    assert (
+        "meta/curriculum.png" in readme
+        and (tmp_path / "meta" / "curriculum.png").read_bytes()[:8] == PNG_MAGIC
+    )
+    assert (tmp_path / "normalised_reward.png").read_bytes()[:8] == PNG_MAGIC
+    printed = capsys.readouterr().out
+    assert "| 250 | 401 | 0.54 |" in printed and "2 skipped" in printed
+
+
+def test_report_help_and_bad_arguments(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--help"])
+    assert exit_info.value.code == 0
+    assert "evaluate_meta" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        main(["--results", str(tmp_path / "missing")])
+    with pytest.raises(SystemExit):
+        main(["--results", str(tmp_path), "--method", "no-equals-sign"])
+
+
+def test_method_option_overrides_the_metadata(tmp_path):
+    _hand_made_results(tmp_path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ResultsFileWarning)
+        found = collect_results(tmp_path, {"student/nav.json": "no_attention"})
+    assert ("no_attention", "simple_room", "nav-4") in found.index()
+
+
+def test_curriculum_markdown_has_a_row_per_snapshot():
+    rows = [{"step": s, "tracker": t, **_summary(10.0)} for s in (0, 250_000) for t in ("a", "b")]
+    text = curriculum_markdown(rows)
+    assert "| snapshot step | SR (a) |" in text and "| 250,000 |" in text and len(text.splitlines()) == 4
+
+
+def test_the_repository_results_are_read(tmp_path):
+    """The results committed under results/ parse: the meta tracker is the teacher, the follower is found."""
+    if not (REPO / "results" / "meta" / "meta_tracker.json").is_file():
+        pytest.skip("no committed meta-stage results")
+    shutil.copytree(REPO / "results", tmp_path / "results", ignore=shutil.ignore_patterns("*.png", "*.md"))
+    found = collect_results(tmp_path / "results")
+    index = found.index()
+    assert ("teacher", "simple_room", "nav-4") in index and ("teacher", "simple_room", "meta-2") in index
+    if (REPO / "results" / "follower" / "nav.json").is_file():
+        assert ("follower", "simple_room", "nav-0") in index
+    assert json.loads((REPO / "results" / "meta" / "meta_tracker.json").read_text())["rows"]
