@@ -3,8 +3,9 @@
 What one :class:`Episode` keeps, per step ``t`` of its ``L`` steps:
 
 - the tracker's image, zlib-compressed one frame at a time (lossless, level 1 by default): the
-  augmented room compresses about 8x (measured by ``tests/test_distill_buffer.py`` on rendered
-  frames), so 500 episodes of 500 steps at 120 x 120 take about 1.3 GB instead of 10.8 GB;
+  augmented room compresses 3x to 13x per episode, about 6x on average (``benchmarks/bench_distill.py``
+  on 517 rendered frames: 7,047 bytes a frame), so with the stored states below 500 episodes of
+  500 steps at 120 x 120 take about 2.1 GiB (1.6 GiB of frames) instead of 10.1 GiB raw;
 - the teacher's action probabilities (7 float32), the executed action and the student's sampled
   action (int8), and the episode-start flag (only step 0 is set: samplers collect whole episodes);
 - every ``window`` steps, the student's recurrent state ``(h, c)`` that went *into* step
