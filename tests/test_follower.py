@@ -72,3 +72,15 @@ def test_follower_config_is_validated():
         FollowerConfig(horizon=0)
     with pytest.raises(ValueError, match="speed_smoothing"):
         FollowerConfig(speed_smoothing=0.0)
+
+
+def test_reset_clears_only_the_named_agents():
+    follower = PrivilegedFollower()
+    env = parallel_env(num_distractors=0, scripted=("target",))
+    obs, _ = env.reset(seed=2)
+    follower.act({"0:tracker": obs["tracker"], "1:tracker": obs["tracker"]})
+    follower.reset(["0:tracker"])
+    assert set(follower._memory) == {"1:tracker"}
+    follower.reset()
+    assert follower._memory == {}
+    env.close()

@@ -144,9 +144,21 @@ class PrivilegedFollower:
         self.config = config or FollowerConfig()
         self._memory: dict[str, _Memory] = {}
 
-    def reset(self, agents: Sequence[str] = ()) -> None:
-        """Forget the previous episode."""
-        self._memory = {}
+    def reset(self, agents: Sequence[str] | None = None) -> None:
+        """Forget the previous episode of ``agents`` (all agents when ``None``, e.g. ``reset()``).
+
+        Other agents keep their memory: one follower may drive the trackers of several games (the
+        batched evaluator, self-play), each agent name standing for one game's tracker.
+        """
+        if agents is None:
+            self._memory = {}
+            return
+        for agent in agents:
+            self._memory.pop(agent, None)
+
+    def forget(self, agents: Sequence[str]) -> None:
+        """Drop the memory of agents that left."""
+        self.reset(agents)
 
     def act(self, observations: Mapping[str, Any]) -> dict[str, int]:
         """One action per agent from its grounded-state observation."""

@@ -198,7 +198,8 @@ class Method:
     Attributes:
         key: what results files are matched to (``"teacher"``, ``"ours"``, ``"csrt"``, ...).
         name: how the tables print it.
-        group: ``"teacher"``, ``"ours"``, ``"ablation"``, ``"two-stage"``, ``"reference"`` or ``"other"``.
+        group: ``"teacher"``, ``"ours"``, ``"ablation"``, ``"end-to-end"``, ``"two-stage"``, ``"reference"``
+            or ``"other"``.
         paper: the paper's row it reproduces, or ``None`` when the paper has no counterpart.
         expected: the tables that should list it (as "not measured" until a result exists).
     """
@@ -232,6 +233,20 @@ METHODS: dict[str, Method] = {
         Method(
             "no_attention", "w/o recurrent attention", "ablation", "w/o recurrent attention", ("ablation",)
         ),
+        Method(
+            "sarl", "SARL (visual RL, scripted target)", "end-to-end", "SARL", ("simple_room", "transfer")
+        ),
+        Method(
+            "sarl+", "SARL+ (with 2 random distractors)", "end-to-end", "SARL+", ("simple_room", "transfer")
+        ),
+        Method("advat", "AD-VAT (vs a learning target)", "end-to-end", "AD-VAT", ("simple_room", "transfer")),
+        Method(
+            "advat+",
+            "AD-VAT+ (with 2 random distractors)",
+            "end-to-end",
+            "AD-VAT+",
+            ("simple_room", "transfer"),
+        ),
         Method("csrt", "CSRT + box controller (two-stage)", "two-stage", None, ("simple_room", "transfer")),
         Method("kcf", "KCF + box controller (two-stage)", "two-stage", None, ("simple_room", "transfer")),
         Method("mil", "MIL + box controller (two-stage)", "two-stage", None, ("simple_room", "transfer")),
@@ -247,6 +262,7 @@ _ALIASES = {
     "student": "ours",
     "w/o multi-agent curriculum": "no_curriculum",
     "w/o teacher-student learning": "no_teacher_student",
+    "no_teacher": "no_teacher_student",
     "w/o recurrent attention": "no_attention",
     "privileged follower": "follower",
 }
@@ -259,6 +275,10 @@ _TOKEN_METHODS = {
     "csrt": "csrt",
     "kcf": "kcf",
     "mil": "mil",
+    "sarl": "sarl",
+    "sarl+": "sarl+",
+    "advat": "advat",
+    "advat+": "advat+",
     "follower": "follower",
     "random": "random",
 }

@@ -1,0 +1,429 @@
+"""End-to-end visual RL baselines (SPEC section 6) and the "w/o teacher-student" ablation.
+
+The visual tracker (:class:`~sb3_avt.policies.visual.VisualTrackerPolicy`) learns from its camera
+with RecurrentPPO, its critic sharing the encoder, against one of these opponents:
+
+=============  ==================================================  ===========  =========
+method         target / distractors                                distractors  attention
+=============  ==================================================  ===========  =========
+``sarl``       scripted navigator target                           0            no
+``sarl+``      scripted navigator target and distractors           2            no
+``advat``      a target learning adversarially (grounded state)    0            no
+``advat+``     learning target, scripted navigator distractors     2            no
+``no_teacher`` target-distractor teams drawn from the pool          2            yes
+=============  ==================================================  ===========  =========
+
+The paper's SARL and AD-VAT baselines have no recurrent attention, so the network's attention
+branch is switched off for them; the ablation keeps the student's whole network and its replayed
+multi-agent curriculum and only swaps DAgger for RL (``attention`` overrides either choice).
+
+AD-VAT alternates phases, as the meta stage's self-play does: the tracker learns for
+``phase_interactions`` game steps against the frozen current target, then the target (a meta policy,
+:func:`~sb3_avt.policies.meta.meta_policy_kwargs`, reading the grounded state and the tracker's
+action) learns for ``target_phase_interactions`` against the frozen current tracker, whose camera
+the game keeps rendering. ``interactions`` counts the tracker's learning steps only, so every
+method gets the same tracker budget; AD-VAT's target phases come on top (``state["game_steps"]``).
+
+A run is resumable like :class:`~sb3_avt.selfplay.trainer.AlternatingSelfPlay`: every
+``checkpoint_every`` game steps and at each phase end the models go to a private zoo in the run
+folder and the counters and reward normalisers to ``state.json``. The final tracker (and AD-VAT's
+target) is added to the output pool ``<out_zoo>/<method>`` (one pool per method, since a pool keys
+entries by role and step) with ``metrics["method"]``.
+
+Example:
+    >>> config = VisualRLConfig.from_preset("quick", ["method=sarl+"])
+    >>> trainer = VisualRLTrainer(config)  # doctest: +SKIP
+    >>> entry = trainer.run()  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch as th
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.utils import set_random_seed
+from tqdm.auto import tqdm
+
+from sb3_avt.common.actors import SB3Actor
+from sb3_avt.common.config_io import apply_overrides, build, load_preset, save_run_info, to_dict
+from sb3_avt.common.run_state import open_run_state, save_run_checkpoint
+from sb3_avt.envs.config import EnvConfig
+from sb3_avt.envs.constants import MAX_DISTRACTORS
+from sb3_avt.policies.fast_recurrent import FastRecurrentPPO
+from sb3_avt.policies.meta import meta_policy_kwargs
+from sb3_avt.policies.visual import VALID_IMAGE_SIZES, VisualTrackerPolicy
+from sb3_avt.selfplay.algorithm import SelfPlayPPO
+from sb3_avt.selfplay.config import PPOConfig
+from sb3_avt.selfplay.normalize import ReturnNormalizer
+from sb3_avt.selfplay.opponents import PoolOpponents
+from sb3_avt.selfplay.trainer import _Budget
+from sb3_avt.selfplay.vec_env import FixedOpponents, OpponentSource, SelfPlayVecEnv
+from sb3_avt.selfplay.zoo import STRATEGIES, Entry, Zoo
+
+#: The methods, and the folder names of their run and output pool.
+METHODS: dict[str, str] = {
+    "sarl": "sarl",
+    "sarl+": "sarl_plus",
+    "advat": "advat",
+    "advat+": "advat_plus",
+    "no_teacher": "no_teacher",
+}
+#: The paper's names (the ablation's as :data:`sb3_avt.evaluation.paper.METHODS` aliases it).
+PAPER_NAMES: dict[str, str] = {
+    "sarl": "SARL",
+    "sarl+": "SARL+",
+    "advat": "AD-VAT",
+    "advat+": "AD-VAT+",
+    "no_teacher": "w/o teacher-student learning",
+}
+_SCRIPTED: dict[str, tuple[str, ...]] = {
+    "sarl": ("target",),
+    "sarl+": ("target", "distractor"),
+    "advat": (),
+    "advat+": ("distractor",),
+    "no_teacher": (),
+}
+DEVICES = ("auto", "cpu", "cuda")
+
+
+@dataclass(frozen=True)
+class VisualRLConfig:
+    """One visual RL run; ``VisualRLConfig.from_preset("quick")`` or ``"paper"``.
+
+    Attributes:
+        method: ``"sarl"``, ``"sarl+"``, ``"advat"``, ``"advat+"`` or ``"no_teacher"`` (module docstring).
+        seed: seeds the games, the networks and the pool draws.
+        interactions: the tracker's learning game steps (the SPEC: 2M).
+        num_games: games run side by side (one tracker each).
+        image_size: side of the tracker's image, 115..122 for the network (the paper: 120).
+        augment: random illumination and textures every episode (the augmented training room).
+        scene: the training scene.
+        max_steps: episode length limit.
+        num_distractors: distractors of the ``+`` methods and of ``no_teacher`` (the others have none).
+        renderer: ``"auto"``, ``"tiny"`` (CPU) or ``"egl"`` (GPU).
+        attention: keep the recurrent attention branch; ``None``: off for SARL / AD-VAT, on for
+            ``no_teacher``.
+        phase_interactions: AD-VAT: tracker game steps per phase.
+        target_phase_interactions: AD-VAT: target game steps per phase.
+        checkpoint_every: game steps (all phases) between checkpoints.
+        normalize_reward: a running reward normaliser per learning role.
+        zoo: ``no_teacher``: the pool whose target-distractor teams are drawn every episode.
+        strategy: ``no_teacher``: how teams are drawn (``"uniform"``: the whole curriculum).
+        out_zoo: parent folder of the output pools; the tracker goes to ``<out_zoo>/<method>``.
+        run_dir: parent folder of the run folders ``<run_dir>/<method>``.
+        device: the tracker's device (``"auto"``: CUDA when present); AD-VAT's target stays on CPU.
+        tracker: RecurrentPPO settings of the visual tracker (``n_steps`` per game).
+        target: RecurrentPPO settings of AD-VAT's target.
+        threads: torch threads.
+        wandb: ``"offline"`` (the default), ``"online"`` or ``"disabled"``.
+    """
+
+    method: str = "sarl"
+    seed: int = 0
+    interactions: int = 2_000_000
+    num_games: int = 8
+    image_size: int = 120
+    augment: bool = True
+    scene: str = "simple_room"
+    max_steps: int = 500
+    num_distractors: int = 2
+    renderer: str = "auto"
+    attention: bool | None = None
+    phase_interactions: int = 50_000
+    target_phase_interactions: int = 50_000
+    checkpoint_every: int = 50_000
+    normalize_reward: bool = True
+    zoo: str = "zoo/meta"
+    strategy: str = "uniform"
+    out_zoo: str = "zoo/baselines"
+    run_dir: str = "runs/baselines"
+    device: str = "auto"
+    tracker: PPOConfig = field(
+        default_factory=lambda: PPOConfig(learning_rate=1e-3, gamma=0.9, ent_coef=0.01)
+    )
+    target: PPOConfig = field(default_factory=lambda: PPOConfig(learning_rate=1e-3, gamma=0.9, ent_coef=0.03))
+    threads: int = 1
+    wandb: str = "offline"
+
+    def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise ValueError(f"method={self.method!r} unknown; valid: {list(METHODS)}")
+        if self.image_size not in VALID_IMAGE_SIZES:
+            raise ValueError(
+                f"image_size={self.image_size!r}: the visual network takes image sides "
+                f"{VALID_IMAGE_SIZES[0]}..{VALID_IMAGE_SIZES[-1]} (the paper uses 120)"
+            )
+        for name in (
+            "interactions",
+            "num_games",
+            "phase_interactions",
+            "target_phase_interactions",
+            "checkpoint_every",
+            "threads",
+        ):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name}={value!r} invalid; valid: a positive int")
+        if not 0 <= self.num_distractors <= MAX_DISTRACTORS:
+            raise ValueError(f"num_distractors={self.num_distractors!r} invalid; valid: 0..{MAX_DISTRACTORS}")
+        if self.strategy not in STRATEGIES:
+            raise ValueError(f"strategy={self.strategy!r} unknown; valid: {list(STRATEGIES)}")
+        if self.device not in DEVICES:
+            raise ValueError(f"device={self.device!r} invalid; valid: {list(DEVICES)}")
+        if self.wandb not in ("offline", "online", "disabled"):
+            raise ValueError(f"wandb={self.wandb!r} invalid; valid: 'offline', 'online', 'disabled'")
+        self.tracker.validate("tracker")
+        self.target.validate("target")
+        self.env_config()  # validates scene, max_steps, renderer
+
+    @property
+    def adversarial(self) -> bool:
+        """Whether a target learns (AD-VAT)."""
+        return self.method in ("advat", "advat+")
+
+    @property
+    def use_attention(self) -> bool:
+        """The attention switch: ``attention`` if given, else on for ``no_teacher`` only."""
+        return self.method == "no_teacher" if self.attention is None else self.attention
+
+    @property
+    def slug(self) -> str:
+        """The method's folder name (``"sarl_plus"`` for ``"sarl+"``)."""
+        return METHODS[self.method]
+
+    @property
+    def run_path(self) -> Path:
+        """This run's folder: ``<run_dir>/<method>``."""
+        return Path(self.run_dir) / self.slug
+
+    @property
+    def output_pool(self) -> Path:
+        """The pool the final tracker goes to: ``<out_zoo>/<method>``."""
+        return Path(self.out_zoo) / self.slug
+
+    def env_config(self) -> EnvConfig:
+        """The game: the tracker sees images, the scripted roles of the method follow the navigator."""
+        plus = self.method in ("sarl+", "advat+", "no_teacher")
+        return EnvConfig(
+            scene=self.scene,
+            num_distractors=self.num_distractors if plus else 0,
+            observation="image",
+            image_size=self.image_size,
+            augment=self.augment,
+            max_steps=self.max_steps,
+            scripted=_SCRIPTED[self.method],
+            renderer=self.renderer,
+        )
+
+    @classmethod
+    def from_preset(cls, preset: str, overrides: Sequence[str] = ()) -> VisualRLConfig:
+        """A preset (``"quick"``, ``"paper"`` or a YAML path) with ``key.sub=value`` overrides."""
+        data: dict[str, Any] = load_preset("sb3_avt.configs", "visual_rl", preset)
+        return build(cls, apply_overrides(data, list(overrides)))
+
+
+def _ppo_kwargs(ppo: PPOConfig) -> dict[str, Any]:
+    return {name: getattr(ppo, name) for name in PPOConfig.__dataclass_fields__}
+
+
+class VisualRLTrainer:
+    """Trains one visual RL baseline; ``run()`` trains until ``interactions`` and saves the tracker.
+
+    Args:
+        config: the resolved :class:`VisualRLConfig`.
+        resume: continue from the run folder's last checkpoint (``ValueError`` if there is none).
+        progress: show a progress bar over the tracker's interactions.
+        log: called with a dict of figures at every checkpoint (e.g. wandb's ``log``).
+
+    Attributes:
+        models: ``"tracker"`` (a ``FastRecurrentPPO`` with the visual policy) and, for AD-VAT,
+            ``"target"`` (a ``SelfPlayPPO`` meta policy).
+        envs: the matching single-learner games (:class:`~sb3_avt.selfplay.vec_env.SelfPlayVecEnv`).
+        state: ``interactions`` (tracker), ``target_interactions``, ``game_steps``, ``phase``,
+            ``phase_done`` and the reward normalisers.
+    """
+
+    def __init__(
+        self,
+        config: VisualRLConfig,
+        resume: bool = False,
+        progress: bool = True,
+        log: Callable[[dict], None] | None = None,
+    ) -> None:
+        self.config = config
+        self.run_dir = config.run_path
+        self.progress = progress
+        self.log = log
+        th.set_num_threads(config.threads)
+        fresh = {"interactions": 0, "target_interactions": 0, "game_steps": 0, "phase": 0, "phase_done": 0}
+        self.state = open_run_state(self.run_dir, resume, fresh, f"{config.method} training")
+        self.checkpoints = Zoo.create(self.run_dir / "checkpoint")
+        set_random_seed(config.seed + self.state["game_steps"])
+        self.roles: tuple[str, ...] = ("tracker", "target") if config.adversarial else ("tracker",)
+        self.normalizers = {role: ReturnNormalizer(gamma=self._ppo(role).gamma) for role in self.roles}
+        for role, saved in self.state.get("normalizers", {}).items():
+            self.normalizers[role].load_state_dict(saved)
+        self.pool = Zoo.open(config.zoo) if config.method == "no_teacher" else None
+        game = config.env_config()
+        self.envs: dict[str, SelfPlayVecEnv] = {}
+        self.models: dict[str, BaseAlgorithm] = {}
+        try:
+            for k, role in enumerate(self.roles):
+                self.envs[role] = SelfPlayVecEnv(
+                    game,
+                    role,
+                    FixedOpponents({}),
+                    num_games=config.num_games,
+                    seed=config.seed * 1000 + k + self.state["game_steps"],
+                    normalizer=self.normalizers[role] if config.normalize_reward else None,
+                )
+            for role in self.roles:
+                self.models[role] = self._model(role, resume)
+        except BaseException:
+            self.close()
+            raise
+        if not resume:
+            save_run_info(self.run_dir, config, config.seed)
+            self._checkpoint()
+
+    def _ppo(self, role: str) -> PPOConfig:
+        return self.config.tracker if role == "tracker" else self.config.target
+
+    def _model(self, role: str, resume: bool) -> BaseAlgorithm:
+        device = "cpu" if role == "target" else self.config.device
+        if resume:
+            entry = self.checkpoints.latest(role)
+            model = self.checkpoints.load(entry, env=self.envs[role], device=device)
+            model.num_timesteps = int(entry.metrics.get("num_timesteps", 0))
+            model.tensorboard_log = str(self.run_dir / "tb")
+            return model
+        common = dict(
+            tensorboard_log=str(self.run_dir / "tb"),
+            seed=self.config.seed + (0 if role == "tracker" else 1),
+            device=device,
+            **_ppo_kwargs(self._ppo(role)),
+        )
+        if role == "tracker":
+            return FastRecurrentPPO(
+                VisualTrackerPolicy,
+                self.envs[role],
+                policy_kwargs={"attention": self.config.use_attention},
+                **common,
+            )
+        return SelfPlayPPO(
+            "MultiInputLstmPolicy", self.envs[role], policy_kwargs=meta_policy_kwargs(role), **common
+        )
+
+    def _opponents(self, learner: str) -> OpponentSource:
+        if learner == "target":
+            return FixedOpponents({"tracker": SB3Actor(self.models["tracker"])})
+        if self.pool is not None:
+            return PoolOpponents(self.pool, self.config.strategy)
+        if self.config.adversarial:
+            return FixedOpponents({"target": SB3Actor(self.models["target"])})
+        return FixedOpponents({})  # SARL: every other player follows the navigator
+
+    # -- checkpoints ----------------------------------------------------------------------------
+    def _stats(self) -> dict[str, float]:
+        stats = list(self.envs["tracker"].episode_stats)
+        if not stats:
+            return {}
+        return {
+            f"recent_{k}": float(np.mean([s[k] for s in stats]))
+            for k in ("tracker_return", "success", "distractors_in_view", "length")
+        }
+
+    def _checkpoint(self) -> None:
+        self.state["normalizers"] = {r: n.state_dict() for r, n in self.normalizers.items()}
+        save_run_checkpoint(self.checkpoints, self.models, self.state["game_steps"], self.state, self.run_dir)
+
+    def _counter(self, role: str) -> Callable[[int], None]:
+        key = "interactions" if role == "tracker" else "target_interactions"
+        every = self.config.checkpoint_every
+
+        def on_interactions(n: int) -> None:
+            before = self.state["game_steps"]
+            self.state[key] += n
+            self.state["game_steps"] = before + n
+            self.state["phase_done"] += n
+            if self.state["game_steps"] // every > before // every:
+                self._checkpoint()
+                if self.log is not None:
+                    self.log(
+                        {k: self.state[k] for k in ("interactions", "target_interactions")} | self._stats()
+                    )
+
+        return on_interactions
+
+    # -- training -------------------------------------------------------------------------------
+    def _budget(self, role: str) -> int:
+        config, state = self.config, self.state
+        if role == "target":
+            return config.target_phase_interactions - state["phase_done"]
+        left = config.interactions - state["interactions"]
+        return min(config.phase_interactions - state["phase_done"], left) if config.adversarial else left
+
+    def run(self) -> Entry:
+        """Train until ``interactions``; returns the output pool's entry of the final tracker."""
+        total = self.config.interactions
+        bar = tqdm(
+            total=total,
+            initial=min(self.state["interactions"], total),
+            desc=self.config.method,
+            unit="step",
+            disable=not self.progress,
+            dynamic_ncols=True,
+        )
+        try:
+            while self.state["interactions"] < total:
+                role = self.roles[self.state["phase"] % len(self.roles)]
+                budget = self._budget(role)
+                if budget > 0:
+                    bar.set_description(f"{self.config.method} [{role}]")
+                    env, model = self.envs[role], self.models[role]
+                    env.opponents = self._opponents(role)
+                    model._last_obs = None  # restart the games with this phase's opponents
+                    model.learn(
+                        total_timesteps=10**12,
+                        callback=_Budget(
+                            env, budget, self._counter(role), bar if role == "tracker" else None
+                        ),
+                        reset_num_timesteps=False,
+                        tb_log_name=f"{self.config.slug}_{role}",
+                        progress_bar=False,
+                    )
+                self.state["phase"] += 1
+                self.state["phase_done"] = 0
+                self._checkpoint()
+        finally:
+            bar.close()
+        return self._publish()
+
+    def _publish(self) -> Entry:
+        """Add the tracker (and AD-VAT's target) to the output pool at step ``interactions``."""
+        out = Zoo.create(self.config.output_pool)
+        metrics = {
+            "method": self.config.method,
+            "paper_method": PAPER_NAMES[self.config.method],
+            "attention": self.config.use_attention,
+            "interactions": self.state["interactions"],
+            "game_steps": self.state["game_steps"],
+            **self._stats(),
+        }
+        step = self.state["interactions"]
+        config = to_dict(self.config)
+        if "target" in self.models:
+            out.add("target", self.models["target"], step, metrics=metrics, config=config, optimizer=False)
+        return out.add(
+            "tracker", self.models["tracker"], step, metrics=metrics, config=config, optimizer=False
+        )
+
+    def close(self) -> None:
+        """Close the games."""
+        for env in self.envs.values():
+            env.close()

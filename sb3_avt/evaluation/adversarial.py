@@ -1,0 +1,414 @@
+"""Adversarial testing (SPEC section 6): a frozen tracker against target and distractors that learn to beat it.
+
+The target and the distractors start from the pool's latest meta policies (parameters only, through
+the zoo) and learn with RecurrentPPO in alternating phases, as in self-play: during a target phase
+the distractors act with their current policy, and the other way round. The tracker is never
+updated; it may read the grounded state (the meta tracker, the privileged follower) or images (a
+visual student or baseline: the game then renders the tracker's camera, while the adversaries
+keep learning from the grounded state).
+
+The curve: before learning and after every ``eval_every`` learning interactions, the tracker plays
+``eval_episodes`` episodes against the adversaries as they are then (learning paused; the same
+episode seeds at every point, so points differ by the adversaries only), each game a fixed quota
+of episodes. Why not average the episodes that happen to end during learning (they are kept too,
+as ``train_*``): within a window of interactions short episodes, i.e. the tracker's failures, end
+more often than long ones, and the episodes cut off when a phase restarts the games are the long
+ones, so that average is biased low and not comparable with the point at interaction 0.
+
+The curves of several seeds (:class:`AdversarialCurve`) are put on one grid and averaged with the
+standard error of the mean over seeds (:func:`aggregate`); :func:`plot_curves` draws one mean line
+and SEM band per tracker (both in :mod:`sb3_avt.evaluation.adversarial_curves`, re-exported here).
+
+Example:
+    >>> config = AdversarialConfig.from_preset("quick")
+    >>> zoo = Zoo.open("zoo/meta")
+    >>> curves = run_seeds(lambda seed: sb3_tracker(zoo, meta_tracker_entry(zoo)), zoo, config)  # doctest: +SKIP
+    >>> summary = aggregate(curves, curve_grid(config.interactions, config.eval_every))  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import torch as th
+from stable_baselines3.common.utils import set_random_seed
+from tqdm.auto import tqdm
+
+from sb3_avt.common.actors import Actor, SB3Actor
+from sb3_avt.common.config_io import apply_overrides, build, load_preset
+from sb3_avt.envs.config import OBSERVATIONS, EnvConfig
+from sb3_avt.envs.constants import MAX_DISTRACTORS, MAX_STEPS
+from sb3_avt.evaluation.adversarial_curves import (
+    AdversarialCurve,
+    CurveSummary,
+    aggregate,
+    bin_curve,
+    curve_grid,
+    mean_sem,
+    plot_curves,
+)
+from sb3_avt.evaluation.batched import evaluate_batched
+from sb3_avt.selfplay.algorithm import SelfPlayPPO
+from sb3_avt.selfplay.config import PPOConfig
+from sb3_avt.selfplay.normalize import ReturnNormalizer
+from sb3_avt.selfplay.trainer import _Budget
+from sb3_avt.selfplay.vec_env import FixedOpponents, SelfPlayVecEnv
+from sb3_avt.selfplay.zoo import Entry, Zoo, ZooError
+
+#: The roles that learn against the frozen tracker.
+ADVERSARIES = ("target", "distractor")
+
+
+@dataclass(frozen=True)
+class AdversarialConfig:
+    """Settings of the adversarial test; ``AdversarialConfig.from_preset("paper")`` or ``"quick"``.
+
+    Attributes:
+        interactions: game steps of adversarial learning per seed, all phases together (the paper: 100K).
+        seeds: one independent run per seed (the paper: 3).
+        phase_interactions: game steps of one learning phase before the other adversary learns.
+        order: the adversaries' learning order, repeated.
+        num_distractors: distractors in every episode; 2 as the paper's Meta-2 setting (and this
+            project's curriculum figure), so the adversaries are a target and a team of two.
+        num_games: games run side by side.
+        scene: the game's scene.
+        max_steps: episode length limit.
+        eval_every: learning interactions between two points of the curve (the first at 0).
+        eval_episodes: the tracker's episodes per point of the curve (learning paused meanwhile).
+        normalize_reward: a running reward normaliser per adversary role, as in self-play.
+        target: RecurrentPPO settings of the target (the meta presets' values).
+        distractor: RecurrentPPO settings of the distractors (the meta presets' values).
+        threads: torch threads.
+    """
+
+    interactions: int = 100_000
+    seeds: tuple[int, ...] = (0, 1, 2)
+    phase_interactions: int = 10_000
+    order: tuple[str, ...] = ADVERSARIES
+    num_distractors: int = 2
+    num_games: int = 8
+    scene: str = "simple_room"
+    max_steps: int = MAX_STEPS
+    eval_every: int = 10_000
+    eval_episodes: int = 16
+    normalize_reward: bool = True
+    target: PPOConfig = field(
+        default_factory=lambda: PPOConfig(learning_rate=1e-3, n_steps=128, batch_size=128, ent_coef=0.03)
+    )
+    distractor: PPOConfig = field(
+        default_factory=lambda: PPOConfig(learning_rate=1e-3, n_steps=64, batch_size=256, ent_coef=0.03)
+    )
+    threads: int = 1
+
+    def __post_init__(self) -> None:
+        positive = (
+            "interactions",
+            "phase_interactions",
+            "num_games",
+            "max_steps",
+            "eval_every",
+            "eval_episodes",
+        )
+        for name in (*positive, "threads"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name}={value!r} invalid; valid: a positive int")
+        seeds = tuple(self.seeds)
+        if (
+            not seeds
+            or len(set(seeds)) != len(seeds)
+            or any(isinstance(s, bool) or not isinstance(s, int) or s < 0 for s in seeds)
+        ):
+            raise ValueError(f"seeds={list(seeds)} invalid; valid: distinct ints >= 0, at least one")
+        object.__setattr__(self, "seeds", seeds)
+        bad = [r for r in self.order if r not in ADVERSARIES]
+        if bad or not self.order:
+            raise ValueError(
+                f"order={list(self.order)} invalid; valid: a non-empty list of {list(ADVERSARIES)}"
+            )
+        if not 0 <= self.num_distractors <= MAX_DISTRACTORS:
+            raise ValueError(f"num_distractors={self.num_distractors!r} invalid; valid: 0..{MAX_DISTRACTORS}")
+        if self.num_distractors == 0 and "distractor" in self.order:
+            raise ValueError(
+                "num_distractors=0 leaves no distractor to train: remove 'distractor' from order"
+            )
+        for role in ADVERSARIES:
+            getattr(self, role).validate(role)
+        self.env_config()  # validates the scene
+        if self.eval_every > self.interactions:
+            warnings.warn(
+                f"eval_every={self.eval_every} exceeds interactions={self.interactions}: "
+                "the curve has only its start and end points",
+                stacklevel=2,
+            )
+
+    def env_config(self, observation: str = "state", image_size: int = 120) -> EnvConfig:
+        """The game, with the tracker observing ``observation`` (the adversaries see the grounded state)."""
+        return EnvConfig(
+            scene=self.scene,
+            num_distractors=self.num_distractors,
+            observation=observation,
+            image_size=image_size,
+            max_steps=self.max_steps,
+        )
+
+    @classmethod
+    def from_preset(cls, preset: str, overrides: Sequence[str] = ()) -> AdversarialConfig:
+        """A preset (``"quick"``, ``"paper"`` or a YAML path) with ``key.sub=value`` overrides."""
+        data: dict[str, Any] = load_preset("sb3_avt.configs", "adversarial", preset)
+        return build(cls, apply_overrides(data, list(overrides)))
+
+
+class _OnePerAgent:
+    """An actor that gives every agent its own instance of another actor, made afresh at each reset.
+
+    For actors whose ``reset`` forgets every agent (the privileged follower), so that a game
+    starting an episode does not clear the memory of the tracker in the other games.
+    """
+
+    def __init__(self, make: Callable[[], Actor]) -> None:
+        self.make = make
+        self._actors: dict[str, Actor] = {}
+
+    def reset(self, agents: Sequence[str]) -> None:
+        for a in agents:
+            actor = self._actors[a] = self.make()
+            actor.reset([a])
+
+    def forget(self, agents: Sequence[str]) -> None:
+        for a in agents:
+            self._actors.pop(a, None)
+
+    def act(self, observations: Mapping[str, Any]) -> dict[str, int]:
+        out = {}
+        for a, obs in observations.items():
+            if a not in self._actors:
+                self.reset([a])
+            out.update(self._actors[a].act({a: obs}))
+        return out
+
+
+def one_per_agent(make: Callable[[], Actor]) -> Actor:
+    """An actor that runs a separate ``make()`` per agent (for actors whose ``reset`` forgets everyone)."""
+    return _OnePerAgent(make)
+
+
+def _initial_entries(zoo: Zoo, roles: Sequence[str]) -> dict[str, Entry]:
+    """The pool's latest snapshot of each of ``roles`` (the meta policies the adversaries start from)."""
+    missing = [r for r in roles if not zoo.entries(r)]
+    if missing:
+        raise ZooError(
+            f"pool {zoo.root} has no {' and no '.join(repr(r) for r in missing)} snapshot: adversarial "
+            "testing starts the target and distractors from the meta policies (python -m sb3_avt.train_meta)"
+        )
+    return {role: zoo.latest(role) for role in roles}
+
+
+class AdversarialTest:
+    """One seed: the frozen ``tracker`` against a target and distractors learning to beat it.
+
+    Args:
+        tracker: drives the tracker of every game; never trained (an actor only acts).
+        zoo: the pool whose latest target and distractor snapshots the adversaries start from.
+        config: the test's settings.
+        seed: seeds the games, the adversaries' networks and sampling.
+        observation: what the tracker reads (``"state"``, ``"image"`` or ``"both"``).
+        image_size: the tracker's image side, for image observations.
+
+    Attributes:
+        models: the learning target and distractor models (``SelfPlayPPO``).
+        curve: the seed's :class:`AdversarialCurve`, filled by :meth:`run`.
+    """
+
+    def __init__(
+        self,
+        tracker: Actor,
+        zoo: Zoo,
+        config: AdversarialConfig,
+        seed: int = 0,
+        observation: str = "state",
+        image_size: int = 120,
+    ) -> None:
+        if observation not in OBSERVATIONS:
+            raise ValueError(f"unknown observation {observation!r}; valid: {list(OBSERVATIONS)}")
+        if not isinstance(tracker, Actor):
+            raise TypeError(f"tracker must be an Actor (reset/act), got {type(tracker).__name__}")
+        self.tracker = tracker
+        self.zoo = zoo
+        self.config = config
+        self.seed = seed
+        th.set_num_threads(config.threads)
+        set_random_seed(seed)
+        # Both adversaries need a model (a role that does not learn still acts); no distractors, no model.
+        roles = ADVERSARIES if config.num_distractors else ("target",)
+        entries = _initial_entries(zoo, roles)
+        self.game = config.env_config(observation, image_size)
+        self.envs: dict[str, SelfPlayVecEnv] = {}
+        self.models: dict[str, SelfPlayPPO] = {}
+        try:
+            for k, role in enumerate(roles):
+                ppo = getattr(config, role)
+                env = SelfPlayVecEnv(
+                    self.game,
+                    role,
+                    FixedOpponents({}),
+                    num_games=config.num_games,
+                    seed=seed * 1000 + k,
+                    normalizer=ReturnNormalizer(gamma=ppo.gamma) if config.normalize_reward else None,
+                )
+                env.keep_records = True
+                self.envs[role] = env
+                self.models[role] = zoo.load(
+                    entries[role],
+                    env=env,
+                    load_optimizer=False,
+                    seed=seed * 1000 + 10 + k,
+                    tensorboard_log=None,
+                    verbose=0,
+                    **asdict(ppo),
+                )
+        except BaseException:
+            self.close()
+            raise
+        self.curve = AdversarialCurve(seed=seed, init={r: e.step for r, e in entries.items()})
+        self._interactions = 0
+        self._eval_s = 0.0
+        self._seen: dict[str, list[int]] = {r: [0] * config.num_games for r in self.envs}
+
+    def _opponents(self, learner: str) -> FixedOpponents:
+        actors: dict[str, Actor] = {"tracker": self.tracker}
+        actors.update({r: SB3Actor(m) for r, m in self.models.items() if r != learner})
+        return FixedOpponents(actors)
+
+    def _on_interactions(self, n: int) -> None:
+        before = self._interactions
+        self._interactions += n
+        for role, env in self.envs.items():
+            seen = self._seen[role]
+            for g, records in enumerate(env.records):
+                for record in records[seen[g] :]:
+                    self.curve.train_interactions.append(self._interactions)
+                    self.curve.train_returns.append(float(record.episode_return))
+                seen[g] = len(records)
+        every = self.config.eval_every
+        if self._interactions // every > before // every and self._interactions < self.config.interactions:
+            self._evaluate((self._interactions // every) * every)
+
+    def _evaluate(self, point: int) -> None:
+        """Play ``eval_episodes`` episodes against the adversaries as they are; record them at ``point``."""
+        start = time.perf_counter()
+        records = evaluate_batched(
+            self.tracker,
+            self.game,
+            self.config.eval_episodes,
+            opponents=self._opponents("tracker"),
+            seed=self.seed * 1000 + 999,
+            num_games=self.config.num_games,
+            progress=False,
+        )
+        for record in records:
+            self.curve.interactions.append(int(point))
+            self.curve.returns.append(float(record.episode_return))
+            self.curve.success.append(bool(record.success))
+        self._eval_s += time.perf_counter() - start
+
+    def run(self, bar: tqdm | None = None) -> AdversarialCurve:
+        """Evaluate, then learn phase after phase until ``interactions``, evaluating every ``eval_every``.
+
+        Returns:
+            The seed's curve (also kept as :attr:`curve`).
+        """
+        config = self.config
+        start = time.perf_counter()
+        self._evaluate(0)
+        phase = 0
+        while self._interactions < config.interactions:
+            role = config.order[phase % len(config.order)]
+            budget = min(config.phase_interactions, config.interactions - self._interactions)
+            if bar is not None:
+                bar.set_postfix_str(f"seed {self.seed} [{role}]")
+            env, model = self.envs[role], self.models[role]
+            env.opponents = self._opponents(role)
+            model._last_obs = None  # restart the games with this phase's opponents
+            first = self._interactions
+            model.learn(
+                total_timesteps=10**12,
+                callback=_Budget(env, budget, self._on_interactions, bar),
+                reset_num_timesteps=False,
+                progress_bar=False,
+            )
+            self.curve.phases.append({"role": role, "start": first, "end": self._interactions})
+            phase += 1
+        self._evaluate(config.interactions)
+        self.curve.eval_s = self._eval_s
+        self.curve.wall_s = time.perf_counter() - start - self._eval_s
+        return self.curve
+
+    def close(self) -> None:
+        for env in self.envs.values():
+            env.close()
+
+
+def run_seeds(
+    make_tracker: Callable[[int], Actor],
+    zoo: Zoo,
+    config: AdversarialConfig,
+    observation: str = "state",
+    image_size: int = 120,
+    progress: bool = True,
+    desc: str = "adversarial test",
+    on_curve: Callable[[AdversarialCurve], None] | None = None,
+) -> list[AdversarialCurve]:
+    """The adversarial test for every seed of ``config``, one curve per seed.
+
+    Args:
+        make_tracker: the frozen tracker's actor for a seed (called once per seed).
+        zoo: the pool the adversaries start from.
+        config: the test's settings.
+        observation: what the tracker reads.
+        image_size: the tracker's image side.
+        progress: show a progress bar over all seeds' interactions.
+        desc: the progress bar's label.
+        on_curve: called with each seed's curve as soon as it is done (e.g. to save it).
+    """
+    curves = []
+    bar = tqdm(
+        total=config.interactions * len(config.seeds),
+        desc=desc,
+        unit="step",
+        disable=not progress,
+        dynamic_ncols=True,
+    )
+    try:
+        for seed in config.seeds:
+            test = AdversarialTest(make_tracker(seed), zoo, config, seed, observation, image_size)
+            try:
+                curve = test.run(bar)
+            finally:
+                test.close()
+            curves.append(curve)
+            if on_curve is not None:
+                on_curve(curve)
+    finally:
+        bar.close()
+    return curves
+
+
+__all__ = [
+    "ADVERSARIES",
+    "AdversarialConfig",
+    "AdversarialCurve",
+    "AdversarialTest",
+    "CurveSummary",
+    "aggregate",
+    "bin_curve",
+    "curve_grid",
+    "mean_sem",
+    "one_per_agent",
+    "plot_curves",
+    "run_seeds",
+]
