@@ -275,6 +275,19 @@ class TrackingParallelEnv(ParallelEnv):
             self._image = self.world.render(self.poses[0])
         return self._image
 
+    def target_box(self) -> tuple[int, int, int, int] | None:
+        """Box ``(x, y, w, h)`` in pixels around the target's pixels in the tracker's current view.
+
+        Privileged (read from the renderer's segmentation mask, one extra render): for initialising
+        passive trackers at the first frame. ``None`` when no pixel of the target is in view.
+        """
+        _, mask = self.world.render(self.poses[0], segmentation=True)
+        ys, xs = np.nonzero(mask == self.world.players[1])
+        if len(xs) == 0:
+            return None
+        x, y = int(xs.min()), int(ys.min())
+        return x, y, int(xs.max()) - x + 1, int(ys.max()) - y + 1
+
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:
             return None

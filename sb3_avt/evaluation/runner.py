@@ -197,7 +197,8 @@ def evaluate(
 
     Args:
         tracker: an Actor, an SB3 model or policy, or a callable ``obs -> action``; reset at every
-            episode start.
+            episode start. An actor with an ``observe_reset(env)`` method is also handed the env
+            right after each reset (privileged first-frame facts, e.g. ``env.target_box()``).
         setting: ``"nav-x"`` or ``"meta-x"`` (``x`` distractors, 0..4), or a :class:`Setting`.
         n_episodes: episodes to run (the paper uses 100).
         seed: episode ``i`` uses env seed ``seed + i`` (and torch seed ``seed + i`` when an SB3 model
@@ -255,6 +256,9 @@ def _run_episode(env: Any, tracker: Actor, drivers: Mapping[str, Actor], seed: i
         if agent != TRACKER:
             by_role.setdefault(role_of(agent), []).append(agent)
     tracker.reset([TRACKER])
+    observe_reset = getattr(tracker, "observe_reset", None)
+    if callable(observe_reset):  # e.g. a passive tracker reading the target's true first box
+        observe_reset(env)
     for role, agents in by_role.items():
         drivers[role].reset(agents)
     acc = EpisodeAccumulator(env.config.max_steps, seed)

@@ -1,0 +1,25 @@
+"""Baselines of the paper.
+
+- Two-stage (``box_controller.py``, ``two_stage.py``, ``tune.py``): passive OpenCV trackers (CSRT,
+  KCF, MIL) initialised with the target's true first box and driven by the bounding-box
+  controller; exported here.
+- End-to-end visual RL (``visual_rl.py``): SARL, AD-VAT and their ``+`` variants.
+
+Example:
+    >>> from sb3_avt.baselines import TwoStageTracker, load_gains
+    >>> controller, params = load_gains("results/baselines/gains.json", "csrt")  # doctest: +SKIP
+    >>> tracker = TwoStageTracker("csrt", controller, params)  # doctest: +SKIP
+"""
+
+from sb3_avt.baselines.box_controller import BoxController, load_gains, nearest_action, save_gains
+from sb3_avt.baselines.two_stage import PASSIVE_TRACKERS, TwoStageTracker, make_passive_tracker
+
+__all__ = [
+    "PASSIVE_TRACKERS",
+    "BoxController",
+    "TwoStageTracker",
+    "load_gains",
+    "make_passive_tracker",
+    "nearest_action",
+    "save_gains",
+]

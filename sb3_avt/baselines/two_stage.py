@@ -1,0 +1,166 @@
+"""Two-stage tracker: a passive OpenCV tracker feeding the bounding-box controller (SPEC section 6).
+
+Each episode the passive tracker (CSRT, KCF or MIL from ``opencv-contrib``) is initialised on the
+first frame with the target's true box, read from the renderer's segmentation mask
+(:meth:`~sb3_avt.envs.tracking_env.TrackingParallelEnv.target_box`); from then on it sees only the
+images and updates its box, and :class:`~sb3_avt.baselines.box_controller.BoxController` turns
+each box into one of the 7 actions. The paper's two-stage rows use DaSiamRPN, ATOM and DiMP; these
+OpenCV trackers are the weight-free stand-ins.
+
+The first box reaches the actor through ``observe_reset(env)``, which
+:func:`sb3_avt.evaluation.runner.evaluate` calls right after every ``env.reset`` (after
+``reset(agents)``); outside the runner, call :meth:`TwoStageTracker.set_initial_box` yourself.
+
+Example:
+    >>> from sb3_avt.evaluation import evaluate
+    >>> result = evaluate(TwoStageTracker("csrt"), "nav-0", n_episodes=2,
+    ...                   env_kwargs={"observation": "image"}, progress=False)  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import cv2
+import numpy as np
+
+from sb3_avt.baselines.box_controller import Box, BoxController
+from sb3_avt.envs.tracking_env import TRACKER
+
+#: Passive trackers by name, and the OpenCV factory of each.
+PASSIVE_TRACKERS = {"csrt": "TrackerCSRT", "kcf": "TrackerKCF", "mil": "TrackerMIL"}
+_UNSET = object()
+
+
+def make_passive_tracker(name: str, params: Mapping[str, Any] | None = None) -> Any:
+    """A fresh OpenCV tracker by name (``"csrt"``, ``"kcf"``, ``"mil"``; case-insensitive).
+
+    Args:
+        name: the tracker.
+        params: OpenCV parameters to change from their defaults, e.g. ``{"detect_thresh": 0.15}``
+            for KCF (the fields of ``cv2.TrackerKCF_Params``).
+
+    Raises:
+        ValueError: an unknown name or parameter.
+    """
+    key = name.lower() if isinstance(name, str) else name
+    if key not in PASSIVE_TRACKERS:
+        raise ValueError(f"unknown passive tracker {name!r}; valid: {sorted(PASSIVE_TRACKERS)}")
+    cls = PASSIVE_TRACKERS[key]
+    factory = getattr(cv2, f"{cls}_create", None) or getattr(cv2, cls).create
+    if not params:
+        return factory()
+    options = (getattr(cv2, f"{cls}_Params", None) or getattr(cv2, cls).Params)()
+    valid = sorted(k for k in dir(options) if not k.startswith("_"))
+    for k, v in params.items():
+        if k not in valid:
+            raise ValueError(f"unknown {key} parameter {k!r}; valid: {valid}")
+        setattr(options, k, v)
+    return factory(options)
+
+
+def _image_of(observation: Any) -> np.ndarray:
+    image = observation.get("image") if isinstance(observation, Mapping) else observation
+    if not isinstance(image, np.ndarray) or image.ndim != 3 or image.shape[2] != 3:
+        raise TypeError(
+            "TwoStageTracker reads the first-person image: use observation='image' or 'both' "
+            f"(got {type(observation).__name__})"
+        )
+    return np.ascontiguousarray(image[:, :, ::-1])  # OpenCV's trackers expect BGR
+
+
+def _valid(box: Sequence[float], width: int, height: int) -> bool:
+    x, y, w, h = box
+    return w >= 1 and h >= 1 and x < width and y < height and x + w > 0 and y + h > 0
+
+
+class TwoStageTracker:
+    """An :class:`~sb3_avt.common.actors.Actor` for the tracker role: passive tracker + box controller.
+
+    Args:
+        tracker: ``"csrt"``, ``"kcf"`` or ``"mil"``.
+        controller: the box controller; the defaults are untuned, load tuned gains with
+            :func:`~sb3_avt.baselines.box_controller.load_gains`.
+        params: OpenCV parameters of the passive tracker to change from their defaults.
+
+    Attributes:
+        box: the passive tracker's box ``(x, y, w, h)`` in the last frame, ``None`` while it reports
+            a failure (the controller then turns toward where the box was last seen; the passive
+            tracker keeps being updated and may find the target again).
+        lost_steps: steps of this episode without a box.
+
+    Raises:
+        ValueError: an unknown tracker name or parameter.
+    """
+
+    def __init__(
+        self,
+        tracker: str = "csrt",
+        controller: BoxController | None = None,
+        params: Mapping[str, Any] | None = None,
+    ) -> None:
+        make_passive_tracker(tracker, params)  # fail on a bad name now, not at the first episode
+        self.name = tracker.lower()
+        self.params = dict(params or {})
+        self.controller = controller or BoxController()
+        self._initial: Any = _UNSET
+        self._passive: Any = None
+        self._started = False
+        self.box: Box | None = None
+        self.lost_steps = 0
+        self._last_x_err = 0.0
+
+    def reset(self, agents: Sequence[str] = (TRACKER,)) -> None:
+        """Start an episode: the next :meth:`act` initialises a fresh passive tracker."""
+        if len(agents) > 1:
+            raise ValueError(f"TwoStageTracker drives one agent, got {list(agents)}")
+        self._passive = None
+        self._started = False
+        self.box = None
+        self.lost_steps = 0
+        self._last_x_err = 0.0
+
+    def observe_reset(self, env: Any) -> None:
+        """Read the target's true box in the first frame from the env (``env.target_box()``)."""
+        self.set_initial_box(env.target_box())
+
+    def set_initial_box(self, box: Box | None) -> None:
+        """The target's box ``(x, y, w, h)`` in the next episode's first frame (``None``: not in view)."""
+        self._initial = None if box is None else tuple(float(v) for v in box)
+
+    def act(self, observations: Mapping[str, Any]) -> dict[str, int]:
+        """One action for the tracker from its image (``observations`` holds one agent)."""
+        if len(observations) != 1:
+            raise ValueError(f"TwoStageTracker drives one agent, got {list(observations)}")
+        ((agent, observation),) = observations.items()
+        image = _image_of(observation)
+        height, width = image.shape[:2]
+        if not self._started:
+            self._start(image)
+        elif self._passive is not None:
+            ok, box = self._passive.update(image)
+            self.box = tuple(float(v) for v in box) if ok and _valid(box, width, height) else None
+        if self.box is None:
+            self.lost_steps += 1
+        else:
+            self._last_x_err = self.controller.errors(self.box, (width, height))[1]
+        return {agent: self.controller.action(self.box, (width, height), self._last_x_err)}
+
+    def _start(self, image: np.ndarray) -> None:
+        if self._initial is _UNSET:
+            raise RuntimeError(
+                "TwoStageTracker has no first box: call observe_reset(env) (the evaluation runner does) "
+                "or set_initial_box(box) after each env.reset(), before act()"
+            )
+        box, self._initial = self._initial, _UNSET
+        self._started = True
+        if box is None:
+            self.box = None  # target not in the first frame: nothing to track, search all episode
+            return
+        self._passive = make_passive_tracker(self.name, self.params)
+        self._passive.init(image, tuple(int(round(v)) for v in box))
+        self.box = box
+
+
+__all__ = ["PASSIVE_TRACKERS", "TwoStageTracker", "make_passive_tracker"]

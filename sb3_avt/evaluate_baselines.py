@@ -1,0 +1,296 @@
+"""Evaluate the two-stage baselines (OpenCV tracker + box controller) and write their tables.
+
+    python -m sb3_avt.evaluate_baselines --tracker csrt --suite nav --episodes 100 --out results/baselines
+    python -m sb3_avt.evaluate_baselines --tracker csrt --suite transfer --episodes 100 --out results/baselines
+    python -m sb3_avt.evaluate_baselines --report --out results/baselines
+
+Suites: ``nav`` runs ``--settings`` (default Nav-0..4) in the simple room and writes
+``<out>/<tracker>_nav.json``; ``transfer`` runs the unseen scenes, Urban City with 4 distractors
+(``urban/nav-4``) and Parking Lot with 2 (``parking/nav-2``), and writes ``<out>/<tracker>_transfer.json``.
+Results already in a file for other settings are kept, so a suite can be finished in several runs.
+The tracker observes the 120x120 image; its gains come from ``--gains`` (written by
+``python -m sb3_avt.baselines.tune``, tuned on Nav-0 only). Episode ``i`` uses env seed ``seed + i``.
+``--report`` writes ``<out>/README.md`` from the JSON files present.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from sb3_avt.baselines.box_controller import load_gains
+from sb3_avt.baselines.two_stage import PASSIVE_TRACKERS, TwoStageTracker
+from sb3_avt.common.config_io import git_revision, write_atomic
+from sb3_avt.envs.constants import MAX_STEPS
+from sb3_avt.evaluation.report import load_results, markdown_table, print_table, save_results
+from sb3_avt.evaluation.runner import EvaluationResult, Setting, evaluate
+
+SUITES = ("nav", "transfer")
+NAV_SETTINGS = ("nav-0", "nav-1", "nav-2", "nav-3", "nav-4")
+#: The unseen scenes of the paper: (scene, setting).
+TRANSFER = (("urban", "nav-4"), ("parking", "nav-2"))
+DEFAULT_GAINS = Path("results/baselines/gains.json")
+
+#: The paper's two-stage rows and teacher (AR / EL / SR), for the tables.
+PAPER_NAV = {
+    "DaSiamRPN": ((170, 460, 0.80), (58, 343, 0.45), (45, 321, 0.37), (15, 302, 0.27), (3, 259, 0.23)),
+    "ATOM": ((286, 497, 0.94), (210, 423, 0.77), (193, 403, 0.63), (117, 337, 0.40), (103, 318, 0.38)),
+    "DiMP": ((336, 500, 1.00), (255, 449, 0.76), (204, 399, 0.59), (113, 339, 0.38), (97, 307, 0.26)),
+    "Ours (paper)": (
+        (412, 500, 1.00),
+        (357, 471, 0.88),
+        (303, 438, 0.76),
+        (276, 427, 0.65),
+        (250, 401, 0.54),
+    ),
+    "Teacher (paper)": ((420, 500, 1.0), (413, 500, 1.0), (410, 500, 1.0), (409, 500, 1.0), (407, 500, 1.0)),
+}
+PAPER_TRANSFER = {
+    "DaSiamRPN": ((120, 301, 0.24), (52, 195, 0.10)),
+    "ATOM": ((156, 336, 0.32), (113, 286, 0.25)),
+    "DiMP": ((170, 348, 0.38), (111, 271, 0.24)),
+    "Ours (paper)": ((227, 381, 0.51), (186, 331, 0.39)),
+}
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="python -m sb3_avt.evaluate_baselines",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--tracker", choices=sorted(PASSIVE_TRACKERS), help="the passive tracker")
+    p.add_argument("--suite", choices=SUITES, default="nav")
+    p.add_argument(
+        "--settings", nargs="+", default=list(NAV_SETTINGS), help="nav suite only (default: nav-0..4)"
+    )
+    p.add_argument("--episodes", type=int, default=100, help="episodes per setting (default: 100)")
+    p.add_argument("--seed", type=int, default=0, help="episode i uses env seed seed + i (default: 0)")
+    p.add_argument(
+        "--max-steps", type=int, default=MAX_STEPS, help="episode limit (default: 500, the paper's)"
+    )
+    p.add_argument("--gains", type=Path, default=DEFAULT_GAINS)
+    p.add_argument("--out", type=Path, default=Path("results/baselines"))
+    p.add_argument("--report", action="store_true", help="only write <out>/README.md from the JSON files")
+    p.add_argument("--no-progress", action="store_true")
+    return p
+
+
+def _runs(suite: str, settings: list[str]) -> list[tuple[str, str, str]]:
+    """``(key, scene, setting)`` of each evaluation of a suite."""
+    if suite == "transfer":
+        return [(f"{scene}/{setting}", scene, setting) for scene, setting in TRANSFER]
+    return [(Setting.parse(s).name, "simple_room", Setting.parse(s).name) for s in settings]
+
+
+def _order(key: str) -> tuple[int, str]:
+    canonical = [*NAV_SETTINGS, *(f"{scene}/{setting}" for scene, setting in TRANSFER)]
+    return (canonical.index(key) if key in canonical else len(canonical), key)
+
+
+def run_suite(args: argparse.Namespace, command: str) -> dict[str, EvaluationResult]:
+    """Evaluate one tracker in one suite, saving the JSON file after every setting."""
+    controller, params = load_gains(args.gains, args.tracker)
+    path = args.out / f"{args.tracker}_{args.suite}.json"
+    results: dict[str, EvaluationResult] = {}
+    metadata: dict[str, Any] = {"commands": []}
+    if path.exists():
+        results, metadata = load_results(path)
+    metadata.update(
+        {
+            "tracker": f"two-stage {args.tracker} + box controller",
+            "gains": controller.to_dict(),
+            "params": params,
+            "git_revision": git_revision(),
+        }
+    )
+    metadata["commands"] = [*metadata.get("commands", []), command]
+    timing = metadata.setdefault("timing", {})
+    for key, scene, setting in _runs(args.suite, args.settings):
+        start, cpu = time.perf_counter(), time.process_time()
+        result = evaluate(
+            TwoStageTracker(args.tracker, controller, params),
+            setting,
+            n_episodes=args.episodes,
+            seed=args.seed,
+            env_kwargs={
+                "scene": scene,
+                "observation": "image",
+                "image_size": 120,
+                "max_steps": args.max_steps,
+            },
+            progress=not args.no_progress,
+        )
+        seconds, cpu = time.perf_counter() - start, time.process_time() - cpu
+        steps = sum(r.length for r in result.records)
+        timing[key] = {
+            "seconds": round(seconds, 1),
+            "steps": steps,
+            "ms_per_step": round(1e3 * seconds / steps, 2),  # wall clock, waits for a core included
+            "cpu_ms_per_step": round(1e3 * cpu / steps, 2),  # this process's own CPU time
+        }
+        result.setting = key
+        results[key] = result
+        results = dict(sorted(results.items(), key=lambda item: _order(item[0])))
+        save_results(results, path, metadata)
+    return results
+
+
+def _compare_table(
+    ours: dict[str, dict[str, Any]], paper: dict[str, tuple], keys: list[str], titles: list[str]
+) -> list[str]:
+    """One row per tracker, ours (measured, 100 episodes) above the paper's, cells AR / EL / SR."""
+    lines = ["| tracker | " + " | ".join(titles) + " |", "|" + "---|" * (len(titles) + 1)]
+    for name, summaries in ours.items():
+        cells = [
+            f"{s['AR']:.0f} / {s['EL']:.0f} / {s['SR']:.2f}" if (s := summaries.get(k)) else "not run"
+            for k in keys
+        ]
+        lines.append(f"| {name} (ours) | " + " | ".join(cells) + " |")
+    for name, cells in paper.items():
+        lines.append(f"| {name} | " + " | ".join(f"{ar} / {el} / {sr:.2f}" for ar, el, sr in cells) + " |")
+    return lines
+
+
+def _timing(meta: dict[str, Any]) -> str:
+    parts = []
+    for key, t in meta.get("timing", {}).items():
+        cpu = f", {t['cpu_ms_per_step']} ms CPU" if "cpu_ms_per_step" in t else ""
+        parts.append(f"{key} {t['steps']} steps in {t['seconds']} s ({t['ms_per_step']} ms/step wall{cpu})")
+    return "Cost: " + "; ".join(parts) + "." if parts else ""
+
+
+def write_report(out: Path, gains_path: Path) -> str:
+    """``<out>/README.md``: gains, each tracker's tables and commands, the paper's figures beside
+    ours, the settings not run yet, and ``<out>/notes.md`` (hand-written findings) if present."""
+    text = [
+        "# Two-stage baselines: OpenCV passive trackers + the bounding-box controller",
+        "",
+        "Made by `python -m sb3_avt.evaluate_baselines` (this file: `--report`). Each episode the passive "
+        "tracker is initialised with the target's true box in the first frame (from the renderer's "
+        "segmentation mask), then sees only the 120x120 images; the box controller "
+        "(`sb3_avt/baselines/box_controller.py`) maps the box-area error and the horizontal error to "
+        "`V_lin = -P_l S_err`, `V_ang = -P_a X_err`, and takes the nearest of the 7 actions. Gains tuned "
+        "on Nav-0 only (`python -m sb3_avt.baselines.tune`, seeds 10000+); evaluation episode `i` uses "
+        "seed `i`, 100 episodes per row. AR and SR with ± standard errors; mislead / lost split the failures.",
+        "",
+    ]
+    gains = json.loads(gains_path.read_text()) if gains_path.exists() else {}
+    if gains:
+        text += [
+            "## Gains (tuned on Nav-0)",
+            "",
+            "| tracker | P_l (m/s) | P_a (deg/s) | desired area | desired x | OpenCV params | tuning |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for name, entry in gains.items():
+            g = entry["gains"]
+            tuning = (
+                f"{len(entry.get('grid', []))} points x {entry.get('episodes_per_point')} episodes, "
+                f"max {entry.get('max_steps')} steps, {entry.get('seconds')} s: `{entry.get('command')}`"
+            )
+            text.append(
+                f"| {name} | {g['p_linear']:g} | {g['p_angular']:g} | {g['desired_area']:.4f} | "
+                f"{g['desired_x']:.3f} | `{json.dumps(entry.get('params', {}))}` | {tuning} |"
+            )
+        text.append("")
+    trackers = sorted(set(gains) | {p.stem.rsplit("_", 1)[0] for p in out.glob("*_*.json")})
+    missing: list[str] = []
+    suites = (
+        (
+            "nav",
+            "Simple Room, Nav-0..4",
+            list(NAV_SETTINGS),
+            [s.replace("nav", "Nav") for s in NAV_SETTINGS],
+            PAPER_NAV,
+        ),
+        (
+            "transfer",
+            "Unseen scenes",
+            [f"{scene}/{setting}" for scene, setting in TRANSFER],
+            ["Urban City (4 distractors)", "Parking Lot (2 distractors)"],
+            PAPER_TRANSFER,
+        ),
+    )
+    for suite, title, keys, titles, paper in suites:
+        ours: dict[str, dict[str, Any]] = {}
+        section: list[str] = []
+        for name in trackers:
+            path = out / f"{name}_{suite}.json"
+            results, meta = load_results(path) if path.exists() else ({}, {})
+            ours[name] = {k: r.summary for k, r in results.items()}
+            todo = [k for k in keys if k not in results]
+            if todo:
+                settings = " ".join(todo) if suite == "nav" else ""
+                missing.append(
+                    f"- {name}: {', '.join(todo)}: `python -m sb3_avt.evaluate_baselines --tracker {name} "
+                    f"--suite {suite}" + (f" --settings {settings}" if settings else "") + " --episodes 100`"
+                )
+            if not results:
+                continue
+            section += [
+                f"### {meta.get('tracker', path.stem)} (`{path.name}`)",
+                "",
+                markdown_table(ours[name]),
+                "",
+                *(f"- `{c}`" for c in meta.get("commands", [])),
+                "",
+                _timing(meta),
+                "",
+            ]
+        if not section:
+            continue
+        text += [
+            f"## {title}",
+            "",
+            *_compare_table(ours, paper, keys, titles),
+            "",
+            "Cells: AR / EL / SR.",
+            "",
+        ]
+        text += section
+    if missing:
+        text += ["## Not run yet", "", *missing, ""]
+    notes = out / "notes.md"
+    if notes.exists():
+        text += [notes.read_text().rstrip(), ""]
+    readme = "\n".join(text)
+    write_atomic(out / "README.md", readme)
+    return readme
+
+
+def main(argv: list[str] | None = None) -> dict[str, EvaluationResult]:
+    """Parse, evaluate a suite (or only write the report), print the table."""
+    import cv2
+
+    cv2.setNumThreads(1)  # one core each: OpenCV's thread pool would fight the other workers
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if args.report:
+        write_report(args.out, args.gains)
+        print(f"report written to {args.out / 'README.md'}")
+        return {}
+    if args.tracker is None:
+        parser.error("--tracker is required unless --report")
+    if args.episodes < 1 or args.max_steps < 1:
+        parser.error("--episodes and --max-steps: valid: positive ints")
+    try:
+        _runs(args.suite, args.settings)
+        load_gains(args.gains, args.tracker)
+    except ValueError as e:
+        parser.error(str(e))
+    command = shlex.join(
+        ["python", "-m", "sb3_avt.evaluate_baselines", *(argv if argv is not None else sys.argv[1:])]
+    )
+    results = run_suite(args, command)
+    print_table(results, title=f"two-stage {args.tracker}, {args.episodes} episodes, seed {args.seed}")
+    return results
+
+
+if __name__ == "__main__":
+    main()
