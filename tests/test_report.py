@@ -235,3 +235,11 @@ def test_the_repository_results_are_read(tmp_path):
     if (REPO / "results" / "follower" / "nav.json").is_file():
         assert ("follower", "simple_room", "nav-0") in index
     assert json.loads((REPO / "results" / "meta" / "meta_tracker.json").read_text())["rows"]
+
+
+def test_scene_prefixed_settings_are_read_with_their_scene(tmp_path):
+    records = [EpisodeRecord(100.0, 500, True, None, 1.0, 0, 4, 0)]
+    result = EvaluationResult("urban/nav-4", records, summarise(records), {})
+    save_results([result], tmp_path / "baselines" / "csrt_transfer.json", {"tracker": "csrt"})
+    found = collect_results(tmp_path)
+    assert [(m.method, m.scene, m.setting) for m in found.measured] == [("csrt", "urban", "nav-4")]

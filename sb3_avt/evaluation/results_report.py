@@ -170,8 +170,10 @@ def _read_results(
     entry.method = chosen or method_of(meta, name)
     file_scene = (meta.get("env_kwargs") or {}).get("scene") or meta.get("scene")
     for key, result in results.items():
-        setting = Setting.parse(result.setting or key).name
-        scene = _scene((result.config.get("env_kwargs") or {}).get("scene"), file_scene)
+        # keys and settings may carry the scene as a prefix, e.g. "urban/nav-4" (the baselines' transfer files)
+        prefix, _, bare = str(result.setting or key).rpartition("/")
+        setting = Setting.parse(bare).name
+        scene = _scene((result.config.get("env_kwargs") or {}).get("scene"), prefix, file_scene)
         out.measured.append(Measured(entry.method, scene, setting, result.summary, name, entry.tracker))
         entry.settings.append(f"{scene}/{setting}")
 

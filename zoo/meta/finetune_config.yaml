@@ -1,6 +1,6 @@
 seed: 0
-zoo: zoo/meta
-run_dir: runs/meta
+zoo: runs/meta2/pool
+run_dir: runs/meta2
 game:
   scene: simple_room
   num_distractors:
