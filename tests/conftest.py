@@ -15,3 +15,45 @@ def pytest_configure(config: pytest.Config) -> None:
         torch.set_num_threads(1)
     except ImportError:  # pragma: no cover - torch is a dependency
         pass
+
+
+def _meta_model(role: str, seed: int):
+    """An untrained meta policy of ``role`` (built without an env: only its spaces matter)."""
+    from gymnasium import spaces
+    from sb3_contrib import RecurrentPPO
+
+    from sb3_avt.envs.observations import state_space
+    from sb3_avt.policies.meta import meta_policy_kwargs
+
+    model = RecurrentPPO(
+        "MultiInputLstmPolicy",
+        None,  # type: ignore[arg-type]
+        n_steps=8,
+        batch_size=8,
+        policy_kwargs=meta_policy_kwargs(role),
+        seed=seed,
+        _init_setup_model=False,
+    )
+    model.observation_space, model.action_space, model.n_envs = state_space(), spaces.Discrete(7), 1
+    model._setup_model()
+    return model
+
+
+@pytest.fixture(scope="session")
+def meta_model():
+    """Factory ``meta_model(role, seed)`` of untrained meta policies."""
+    return _meta_model
+
+
+@pytest.fixture(scope="module")
+def tiny_pool(tmp_path_factory):
+    """Two snapshots of target and distractor, a self-play tracker and a fine-tuned meta tracker."""
+    from sb3_avt.selfplay.zoo import Zoo
+
+    zoo = Zoo.create(tmp_path_factory.mktemp("pool") / "meta")
+    for step in (0, 100):
+        zoo.add("target", _meta_model("target", step), step, optimizer=False)
+        zoo.add("distractor", _meta_model("distractor", step + 1), step, optimizer=False)
+    zoo.add("tracker", _meta_model("tracker", 5), 100, optimizer=False)
+    zoo.add("tracker", _meta_model("tracker", 6), 150, metrics={"meta_tracker": True}, optimizer=False)
+    return zoo

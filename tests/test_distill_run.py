@@ -11,7 +11,6 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch as th
-from gymnasium import spaces
 from sb3_contrib import RecurrentPPO
 
 from sb3_avt.distill.__main__ import main
@@ -20,8 +19,7 @@ from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.models import make_student_policy, state_dict_to_numpy, teacher_entry
 from sb3_avt.distill.sampler import make_sampler
 from sb3_avt.distill.trainer import DaggerTrainer, make_evaluator
-from sb3_avt.envs.observations import both_space, state_space
-from sb3_avt.policies.meta import meta_policy_kwargs
+from sb3_avt.envs.observations import both_space
 from sb3_avt.selfplay.zoo import Zoo, ZooError
 
 th.set_num_threads(1)
@@ -29,31 +27,9 @@ th.set_num_threads(1)
 MAX_STEPS, WINDOW = 12, 5
 
 
-def meta_model(role: str, seed: int) -> RecurrentPPO:
-    """An untrained meta policy of ``role`` (built without an env: only its spaces matter)."""
-    model = RecurrentPPO(
-        "MultiInputLstmPolicy",
-        None,  # type: ignore[arg-type]
-        n_steps=8,
-        batch_size=8,
-        policy_kwargs=meta_policy_kwargs(role),
-        seed=seed,
-        _init_setup_model=False,
-    )
-    model.observation_space, model.action_space, model.n_envs = state_space(), spaces.Discrete(7), 1
-    model._setup_model()
-    return model
-
-
 @pytest.fixture(scope="module")
-def pool(tmp_path_factory):
-    zoo = Zoo.create(tmp_path_factory.mktemp("pool") / "meta")
-    for step in (0, 100):
-        zoo.add("target", meta_model("target", step), step, optimizer=False)
-        zoo.add("distractor", meta_model("distractor", step + 1), step, optimizer=False)
-    zoo.add("tracker", meta_model("tracker", 5), 100, optimizer=False)
-    zoo.add("tracker", meta_model("tracker", 6), 150, metrics={"meta_tracker": True}, optimizer=False)
-    return zoo
+def pool(tiny_pool):
+    return tiny_pool
 
 
 def tiny(tmp_path, pool, **extra) -> list[str]:
@@ -159,7 +135,7 @@ def test_sampler_processes(tmp_path, pool):
     assert not multiprocessing.active_children()  # the sampler process was ended
 
 
-def test_bad_input_is_refused_before_sampling(tmp_path, pool, capsys):
+def test_bad_input_is_refused_before_sampling(tmp_path, pool, capsys, meta_model):
     with pytest.raises(SystemExit):
         main(tiny(tmp_path, pool, **{"game.image_size": 100}))
     assert "115..122" in capsys.readouterr().err

@@ -6,48 +6,15 @@ from pathlib import Path
 
 import nbformat
 import pytest
-from gymnasium import spaces
 from nbclient import NotebookClient
-from sb3_contrib import RecurrentPPO
 
-from sb3_avt.envs.observations import state_space
 from sb3_avt.evaluation.metrics import EpisodeRecord, summarise
 from sb3_avt.evaluation.report import save_results, write_json
 from sb3_avt.evaluation.runner import EvaluationResult
-from sb3_avt.policies.meta import meta_policy_kwargs
-from sb3_avt.selfplay.zoo import Zoo
 
 REPO = Path(__file__).resolve().parents[1]
 NOTEBOOKS = sorted((REPO / "notebooks").glob("*.ipynb"))
 TIMEOUT_S = 300
-
-
-def meta_model(role: str, seed: int) -> RecurrentPPO:
-    """An untrained meta policy of ``role`` (built without an env: only its spaces matter)."""
-    model = RecurrentPPO(
-        "MultiInputLstmPolicy",
-        None,  # type: ignore[arg-type]
-        n_steps=8,
-        batch_size=8,
-        policy_kwargs=meta_policy_kwargs(role),
-        seed=seed,
-        _init_setup_model=False,
-    )
-    model.observation_space, model.action_space, model.n_envs = state_space(), spaces.Discrete(7), 1
-    model._setup_model()
-    return model
-
-
-@pytest.fixture(scope="module")
-def tiny_pool(tmp_path_factory) -> Zoo:
-    """Two snapshots of target and distractor, a self-play tracker and a fine-tuned meta tracker."""
-    zoo = Zoo.create(tmp_path_factory.mktemp("pool") / "meta")
-    for step in (0, 100):
-        zoo.add("target", meta_model("target", step), step, optimizer=False)
-        zoo.add("distractor", meta_model("distractor", step + 1), step, optimizer=False)
-    zoo.add("tracker", meta_model("tracker", 5), 100, optimizer=False)
-    zoo.add("tracker", meta_model("tracker", 6), 150, metrics={"meta_tracker": True}, optimizer=False)
-    return zoo
 
 
 @pytest.fixture(scope="module")

@@ -7,15 +7,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch as th
-from gymnasium import spaces
 from sb3_contrib import RecurrentPPO
 from stable_baselines3.common.policies import BasePolicy
 
 from sb3_avt.baselines.visual_rl import METHODS, VisualRLConfig, VisualRLTrainer
 from sb3_avt.common.actors import SB3Actor
-from sb3_avt.envs.observations import state_space
 from sb3_avt.envs.tracking_env import TrackingParallelEnv
-from sb3_avt.policies.meta import meta_policy_kwargs
 from sb3_avt.selfplay.opponents import PoolOpponents
 from sb3_avt.selfplay.zoo import Zoo
 from sb3_avt.train_baseline import main
@@ -23,24 +20,8 @@ from sb3_avt.train_baseline import main
 th.set_num_threads(1)
 
 
-def meta_model(role: str, seed: int) -> RecurrentPPO:
-    """An untrained meta policy of ``role`` (built without an env: only its spaces matter)."""
-    model = RecurrentPPO(
-        "MultiInputLstmPolicy",
-        None,  # type: ignore[arg-type]
-        n_steps=8,
-        batch_size=8,
-        policy_kwargs=meta_policy_kwargs(role),
-        seed=seed,
-        _init_setup_model=False,
-    )
-    model.observation_space, model.action_space, model.n_envs = state_space(), spaces.Discrete(7), 1
-    model._setup_model()
-    return model
-
-
 @pytest.fixture(scope="module")
-def pool(tmp_path_factory: pytest.TempPathFactory) -> Zoo:
+def pool(tmp_path_factory: pytest.TempPathFactory, meta_model) -> Zoo:
     zoo = Zoo.create(tmp_path_factory.mktemp("pool") / "meta")
     for step in (0, 100):
         zoo.add("target", meta_model("target", step), step, optimizer=False)
