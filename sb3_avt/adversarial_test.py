@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from sb3_avt.common.actors import Actor, RandomActor, SB3Actor
+from sb3_avt.common.cli import add_config_arguments
 from sb3_avt.common.config_io import git_revision, to_dict, write_atomic
 from sb3_avt.evaluation.adversarial import (
     AdversarialConfig,
@@ -258,19 +259,10 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         help=f"{' | '.join(TRACKERS)} | PATH.zip; repeatable (default: meta)",
     )
     parser.add_argument("--zoo", default="zoo/meta", help="the pool of meta policies (default: zoo/meta)")
-    parser.add_argument("--preset", default="paper", help="'paper' (100K, 3 seeds), 'quick' or a YAML path")
-    parser.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a config entry, e.g. --set num_games=4 (repeatable)",
-    )
+    add_config_arguments(parser, default_preset="paper", resume=False)
     parser.add_argument("--interactions", type=int, help="adversarial learning interactions per seed")
     parser.add_argument("--seeds", type=int, nargs="+", help="one run per seed")
     parser.add_argument("--out", type=Path, default=Path("results/adversarial"), help="output folder")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
     overrides = list(args.overrides)
     if args.interactions is not None:

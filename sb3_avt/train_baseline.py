@@ -20,7 +20,7 @@ from __future__ import annotations
 import argparse
 
 from sb3_avt.baselines.visual_rl import METHODS, VisualRLConfig, VisualRLTrainer
-from sb3_avt.common.cli import add_config_arguments, start_wandb
+from sb3_avt.common.cli import add_config_arguments, run_and_close, start_wandb
 from sb3_avt.common.config_io import to_dict
 from sb3_avt.selfplay.zoo import Entry
 
@@ -39,12 +39,7 @@ def main(argv: list[str] | None = None) -> Entry:
     config = VisualRLConfig.from_preset(args.preset, overrides)
     log, run = start_wandb(config.wandb, "sb3_avt-baselines", str(config.run_path), to_dict(config))
     trainer = VisualRLTrainer(config, resume=args.resume, progress=not args.no_progress, log=log)
-    try:
-        entry = trainer.run()
-    finally:
-        trainer.close()
-        if run is not None:
-            run.finish()
+    entry = run_and_close(trainer, run)
     print(
         f"{config.method}: {trainer.state['interactions']} tracker interactions "
         f"({trainer.state['game_steps']} game steps); tracker: {config.output_pool}/{entry.file}"

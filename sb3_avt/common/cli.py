@@ -8,7 +8,10 @@ from collections.abc import Callable
 from typing import Any
 
 
-def add_config_arguments(parser: argparse.ArgumentParser, default_preset: str = "quick") -> None:
+def add_config_arguments(
+    parser: argparse.ArgumentParser, default_preset: str = "quick", resume: bool = True
+) -> None:
+    """``--preset``, ``--set KEY=VALUE`` (into ``overrides``), ``--no-progress`` and, if ``resume``, ``--resume``."""
     parser.add_argument(
         "--preset",
         default=default_preset,
@@ -22,9 +25,10 @@ def add_config_arguments(parser: argparse.ArgumentParser, default_preset: str = 
         metavar="KEY=VALUE",
         help="override a config entry, e.g. --set selfplay.num_games=4 (repeatable)",
     )
-    parser.add_argument(
-        "--resume", action="store_true", help="continue the run in run_dir from its last checkpoint"
-    )
+    if resume:
+        parser.add_argument(
+            "--resume", action="store_true", help="continue the run in run_dir from its last checkpoint"
+        )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -56,8 +60,13 @@ def run_stage(doc: str, project: str, make: Callable[..., Any], argv: list[str] 
     config = MetaConfig.from_preset(args.preset, args.overrides)
     log, run = start_wandb(config.wandb, project, config.run_dir, to_dict(config))
     runner = make(config, resume=args.resume, progress=not args.no_progress, log=log)
+    return config, run_and_close(runner, run)
+
+
+def run_and_close(runner: Any, run: Any = None) -> Any:
+    """``runner.run()``, then close the runner and finish the wandb ``run`` whatever happens."""
     try:
-        return config, runner.run()
+        return runner.run()
     finally:
         runner.close()
         if run is not None:

@@ -16,7 +16,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from sb3_avt.common.cli import add_config_arguments, start_wandb
+from sb3_avt.common.cli import add_config_arguments, run_and_close, start_wandb
 from sb3_avt.common.config_io import to_dict
 from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.trainer import DaggerTrainer, make_evaluator
@@ -40,12 +40,7 @@ def main(argv: list[str] | None = None) -> Entry:
         parser.error(str(e))
     log, run = start_wandb(config.wandb, "sb3_avt-distill", config.run_dir, to_dict(config))
     trainer.log = log
-    try:
-        entry = trainer.run()
-    finally:
-        trainer.close()
-        if run is not None:
-            run.finish()
+    entry = run_and_close(trainer, run)
     print(
         f"student: {config.zoo}/{entry.file} (step {entry.step}, {trainer.steps} steps, {trainer.learner.updates} updates)"
     )
