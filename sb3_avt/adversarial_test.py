@@ -85,7 +85,9 @@ def resolve_tracker(name: str, zoo: Zoo) -> FrozenTracker:
         policy = zoo.load_policy(entry)
         return FrozenTracker(LABELS[name], f"{zoo.root}/{entry.file}", lambda seed: SB3Actor(policy))
     if name == "student":
-        students = [e for e in zoo.entries("tracker") if e.metrics.get("student")]
+        students = [
+            e for e in zoo.entries("tracker") if e.metrics.get("student") and not e.metrics.get("ablations")
+        ]
         if not students:
             raise ZooError(f"pool {zoo.root} has no student tracker: run python -m sb3_avt.distill first")
         entry = students[-1]

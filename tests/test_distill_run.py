@@ -211,3 +211,30 @@ def test_sampler_runs_twice_the_same(pool):
     np.testing.assert_array_equal(a.actions, b.actions)
     np.testing.assert_array_equal(a.teacher_probs, b.teacher_probs)
     np.testing.assert_array_equal(a.images(), b.images())
+
+
+def test_scripted_opponents_ablation_needs_only_the_teacher(tmp_path, meta_model, capsys):
+    """The "w/o multi-agent curriculum" ablation: the navigator drives target and distractors."""
+    teacher_only = Zoo.create(tmp_path / "teacher_only")
+    teacher_only.add("tracker", meta_model("tracker", 0), 7, metrics={"meta_tracker": True}, optimizer=False)
+    scripted = {"game.scripted": "[target, distractor]", "eval_every": 0}
+    config = DistillConfig.from_preset("quick", tiny(tmp_path, teacher_only, **scripted)[1::2])
+    assert config.ablations == ("no_curriculum", "no_attention")  # tiny() drops the attention branch
+    assert config.game.env_config().scripted == ("target", "distractor")
+    sampler = make_sampler(config, teacher_only, teacher_entry(teacher_only), make_student_policy(config), 1)
+    try:
+        episode = sampler.collect(min_episodes=1)[0]
+        assert sampler.env.games[0].agents == ["tracker"]  # no pool opponent acts
+        assert episode.length >= 1 and np.isfinite(episode.teacher_probs).all()
+    finally:
+        sampler.close()
+    entry = main([*tiny(tmp_path, teacher_only, **scripted), "--no-progress"])
+    assert entry.metrics["student"] is True and entry.metrics["ablations"] == [
+        "no_curriculum",
+        "no_attention",
+    ]
+    with pytest.raises(SystemExit):  # the full method needs the pool's teams
+        main([*tiny(tmp_path, teacher_only, run_dir=tmp_path / "full"), "--no-progress"])
+    assert "no 'target' snapshot" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="scripted roles"):
+        DistillConfig.from_preset("quick", ["game.scripted=[tracker]"])

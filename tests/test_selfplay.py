@@ -191,6 +191,8 @@ def test_config_errors():
         MetaConfig.from_preset("quick", ["game.num_distractors=[0, 7]"])
     assert MetaConfig.from_preset("paper").selfplay.total_interactions == 2_000_000
     assert MetaConfig.from_preset("paper").finetune.interactions == 500_000
+    with pytest.raises(ValueError, match="finetune.gamma=1.5 invalid"):
+        MetaConfig.from_preset("quick", ["finetune.gamma=1.5"])
 
 
 def test_finetune_and_evaluate_meta_on_a_tiny_pool(tmp_path):
@@ -207,12 +209,14 @@ def test_finetune_and_evaluate_meta_on_a_tiny_pool(tmp_path):
         "wandb=disabled",
         "finetune.interactions=64",
         "finetune.num_games=2",
+        "finetune.gamma=0.99",
         "tracker.n_steps=16",
         "tracker.batch_size=32",
     ]
     args = ["--no-progress"] + [x for o in overrides for x in ("--set", o)]
     entry = finetune(args)
     assert entry.metrics["meta_tracker"] and entry.step == 200 + entry.metrics["finetune_interactions"]
+    assert entry.algorithm_kwargs["gamma"] == 0.99  # finetune.gamma replaced the tracker's discount
     out = tmp_path / "results"
     result = evaluate_meta(
         [

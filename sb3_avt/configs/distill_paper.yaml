@@ -23,6 +23,7 @@ game:
   augment: true
   max_steps: 500
   renderer: auto
+  scripted: []  # [target, distractor]: the "w/o multi-agent curriculum" ablation
 student:
   attention: true
   lstm_hidden_size: 256

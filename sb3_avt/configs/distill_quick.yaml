@@ -19,6 +19,7 @@ game:
   augment: true
   max_steps: 200
   renderer: auto
+  scripted: []  # [target, distractor]: the "w/o multi-agent curriculum" ablation
 student:
   attention: true
   lstm_hidden_size: 256

@@ -24,6 +24,7 @@ finetune:
   interactions: 500000
   learning_rate: 0.0005
   strategy: uniform
+  gamma: null  # null keeps the tracker's own discount
   num_games: 8
 threads: 1
 wandb: offline

@@ -4,6 +4,10 @@
     python -m sb3_avt.distill --preset paper                               # the SPEC's 2M steps
     python -m sb3_avt.distill --preset paper --resume                      # after an interruption
     python -m sb3_avt.distill --set sampler.num_samplers=0 --set total_steps=2000
+    python -m sb3_avt.distill --preset paper --set "game.scripted=[target, distractor]" \
+        --set run_dir=runs/distill_no_curriculum                           # ablation: no curriculum
+    python -m sb3_avt.distill --preset paper --set student.attention=false \
+        --set run_dir=runs/distill_no_attention                            # ablation: no attention
 
 Reads the pool of stage 1 (``zoo``: its fine-tuned meta tracker teaches, its target-distractor
 teams play), writes the run folder ``run_dir`` (resolved config, command, git revision, seed,

@@ -26,6 +26,9 @@ class DistillGameConfig:
         augment: random illumination and textures every episode (SPEC section 5).
         max_steps: episode length limit (the SPEC: 500).
         renderer: ``"auto"``, ``"tiny"`` (CPU) or ``"egl"`` (GPU).
+        scripted: roles driven by the scripted navigator instead of pool snapshots; ``[target,
+            distractor]`` is the paper's "w/o multi-agent curriculum" ablation (the teacher still
+            labels every step).
     """
 
     scene: str = "simple_room"
@@ -34,6 +37,7 @@ class DistillGameConfig:
     augment: bool = True
     max_steps: int = 500
     renderer: str = "auto"
+    scripted: tuple[str, ...] = ()
 
     def env_config(self) -> EnvConfig:
         return EnvConfig(
@@ -44,6 +48,7 @@ class DistillGameConfig:
             augment=self.augment,
             max_steps=self.max_steps,
             renderer=self.renderer,
+            scripted=tuple(self.scripted),
         )
 
 
@@ -211,6 +216,22 @@ class DistillConfig:
         Setting.parse(self.eval_setting)  # 'nav-x' or 'meta-x'
         if self.wandb not in ("offline", "online", "disabled"):
             raise ValueError(f"wandb={self.wandb!r} invalid; valid: 'offline', 'online', 'disabled'")
+
+    @property
+    def ablations(self) -> tuple[str, ...]:
+        """The paper's ablations this config runs (empty for the full method).
+
+        ``"no_curriculum"``: scripted opponents instead of the pool's teams; ``"no_attention"``: the
+        student without its recurrent attention branch.
+        """
+        return tuple(
+            name
+            for name, on in (
+                ("no_curriculum", bool(self.game.scripted)),
+                ("no_attention", not self.student.attention),
+            )
+            if on
+        )
 
     def beta_schedule(self) -> BetaSchedule:
         """The samplers' beta schedule (a callable of the collected env steps)."""

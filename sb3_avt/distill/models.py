@@ -132,8 +132,9 @@ def check_pool(zoo: Zoo, config: DistillConfig) -> None:
     Raises:
         ZooError: no target (or no distractor while distractors play), or a snapshot of other spaces.
     """
-    roles = ["target"] + (["distractor"] if config.game.env_config().distractor_range[1] > 0 else [])
-    for role in roles:
+    env = config.game.env_config()
+    roles = ["target"] + (["distractor"] if env.distractor_range[1] > 0 else [])
+    for role in (r for r in roles if r not in env.scripted):
         entries = zoo.entries(role)
         if not entries:
             raise ZooError(

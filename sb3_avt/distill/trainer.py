@@ -268,6 +268,7 @@ class DaggerTrainer:
         recent = self._recent
         metrics: dict[str, Any] = {
             "student": True,
+            "ablations": list(self.config.ablations),
             "teacher_step": self.teacher.step,
             "distill_steps": self.steps,
             "updates": self.learner.updates,

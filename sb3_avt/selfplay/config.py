@@ -85,12 +85,16 @@ class SelfPlayConfig:
 
 @dataclass(frozen=True)
 class FinetuneConfig:
-    """Fine-tuning the meta tracker against opponents drawn from the whole pool."""
+    """Fine-tuning the meta tracker against opponents drawn from the whole pool.
+
+    ``gamma`` (optional) replaces the discount the tracker was trained with; ``None`` keeps it.
+    """
 
     interactions: int = 500_000
     learning_rate: float = 5e-4
     strategy: str = "uniform"
     num_games: int = 8
+    gamma: float | None = None
 
 
 @dataclass(frozen=True)
@@ -126,6 +130,9 @@ class MetaConfig:
                 raise ValueError(f"{where}={strategy!r} unknown; valid: {list(STRATEGIES)}")
         for role in ROLES:
             self.ppo(role).validate(role)
+        g = self.finetune.gamma
+        if g is not None and not 0 < g < 1:
+            raise ValueError(f"finetune.gamma={g!r} invalid; valid: null or 0 < gamma < 1")
         if self.wandb not in ("offline", "online", "disabled"):
             raise ValueError(f"wandb={self.wandb!r} invalid; valid: 'offline', 'online', 'disabled'")
         if self.threads < 1:

@@ -264,13 +264,14 @@ class TrackerFinetuner:
             raise ZooError(f"pool {config.zoo} has no tracker or no target snapshot: run train_meta first")
         self.checkpoints = Zoo.create(self.run_dir / "checkpoint")
         ft = config.finetune
+        gamma = config.tracker.gamma if ft.gamma is None else ft.gamma
         self.env = SelfPlayVecEnv(
             config.game.env_config(),
             "tracker",
             PoolOpponents(self.pool, ft.strategy),
             num_games=ft.num_games,
             seed=config.seed + 7919,
-            normalizer=ReturnNormalizer(gamma=config.tracker.gamma),
+            normalizer=ReturnNormalizer(gamma=gamma),
         )
         if resume:
             source, entry = self.checkpoints, self.checkpoints.latest("tracker")
@@ -282,7 +283,8 @@ class TrackerFinetuner:
             )
             self.state = {"interactions": 0, "start_step": entry.step}
             save_run_info(self.run_dir, config, config.seed)
-        self.model = source.load(entry, env=self.env, learning_rate=ft.learning_rate)
+        overrides = {} if ft.gamma is None else {"gamma": ft.gamma}
+        self.model = source.load(entry, env=self.env, learning_rate=ft.learning_rate, **overrides)
         self.model.tensorboard_log = str(self.run_dir / "tb")
         if "normalizer" in self.state:
             self.env.normalizer.load_state_dict(self.state["normalizer"])
