@@ -3,6 +3,7 @@
     python -m sb3_avt.evaluate --tracker follower --settings nav-0 nav-1 nav-2 nav-3 nav-4 \\
         --episodes 100 --seed 0 --scene simple_room --out results/follower_nav.json
     python -m sb3_avt.evaluate --model runs/tracker.zip --settings nav-2 --out results/tracker.json
+    python -m sb3_avt.evaluate --zoo zoo/meta --settings nav-4 --videos results/videos/meta
 
 Trackers: ``follower`` (the privileged hand-written controller, grounded state), ``random``, or an
 SB3 checkpoint given with ``--model`` (PPO or RecurrentPPO; actions are sampled, as the SPEC's
@@ -11,6 +12,8 @@ checkpoints you made yourself. Episode ``i`` of every setting uses env seed ``se
 ``nav-x`` script the target and ``x`` distractors with the navigator; ``meta-x`` settings need
 opponent policies, which this entry point does not load (call
 :func:`sb3_avt.evaluation.runner.evaluate` with ``opponents=``, or use ``sb3_avt.evaluate_meta``).
+``--videos DIR`` replays the first failures of each kind and writes their videos
+(:mod:`sb3_avt.evaluation.videos`).
 """
 
 from __future__ import annotations
@@ -80,6 +83,14 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--renderer", choices=RENDERERS, default="auto")
     p.add_argument("--threads", type=int, default=1, help="torch threads for --model")
     p.add_argument("--out", type=Path, help="write the results as JSON here")
+    p.add_argument(
+        "--videos",
+        type=Path,
+        help="replay failed episodes and write their videos and top-down plots in this folder",
+    )
+    p.add_argument(
+        "--videos-per-kind", type=int, default=2, help="lost and mislead episodes per setting (default: 2)"
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     return p
 
@@ -159,6 +170,8 @@ def main(argv: list[str] | None = None) -> dict[str, EvaluationResult]:
         )
     if args.episodes < 1:
         parser.error(f"--episodes {args.episodes}: valid: a positive int")
+    if args.videos_per_kind < 0:
+        parser.error(f"--videos-per-kind {args.videos_per_kind}: valid: an int >= 0")
     tracker, name, needed = build_tracker(args)
     observation = args.observation or needed
     if args.tracker == "follower" and args.model is None and args.zoo is None and observation == "image":
@@ -186,6 +199,13 @@ def main(argv: list[str] | None = None) -> dict[str, EvaluationResult]:
         results[result.setting] = result
         if args.out is not None:  # after every setting, so a long run keeps what it finished
             save_results(results, args.out, metadata)
+        if args.videos is not None:
+            from sb3_avt.evaluation.videos import write_failure_videos
+
+            entries = write_failure_videos(
+                tracker, result, args.videos, args.videos_per_kind, None, env_kwargs, args.deterministic
+            )
+            print(f"{result.setting}: {len(entries)} failure videos in {args.videos}")
 
     evaluate_settings(
         tracker,

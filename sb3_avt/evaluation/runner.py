@@ -220,10 +220,7 @@ def evaluate(
     if not isinstance(n_episodes, int) or isinstance(n_episodes, bool) or n_episodes < 1:
         raise ValueError(f"n_episodes={n_episodes!r} invalid; valid: a positive int")
     env_kwargs = _check_env_kwargs(env_kwargs)
-    actor = as_actor(tracker, deterministic)
-    drivers = _opponent_actors(setting, opponents, deterministic)
-    samples_torch = any(isinstance(a, SB3Actor) and not a.deterministic for a in (actor, *drivers.values()))
-
+    actor, drivers, samples_torch = _players(tracker, setting, opponents, deterministic)
     env = parallel_env(num_distractors=setting.num_distractors, scripted=setting.scripted, **env_kwargs)
     records: list[EpisodeRecord] = []
     bar = tqdm(total=n_episodes, desc=setting.name, disable=not progress, leave=False)
@@ -248,7 +245,54 @@ def evaluate(
     return EvaluationResult(setting.name, records, summarise(records), config)
 
 
-def _run_episode(env: Any, tracker: Actor, drivers: Mapping[str, Actor], seed: int) -> EpisodeRecord:
+def replay_episode(
+    tracker: Any,
+    setting: str | Setting,
+    seed: int,
+    on_step: Callable[[Any], None],
+    opponents: Mapping[str, Any] | None = None,
+    env_kwargs: Mapping[str, Any] | None = None,
+    deterministic: bool = False,
+) -> EpisodeRecord:
+    """Run the episode that :func:`evaluate` ran with env seed ``seed``, calling ``on_step(env)``.
+
+    Same players, seeds and order of random draws as :func:`evaluate`, so episode ``i`` of
+    ``evaluate(..., seed=s)`` is replayed by ``replay_episode(..., seed=s + i)`` (for example to
+    record a failure's frames: ``on_step`` is called after the reset and after every step, and may
+    render, which draws no random numbers).
+
+    Returns:
+        The episode's record, to compare with the evaluated one.
+    """
+    setting = Setting.parse(setting)
+    env_kwargs = _check_env_kwargs(env_kwargs)
+    actor, drivers, samples_torch = _players(tracker, setting, opponents, deterministic)
+    env = parallel_env(num_distractors=setting.num_distractors, scripted=setting.scripted, **env_kwargs)
+    try:
+        if samples_torch:
+            _seed_torch(seed)
+        return _run_episode(env, actor, drivers, seed, on_step)
+    finally:
+        env.close()
+
+
+def _players(
+    tracker: Any, setting: Setting, opponents: Mapping[str, Any] | None, deterministic: bool
+) -> tuple[Actor, dict[str, Actor], bool]:
+    """The tracker's actor, the opponents' actors, and whether any of them samples with torch."""
+    actor = as_actor(tracker, deterministic)
+    drivers = _opponent_actors(setting, opponents, deterministic)
+    samples_torch = any(isinstance(a, SB3Actor) and not a.deterministic for a in (actor, *drivers.values()))
+    return actor, drivers, samples_torch
+
+
+def _run_episode(
+    env: Any,
+    tracker: Actor,
+    drivers: Mapping[str, Actor],
+    seed: int,
+    on_step: Callable[[Any], None] | None = None,
+) -> EpisodeRecord:
     """One episode: the tracker acts first, the opponents see its action of the same step."""
     obs, _ = env.reset(seed=seed)
     by_role: dict[str, list[str]] = {}
@@ -262,6 +306,8 @@ def _run_episode(env: Any, tracker: Actor, drivers: Mapping[str, Actor], seed: i
     for role, agents in by_role.items():
         drivers[role].reset(agents)
     acc = EpisodeAccumulator(env.config.max_steps, seed)
+    if on_step is not None:
+        on_step(env)
     while env.agents:
         action = tracker.act({TRACKER: obs[TRACKER]})[TRACKER]
         actions = {TRACKER: action}
@@ -269,6 +315,8 @@ def _run_episode(env: Any, tracker: Actor, drivers: Mapping[str, Actor], seed: i
             actions.update(drivers[role].act({a: with_tracker_action(obs[a], action) for a in agents}))
         obs, rewards, _, _, infos = env.step(actions)
         acc.add(rewards[TRACKER], infos[TRACKER])
+        if on_step is not None:
+            on_step(env)
     return acc.record()
 
 
