@@ -36,6 +36,7 @@ from sb3_avt.envs.scenes import SCENES
 from sb3_avt.evaluation.follower import PrivilegedFollower
 from sb3_avt.evaluation.report import print_table, save_results
 from sb3_avt.evaluation.runner import EvaluationResult, Setting, evaluate_settings
+from sb3_avt.evaluation.videos import add_video_arguments, write_failure_videos
 
 TRACKERS = ("follower", "random")
 ALGOS = ("auto", "ppo", "recurrent_ppo")
@@ -83,14 +84,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--renderer", choices=RENDERERS, default="auto")
     p.add_argument("--threads", type=int, default=1, help="torch threads for --model")
     p.add_argument("--out", type=Path, help="write the results as JSON here")
-    p.add_argument(
-        "--videos",
-        type=Path,
-        help="replay failed episodes and write their videos and top-down plots in this folder",
-    )
-    p.add_argument(
-        "--videos-per-kind", type=int, default=2, help="lost and mislead episodes per setting (default: 2)"
-    )
+    add_video_arguments(p)
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     return p
 
@@ -170,8 +164,6 @@ def main(argv: list[str] | None = None) -> dict[str, EvaluationResult]:
         )
     if args.episodes < 1:
         parser.error(f"--episodes {args.episodes}: valid: a positive int")
-    if args.videos_per_kind < 0:
-        parser.error(f"--videos-per-kind {args.videos_per_kind}: valid: an int >= 0")
     tracker, name, needed = build_tracker(args)
     observation = args.observation or needed
     if args.tracker == "follower" and args.model is None and args.zoo is None and observation == "image":
@@ -200,8 +192,6 @@ def main(argv: list[str] | None = None) -> dict[str, EvaluationResult]:
         if args.out is not None:  # after every setting, so a long run keeps what it finished
             save_results(results, args.out, metadata)
         if args.videos is not None:
-            from sb3_avt.evaluation.videos import write_failure_videos
-
             entries = write_failure_videos(
                 tracker, result, args.videos, args.videos_per_kind, None, env_kwargs, args.deterministic
             )

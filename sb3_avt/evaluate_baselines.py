@@ -10,7 +10,8 @@ Suites: ``nav`` runs ``--settings`` (default Nav-0..4) in the simple room and wr
 Results already in a file for other settings are kept, so a suite can be finished in several runs.
 The tracker observes the 120x120 image; its gains come from ``--gains`` (written by
 ``python -m sb3_avt.baselines.tune``, tuned on Nav-0 only). Episode ``i`` uses env seed ``seed + i``.
-``--report`` writes ``<out>/README.md`` from the JSON files present.
+``--report`` writes ``<out>/README.md`` from the JSON files present. ``--videos DIR`` also replays
+the first lost and mislead episodes of each setting into ``DIR/<tracker>/<scene>/``.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from sb3_avt.common.config_io import git_revision, write_atomic
 from sb3_avt.envs.constants import MAX_STEPS
 from sb3_avt.evaluation.report import load_results, markdown_table, print_table, save_results
 from sb3_avt.evaluation.runner import EvaluationResult, Setting, evaluate
+from sb3_avt.evaluation.videos import add_video_arguments, write_failure_videos
 
 SUITES = ("nav", "transfer")
 NAV_SETTINGS = ("nav-0", "nav-1", "nav-2", "nav-3", "nav-4")
@@ -78,6 +80,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, default=Path("results/baselines"))
     p.add_argument("--report", action="store_true", help="only write <out>/README.md from the JSON files")
     p.add_argument("--no-progress", action="store_true")
+    add_video_arguments(p)
     return p
 
 
@@ -113,20 +116,23 @@ def run_suite(args: argparse.Namespace, command: str) -> dict[str, EvaluationRes
     timing = metadata.setdefault("timing", {})
     for key, scene, setting in _runs(args.suite, args.settings):
         start, cpu = time.perf_counter(), time.process_time()
+        tracker = TwoStageTracker(args.tracker, controller, params)
+        env_kwargs = {"scene": scene, "observation": "image", "image_size": 120, "max_steps": args.max_steps}
         result = evaluate(
-            TwoStageTracker(args.tracker, controller, params),
+            tracker,
             setting,
             n_episodes=args.episodes,
             seed=args.seed,
-            env_kwargs={
-                "scene": scene,
-                "observation": "image",
-                "image_size": 120,
-                "max_steps": args.max_steps,
-            },
+            env_kwargs=env_kwargs,
             progress=not args.no_progress,
         )
         seconds, cpu = time.perf_counter() - start, time.process_time() - cpu
+        if args.videos is not None:  # before the result takes the key's name (``urban/nav-4``)
+            folder = args.videos / args.tracker / scene
+            entries = write_failure_videos(
+                tracker, result, folder, args.videos_per_kind, env_kwargs=env_kwargs
+            )
+            print(f"{key}: {len(entries)} failure videos in {folder}")
         steps = sum(r.length for r in result.records)
         timing[key] = {
             "seconds": round(seconds, 1),

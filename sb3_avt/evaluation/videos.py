@@ -16,6 +16,7 @@ the runner does not seed) is reported in the index rather than silently filed un
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import os
@@ -39,6 +40,28 @@ from sb3_avt.evaluation.runner import EvaluationResult, replay_episode
 COLOURS = {"tracker": (31, 119, 180), "target": (214, 39, 40), "distractor": (255, 127, 14)}
 _PANEL = 360
 _STRIP = 32
+
+
+def add_video_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--videos DIR`` and ``--videos-per-kind N`` for an evaluation entry point."""
+    parser.add_argument(
+        "--videos",
+        type=Path,
+        help="replay failed episodes and write their videos and top-down plots in this folder",
+    )
+    parser.add_argument(
+        "--videos-per-kind",
+        type=_non_negative,
+        default=2,
+        help="lost and mislead episodes per setting (default: 2)",
+    )
+
+
+def _non_negative(text: str) -> int:
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{value}: valid: an int >= 0")
+    return value
 
 
 def pick_failures(records: list[EpisodeRecord], per_kind: int) -> list[EpisodeRecord]:
