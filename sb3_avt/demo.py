@@ -10,29 +10,16 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import imageio.v2 as imageio
 import numpy as np
 
+from sb3_avt.common.config_io import write_file_atomic
 from sb3_avt.envs import parallel_env
 from sb3_avt.envs.topdown import plot_episode
 from sb3_avt.evaluation.follower import PrivilegedFollower
 from sb3_avt.evaluation.metrics import EpisodeAccumulator
-
-
-def _atomic_write(path: Path, write) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
-    os.close(fd)
-    try:
-        write(tmp)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
 
 
 def run_demo(out: Path, distractors: int = 2, seed: int = 0, steps: int = 500, image_size: int = 120) -> dict:
@@ -82,7 +69,7 @@ def run_demo(out: Path, distractors: int = 2, seed: int = 0, steps: int = 500, i
     }
     scale = max(1, 360 // image_size)
     upscaled = [np.kron(f, np.ones((scale, scale, 1), dtype=np.uint8)) for f in frames]
-    _atomic_write(
+    write_file_atomic(
         out / "first_person.mp4", lambda p: imageio.mimwrite(p, upscaled, fps=10, macro_block_size=8)
     )
     fig = plot_episode(
@@ -92,8 +79,10 @@ def run_demo(out: Path, distractors: int = 2, seed: int = 0, steps: int = 500, i
         title=f"Nav-{distractors}, seed {seed}: "
         f"AR {metrics['AR']}, EL {metrics['EL']}, {'success' if record.success else record.failure}",
     )
-    _atomic_write(out / "top_down.png", lambda p: fig.savefig(p, dpi=110, format="png"))
-    _atomic_write(out / "metrics.json", lambda p: Path(p).write_text(json.dumps(metrics, indent=2) + "\n"))
+    write_file_atomic(out / "top_down.png", lambda p: fig.savefig(p, dpi=110, format="png"))
+    write_file_atomic(
+        out / "metrics.json", lambda p: Path(p).write_text(json.dumps(metrics, indent=2) + "\n")
+    )
     return metrics
 
 

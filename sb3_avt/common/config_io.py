@@ -16,7 +16,7 @@ import sys
 import tempfile
 import types
 import typing
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from importlib import resources
 from pathlib import Path
 from typing import Any, TypeVar
@@ -140,11 +140,18 @@ def load_preset(package: str, stage: str, preset: str) -> dict[str, Any]:
 
 def write_atomic(path: Path, text: str) -> None:
     """Write ``text`` to ``path`` through a temp file and ``os.replace``."""
+    write_file_atomic(path, lambda tmp: Path(tmp).write_text(text))
+
+
+def write_file_atomic(path: Path, write: Callable[[str], Any]) -> None:
+    """Let ``write(tmp_path)`` fill a temp file beside ``path`` (same suffix, so writers that pick
+    a format from it work), then move it into place; on failure nothing is left behind."""
+    path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
+    os.close(fd)
     try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
+        write(tmp)
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
     finally:

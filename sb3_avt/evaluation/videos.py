@@ -20,7 +20,6 @@ import argparse
 import json
 import math
 import os
-import tempfile
 from collections.abc import Mapping
 from dataclasses import asdict
 from pathlib import Path
@@ -30,6 +29,7 @@ import cv2
 import imageio.v2 as imageio
 import numpy as np
 
+from sb3_avt.common.config_io import write_file_atomic
 from sb3_avt.envs.constants import FOV_DEG, PLAYER_RADIUS, VIEW_RANGE
 from sb3_avt.envs.scenes import SceneSpec
 from sb3_avt.envs.topdown import plot_episode
@@ -145,18 +145,6 @@ class _Capture:
         self.poses.append(poses)
 
 
-def _atomic(path: Path, write) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
-    os.close(fd)
-    try:
-        write(tmp)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def write_episode_video(
     tracker: Any,
     result: EvaluationResult,
@@ -181,14 +169,16 @@ def write_episode_video(
         tracker, result.setting, record.seed, capture, opponents, env_kwargs, deterministic
     )
     out.mkdir(parents=True, exist_ok=True)
-    _atomic(out / f"{stem}.mp4", lambda p: imageio.mimwrite(p, capture.frames, fps=fps, macro_block_size=8))
+    write_file_atomic(
+        out / f"{stem}.mp4", lambda p: imageio.mimwrite(p, capture.frames, fps=fps, macro_block_size=8)
+    )
     fig = plot_episode(
         capture.scene,
         np.stack(capture.poses),
         capture.names,
         title=f"{result.setting}, seed {record.seed}: EL {replayed.length}, {kind}",
     )
-    _atomic(out / f"{stem}.png", lambda p: fig.savefig(p, dpi=100, format="png"))
+    write_file_atomic(out / f"{stem}.png", lambda p: fig.savefig(p, dpi=100, format="png"))
     import matplotlib.pyplot as plt
 
     plt.close(fig)
@@ -228,5 +218,5 @@ def write_failure_videos(
     index_path = out / "index.json"
     index = json.loads(index_path.read_text()) if index_path.is_file() else {}
     index[result.setting] = entries
-    _atomic(index_path, lambda p: Path(p).write_text(json.dumps(index, indent=2) + "\n"))
+    write_file_atomic(index_path, lambda p: Path(p).write_text(json.dumps(index, indent=2) + "\n"))
     return entries
