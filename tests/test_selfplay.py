@@ -210,6 +210,7 @@ def test_finetune_and_evaluate_meta_on_a_tiny_pool(tmp_path):
         "finetune.interactions=64",
         "finetune.num_games=2",
         "finetune.gamma=0.99",
+        "finetune.ent_coef=0.002",
         "tracker.n_steps=16",
         "tracker.batch_size=32",
     ]
@@ -217,6 +218,7 @@ def test_finetune_and_evaluate_meta_on_a_tiny_pool(tmp_path):
     entry = finetune(args)
     assert entry.metrics["meta_tracker"] and entry.step == 200 + entry.metrics["finetune_interactions"]
     assert entry.algorithm_kwargs["gamma"] == 0.99  # finetune.gamma replaced the tracker's discount
+    assert entry.algorithm_kwargs["ent_coef"] == 0.002
     out = tmp_path / "results"
     result = evaluate_meta(
         [

@@ -25,6 +25,7 @@ finetune:
   learning_rate: 0.0005
   strategy: uniform
   gamma: null  # null keeps the tracker's own discount
+  ent_coef: null  # null keeps the tracker's own entropy bonus
   num_games: 8
 threads: 1
 wandb: offline

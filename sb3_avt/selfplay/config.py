@@ -87,7 +87,8 @@ class SelfPlayConfig:
 class FinetuneConfig:
     """Fine-tuning the meta tracker against opponents drawn from the whole pool.
 
-    ``gamma`` (optional) replaces the discount the tracker was trained with; ``None`` keeps it.
+    ``gamma`` and ``ent_coef`` (optional) replace the discount and the entropy bonus the tracker
+    was trained with; ``None`` keeps them.
     """
 
     interactions: int = 500_000
@@ -95,6 +96,12 @@ class FinetuneConfig:
     strategy: str = "uniform"
     num_games: int = 8
     gamma: float | None = None
+    ent_coef: float | None = None
+
+    def overrides(self) -> dict[str, float]:
+        """The RecurrentPPO arguments that replace the loaded tracker's (learning rate included)."""
+        extra = {k: getattr(self, k) for k in ("gamma", "ent_coef") if getattr(self, k) is not None}
+        return {"learning_rate": self.learning_rate, **extra}
 
 
 @dataclass(frozen=True)
@@ -130,9 +137,11 @@ class MetaConfig:
                 raise ValueError(f"{where}={strategy!r} unknown; valid: {list(STRATEGIES)}")
         for role in ROLES:
             self.ppo(role).validate(role)
-        g = self.finetune.gamma
+        g, ent = self.finetune.gamma, self.finetune.ent_coef
         if g is not None and not 0 < g < 1:
             raise ValueError(f"finetune.gamma={g!r} invalid; valid: null or 0 < gamma < 1")
+        if ent is not None and not ent >= 0:
+            raise ValueError(f"finetune.ent_coef={ent!r} invalid; valid: null or >= 0")
         if self.wandb not in ("offline", "online", "disabled"):
             raise ValueError(f"wandb={self.wandb!r} invalid; valid: 'offline', 'online', 'disabled'")
         if self.threads < 1:

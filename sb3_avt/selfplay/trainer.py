@@ -283,8 +283,7 @@ class TrackerFinetuner:
             )
             self.state = {"interactions": 0, "start_step": entry.step}
             save_run_info(self.run_dir, config, config.seed)
-        overrides = {} if ft.gamma is None else {"gamma": ft.gamma}
-        self.model = source.load(entry, env=self.env, learning_rate=ft.learning_rate, **overrides)
+        self.model = source.load(entry, env=self.env, **ft.overrides())
         self.model.tensorboard_log = str(self.run_dir / "tb")
         if "normalizer" in self.state:
             self.env.normalizer.load_state_dict(self.state["normalizer"])
