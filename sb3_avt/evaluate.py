@@ -68,7 +68,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--algo", choices=ALGOS, default="auto", help="class of --model; auto reads it from the file"
     )
-    p.add_argument("--deterministic", action="store_true", help="--model takes its most likely action")
+    p.add_argument(
+        "--deterministic", action="store_true", help="--model or --zoo takes its most likely action"
+    )
     p.add_argument(
         "--settings", nargs="+", default=list(DEFAULT_SETTINGS), help="e.g. nav-0 nav-2 (default: nav-0..4)"
     )
@@ -136,7 +138,7 @@ def build_tracker(args: argparse.Namespace) -> tuple[Any, str, str]:
         torch.set_num_threads(args.threads)
         zoo = Zoo.open(args.zoo)
         entry = meta_tracker_entry(zoo)
-        return sb3_tracker(zoo, entry), f"{args.zoo}/{entry.file}", "state"
+        return sb3_tracker(zoo, entry, args.deterministic), f"{args.zoo}/{entry.file}", "state"
     if args.model is not None:
         import torch
 

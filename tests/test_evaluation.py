@@ -271,3 +271,11 @@ def test_entry_point(tmp_path, capsys):
 def test_random_tracker_entry_point():
     results = main(["--tracker", "random", "--settings", "nav-1", "--episodes", "1", "--no-progress"])
     assert 50 <= results["nav-1"].records[0].length <= 500  # a loss takes 50 unseen steps
+
+
+def test_zoo_tracker_honours_deterministic(tiny_pool):
+    from sb3_avt.evaluate import _parser, build_tracker
+
+    for flag, expected in (([], False), (["--deterministic"], True)):
+        actor, name, observation = build_tracker(_parser().parse_args(["--zoo", str(tiny_pool.root), *flag]))
+        assert actor.deterministic is expected and observation == "state" and "tracker-" in name

@@ -37,9 +37,10 @@ def meta_tracker_entry(zoo: Zoo) -> Entry:
     return (tuned or trackers)[-1]
 
 
-def sb3_tracker(zoo: Zoo, entry: Entry) -> SB3Actor:
-    """The tracker of ``entry`` as an actor that samples its actions (as the SPEC evaluates)."""
-    return SB3Actor(zoo.load_policy(entry), deterministic=False)
+def sb3_tracker(zoo: Zoo, entry: Entry, deterministic: bool = False) -> SB3Actor:
+    """The tracker of ``entry`` as an actor that samples its actions (as the SPEC evaluates), or
+    takes the most likely one with ``deterministic``."""
+    return SB3Actor(zoo.load_policy(entry), deterministic=deterministic)
 
 
 def meta_tracker_table(
