@@ -31,6 +31,7 @@ from sb3_avt.evaluation.results_report import (
     ResultsFileWarning,
     collect_results,
     curriculum_markdown,
+    report_markdown,
 )
 from sb3_avt.evaluation.runner import EvaluationResult
 from sb3_avt.report import main
@@ -243,3 +244,19 @@ def test_scene_prefixed_settings_are_read_with_their_scene(tmp_path):
     save_results([result], tmp_path / "baselines" / "csrt_transfer.json", {"tracker": "csrt"})
     found = collect_results(tmp_path)
     assert [(m.method, m.scene, m.setting) for m in found.measured] == [("csrt", "urban", "nav-4")]
+
+
+def test_failure_videos_are_listed_and_kept_out_of_the_tables(tmp_path):
+    folder = tmp_path / "videos" / "meta"
+    folder.mkdir(parents=True)
+    record = {"failure": "lost", "seed": 16, "length": 146, "episode_return": 3.0}
+    entry = {"video": "nav-0_lost_seed16.mp4", "top_down": "nav-0_lost_seed16.png", "record": record}
+    (folder / "index.json").write_text(json.dumps({"nav-0": [{**entry, "reproduced": True}]}))
+    (folder / "nav-0_lost_seed16.png").write_bytes(PNG_MAGIC)
+    (tmp_path / "videos" / "stray.json").write_text("{}")
+    with pytest.warns(ResultsFileWarning, match="stray.json"):
+        found = collect_results(tmp_path)
+    assert found.videos == [("videos/meta", {"nav-0": [{**entry, "reproduced": True}]})]
+    assert found.plots == [] and not found.measured
+    readme = report_markdown(found, plot=None)
+    assert "| videos/meta | nav-0 | lost | 16 | 146 | [mp4](videos/meta/nav-0_lost_seed16.mp4) |" in readme

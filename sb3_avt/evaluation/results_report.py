@@ -46,6 +46,8 @@ if TYPE_CHECKING:
 
 README = "README.md"
 NORMALISED_PLOT = "normalised_reward.png"
+#: The folder of failure videos (``--videos results/videos/...``), read for their indexes only.
+VIDEOS = "videos"
 DEFAULT_SCENE = "simple_room"
 
 #: How each stage makes its JSON (the report only reads them).
@@ -125,7 +127,9 @@ class CollectedResults:
         measured: one entry per tracker, scene and setting read.
         files: one entry per JSON file, in path order.
         curricula: the curriculum files.
-        plots: PNG files found (relative paths), the report's own excluded.
+        plots: PNG files found (relative paths), the report's own and the videos' excluded.
+        videos: per ``videos/**/index.json`` (written by :mod:`sb3_avt.evaluation.videos`), its
+            folder (relative) and its entries keyed by setting.
     """
 
     root: Path
@@ -133,6 +137,7 @@ class CollectedResults:
     files: list[ResultsFile] = field(default_factory=list)
     curricula: list[Curriculum] = field(default_factory=list)
     plots: list[str] = field(default_factory=list)
+    videos: list[tuple[str, dict[str, list[dict[str, Any]]]]] = field(default_factory=list)
 
     @property
     def skipped(self) -> list[ResultsFile]:
@@ -248,6 +253,9 @@ def collect_results(root: str | os.PathLike, methods: Mapping[str, str] | None =
         name = path.relative_to(root).as_posix()
         if any(part.startswith(".") for part in Path(name).parts):
             continue
+        if Path(name).parts[0] == VIDEOS:
+            _read_video_index(path, name, out)
+            continue
         kept = len(out.measured)
         try:
             entry = _read_one(path, name, methods.pop(name, None), out)
@@ -264,9 +272,27 @@ def collect_results(root: str | os.PathLike, methods: Mapping[str, str] | None =
     out.plots = sorted(
         p.relative_to(root).as_posix()
         for p in root.rglob("*.png")
-        if p.name != NORMALISED_PLOT or p.parent != root
+        if (p.name != NORMALISED_PLOT or p.parent != root) and p.relative_to(root).parts[0] != VIDEOS
     )
     return out
+
+
+def _read_video_index(path: Path, name: str, out: CollectedResults) -> None:
+    """A failure-video index (``setting -> entries``); anything else under ``videos/`` is skipped."""
+    try:
+        index = json.loads(path.read_text())
+        if path.name != "index.json" or not isinstance(index, dict):
+            raise ValueError("not a video index (videos/**/index.json written by --videos)")
+        keys = {"video", "top_down", "record"}
+        if not all(keys <= set(e) for entries in index.values() for e in entries):
+            raise ValueError(f"every entry needs the keys {sorted(keys)}")
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        reason = f"{type(e).__name__}: {e}"
+        warnings.warn(f"{out.root / name}: skipped ({reason})", ResultsFileWarning, stacklevel=3)
+        out.files.append(ResultsFile(name, "skipped", note=reason))
+        return
+    out.videos.append((Path(name).parent.as_posix(), index))
+    out.files.append(ResultsFile(name, "videos", settings=list(index)))
 
 
 def curriculum_steps(zoo: Zoo, points: int = 9) -> list[int]:
@@ -369,6 +395,31 @@ def _adversarial_section(found: CollectedResults) -> list[str]:
     return text
 
 
+def _videos_section(found: CollectedResults) -> list[str]:
+    text = ["## Failure videos", ""]
+    if not found.videos:
+        return [*text, "None yet: evaluations write them with `--videos results/videos/<tracker>`.", ""]
+    text += [
+        "Replays of the first lost and mislead episodes of an evaluation (left: the tracker's camera; "
+        "right: the room from above, target red, distractors orange, a green ring on every player the "
+        "tracker sees), with the top-down plot of the whole episode. *reproduced*: the replay gave the "
+        "evaluated episode's return, length and outcome.",
+        "",
+        "| folder | setting | failure | seed | EL | video | top-down | reproduced |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for folder, index in found.videos:
+        for setting, entries in index.items():
+            for e in entries:
+                r = e["record"]
+                text.append(
+                    f"| {folder} | {setting} | {r['failure']} | {r.get('seed')} | {r.get('length')} | "
+                    f"[mp4]({folder}/{e['video']}) | [png]({folder}/{e['top_down']}) | "
+                    f"{'yes' if e.get('reproduced') else 'no'} |"
+                )
+    return [*text, ""]
+
+
 def _stage_readmes(found: CollectedResults) -> list[str]:
     readmes = sorted(
         p.relative_to(found.root).as_posix() for p in found.root.glob("*/**/README.md") if p.is_file()
@@ -425,6 +476,7 @@ def report_markdown(found: CollectedResults, plot: str | None = NORMALISED_PLOT)
         ]
     text += _curriculum_section(found)
     text += _adversarial_section(found)
+    text += _videos_section(found)
     linked = {c.plot for c in found.curricula} | {p for p in found.plots if _is_adversarial(p)}
     other = [p for p in found.plots if p not in linked]
     if other:
