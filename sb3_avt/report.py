@@ -22,7 +22,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from sb3_avt.evaluation.paper import PAPER_TABLES, comparison_markdown
+from sb3_avt.evaluation.comparison import comparison_markdown
+from sb3_avt.evaluation.paper import PAPER_TABLES
 from sb3_avt.evaluation.results_report import NORMALISED_PLOT, README, CollectedResults, write_report
 
 

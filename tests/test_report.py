@@ -10,6 +10,13 @@ from pathlib import Path
 
 import pytest
 
+from sb3_avt.evaluation.comparison import (
+    Measured,
+    comparison_rows,
+    measured_index,
+    normalised_curves,
+    normalised_reward,
+)
 from sb3_avt.evaluation.metrics import EpisodeRecord, summarise
 from sb3_avt.evaluation.paper import (
     ABLATION,
@@ -17,12 +24,7 @@ from sb3_avt.evaluation.paper import (
     SIMPLE_ROOM,
     TRANSFER,
     Figures,
-    Measured,
-    comparison_rows,
-    measured_index,
     method_of,
-    normalised_curves,
-    normalised_reward,
     paper_normalised_reward,
     scene_of,
 )

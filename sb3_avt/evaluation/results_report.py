@@ -4,7 +4,7 @@
 (it never trains nor evaluates):
 
 - :func:`~sb3_avt.evaluation.report.save_results` files (``python -m sb3_avt.evaluate``, the
-  two-stage baselines, ...): one :class:`~sb3_avt.evaluation.paper.Measured` per setting;
+  two-stage baselines, ...): one :class:`~sb3_avt.evaluation.comparison.Measured` per setting;
 - the meta tracker's table of ``python -m sb3_avt.evaluate_meta`` (``meta_tracker.json``,
   ``{"tracker": ..., "rows": {"Nav-0": summary, ...}}``);
 - curriculum files of ``evaluate_meta`` (``curriculum.json``, ``{"rows": [{"step", "tracker", ...}]}``).
@@ -27,16 +27,18 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from sb3_avt.common.config_io import write_atomic
-from sb3_avt.evaluation.paper import (
-    PAPER_TABLES,
+from sb3_avt.evaluation.comparison import (
     Measured,
     comparison_markdown,
     measured_index,
+    plot_normalised_reward,
+    unplaced,
+)
+from sb3_avt.evaluation.paper import (
+    PAPER_TABLES,
     method,
     method_of,
-    plot_normalised_reward,
     scene_of,
-    unplaced,
 )
 from sb3_avt.evaluation.report import load_results, markdown_table
 from sb3_avt.evaluation.runner import Setting
@@ -145,7 +147,7 @@ class CollectedResults:
         return [f for f in self.files if f.kind == "skipped"]
 
     def index(self) -> dict[tuple[str, str, str], Measured]:
-        """:func:`~sb3_avt.evaluation.paper.measured_index` of :attr:`measured`."""
+        """:func:`~sb3_avt.evaluation.comparison.measured_index` of :attr:`measured`."""
         return measured_index(self.measured)
 
 
