@@ -24,7 +24,12 @@ finetune:
   interactions: 500000
   learning_rate: 0.0005
   strategy: uniform
-  gamma: null  # null keeps the tracker's own discount
+  # Fine-tuning discounts at 0.99 instead of the self-play 0.95: the episode ends after the target
+  # has been out of view (occluded included) for 50 steps, and at 0.95 that end is 0.95**50 = 0.08 of
+  # a step's weight away, too faint to learn to step around an occluder. Measured (100 episodes a
+  # setting, same pool): SR Nav-0..4 0.97/0.93/0.87/0.80/0.78 -> 0.99/0.98/0.94/0.88/0.85, Meta-2
+  # 0.73 -> 0.77, at a lower AR (the tracker keeps ~3.2 m instead of 2.5); 0.995 was worse.
+  gamma: 0.99
   ent_coef: null  # null keeps the tracker's own entropy bonus
   num_games: 8
 threads: 1
