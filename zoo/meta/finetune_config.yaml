@@ -1,6 +1,6 @@
 seed: 0
-zoo: runs/meta2/pool
-run_dir: runs/meta2
+zoo: runs/ft99/pool
+run_dir: runs/ft99
 game:
   scene: simple_room
   num_distractors:
@@ -58,5 +58,6 @@ finetune:
   learning_rate: 0.0005
   strategy: uniform
   num_games: 8
+  gamma: 0.99
 threads: 1
 wandb: offline
