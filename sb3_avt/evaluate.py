@@ -31,7 +31,7 @@ from gymnasium import spaces
 from sb3_avt.common.actors import RandomActor
 from sb3_avt.common.config_io import git_revision
 from sb3_avt.envs.config import OBSERVATIONS, RENDERERS
-from sb3_avt.envs.constants import MAX_STEPS
+from sb3_avt.envs.constants import MAX_STEPS, VISIBILITY_RULES
 from sb3_avt.envs.scenes import SCENES
 from sb3_avt.evaluation.follower import PrivilegedFollower
 from sb3_avt.evaluation.report import print_table, save_results
@@ -84,6 +84,12 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--augment", action="store_true", help="randomise textures and light per episode")
     p.add_argument("--max-steps", type=int, default=MAX_STEPS)
     p.add_argument("--renderer", choices=RENDERERS, default="auto")
+    p.add_argument(
+        "--visibility",
+        choices=VISIBILITY_RULES,
+        default="rays",
+        help="what 'in view' means: rays (default, as trained) or pixels (what the image shows)",
+    )
     p.add_argument("--threads", type=int, default=1, help="torch threads for --model")
     p.add_argument("--out", type=Path, help="write the results as JSON here")
     add_video_arguments(p)
@@ -177,6 +183,7 @@ def main(argv: list[str] | None = None) -> dict[str, EvaluationResult]:
         "augment": args.augment,
         "max_steps": args.max_steps,
         "renderer": args.renderer,
+        "visibility": args.visibility,
     }
     metadata = {
         "command": " ".join(["python -m sb3_avt.evaluate", *(argv if argv is not None else sys.argv[1:])]),

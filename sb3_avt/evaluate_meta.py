@@ -25,6 +25,7 @@ import numpy as np
 import torch as th
 
 from sb3_avt.common.config_io import write_atomic
+from sb3_avt.envs.constants import VISIBILITY_RULES
 from sb3_avt.evaluation.follower import PrivilegedFollower
 from sb3_avt.evaluation.meta import (
     curriculum,
@@ -119,6 +120,12 @@ def main(argv: list[str] | None = None) -> dict:
         help="trackers of the curriculum",
     )
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--visibility",
+        choices=VISIBILITY_RULES,
+        default="rays",
+        help="the table's 'in view' rule: rays (default, as trained) or pixels (what the image shows)",
+    )
     parser.add_argument("--threads", type=int, default=1, help="torch threads")
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
@@ -132,7 +139,9 @@ def main(argv: list[str] | None = None) -> dict:
         entry = meta_tracker_entry(zoo)
         tracker = sb3_tracker(zoo, entry)
     if "table" in args.parts:
-        table = meta_tracker_table(tracker, zoo, args.episodes, seed=args.seed, progress=progress)
+        table = meta_tracker_table(
+            tracker, zoo, args.episodes, seed=args.seed, progress=progress, visibility=args.visibility
+        )
         write_json(
             args.out / "meta_tracker.json",
             {
@@ -140,6 +149,7 @@ def main(argv: list[str] | None = None) -> dict:
                 "step": entry.step,
                 "episodes": args.episodes,
                 "seed": args.seed,
+                "visibility": args.visibility,
                 "command": command,
                 "rows": table,
             },

@@ -206,3 +206,34 @@ def test_mislead_flag_when_a_distractor_holds_the_expected_pose():
     _, _, _, _, infos = _noop(env)
     assert not infos["tracker"]["mislead"]
     env.close()
+
+
+def test_pixel_visibility_follows_the_image():
+    """The "pixels" rule counts what the camera shows; the "rays" rule tests the players' axes."""
+    cases = {  # tracker, target, distractor: (rays, pixels) verdict on the target
+        "clear": ([[-3.0, 0.0, 0.0], [0.0, 0.0, 0.0], [3.0, 3.0, 0.0]], (True, True)),
+        "right behind a distractor": ([[-3.0, 0.0, 0.0], [0.0, 0.0, 0.0], [-1.5, 0.0, 0.0]], (False, False)),
+        # 0.2 m aside: the distractor covers the target's axis, not its left side.
+        "half hidden": ([[-3.0, 0.0, 0.0], [0.0, 0.0, 0.0], [-1.5, 0.2, 0.0]], (False, True)),
+        "distractor on the camera": ([[-3.0, 0.0, 0.0], [0.0, 0.0, 0.0], [-2.5, 0.0, 0.0]], (False, False)),
+        "beyond the range": ([[-4.5, -4.5, math.pi / 4], [0.6, 0.6, 0.0], [3.0, -3.0, 0.0]], (False, False)),
+    }
+    for k, rule in enumerate(("rays", "pixels")):
+        env = _env(1, scripted=("target", "distractor"), visibility=rule, renderer="tiny")
+        for name, (poses, verdicts) in cases.items():
+            env.set_world_poses(np.array(poses))
+            assert env.visible[1] == verdicts[k], (rule, name)
+            assert env.tracker_status()["target_visible"] == verdicts[k]
+        env.close()
+    with pytest.raises(ValueError, match="unknown visibility rule 'eyes'"):
+        parallel_env(visibility="eyes")
+
+
+def test_both_rules_start_from_the_same_layouts():
+    rays, pixels = (_env(2, scripted=("target", "distractor"), visibility=v) for v in ("rays", "pixels"))
+    for seed in range(3):
+        rays.reset(seed=seed)
+        pixels.reset(seed=seed)
+        np.testing.assert_array_equal(rays.world_poses(), pixels.world_poses())
+    rays.close()
+    pixels.close()

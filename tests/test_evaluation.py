@@ -279,3 +279,12 @@ def test_zoo_tracker_honours_deterministic(tiny_pool):
     for flag, expected in (([], False), (["--deterministic"], True)):
         actor, name, observation = build_tracker(_parser().parse_args(["--zoo", str(tiny_pool.root), *flag]))
         assert actor.deterministic is expected and observation == "state" and "tracker-" in name
+
+
+def test_entry_point_visibility_rule(tmp_path):
+    out = tmp_path / "pixels.json"
+    args = ["--settings", "nav-1", "--episodes", "1", "--max-steps", "20", "--renderer", "tiny"]
+    main([*args, "--visibility", "pixels", "--out", str(out), "--no-progress"])
+    assert json.loads(out.read_text())["metadata"]["env_kwargs"]["visibility"] == "pixels"
+    with pytest.raises(SystemExit):
+        main([*args, "--visibility", "eyes"])

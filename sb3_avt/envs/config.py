@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from sb3_avt.envs.constants import MAX_DISTRACTORS, MAX_STEPS, MIN_IMAGE_SIZE
+from sb3_avt.envs.constants import MAX_DISTRACTORS, MAX_STEPS, MIN_IMAGE_SIZE, VISIBILITY_RULES
 from sb3_avt.envs.scenes import get_scene
 
 OBSERVATIONS = ("state", "image", "both")
@@ -30,6 +30,10 @@ class EnvConfig:
         scripted: roles driven by the built-in navigator instead of by actions (``"target"``,
             ``"distractor"``); scripted agents are in the world but not in ``env.agents``.
         renderer: ``"tiny"`` (CPU), ``"egl"`` (GPU) or ``"auto"`` (EGL when a GPU is present).
+        visibility: what "in view" means for the lost rule, SR, Freq and the failure split:
+            ``"rays"`` (the default, the rule every pool here was trained with) or ``"pixels"`` (what
+            the rendered image shows; see :data:`~sb3_avt.envs.constants.VISIBILITY_RULES`). Spawning
+            always uses the rays, so both rules start from the same layouts.
     """
 
     scene: str = "simple_room"
@@ -40,6 +44,7 @@ class EnvConfig:
     max_steps: int = MAX_STEPS
     scripted: tuple[str, ...] = field(default_factory=tuple)
     renderer: str = "auto"
+    visibility: str = "rays"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "scripted", tuple(self.scripted))
@@ -73,6 +78,8 @@ class EnvConfig:
             raise ValueError(f"scripted roles {bad} unknown; valid: {list(SCRIPTABLE_ROLES)}")
         if self.renderer not in RENDERERS:
             raise ValueError(f"unknown renderer {self.renderer!r}; valid: {list(RENDERERS)}")
+        if self.visibility not in VISIBILITY_RULES:
+            raise ValueError(f"unknown visibility rule {self.visibility!r}; valid: {list(VISIBILITY_RULES)}")
         if not isinstance(self.augment, bool):
             raise ValueError(f"augment={self.augment!r} invalid; valid: True or False")
         del scene

@@ -58,6 +58,14 @@ COLLISION_PENALTY = -1.0
 FOV_DEG = 90.0
 HALF_FOV = math.radians(FOV_DEG / 2.0)
 VIEW_RANGE = 7.0
+#: How "in view" is decided: ``"rays"`` (in the cone and range, and a ray from the camera to the
+#: player's legs, torso or head hits it first) or ``"pixels"`` (in range, and at least
+#: ``VISIBLE_PIXEL_FRACTION`` of the tracker's image shows it, read from the renderer's
+#: segmentation mask: what the camera shows, partial occlusion included; one extra render a step).
+VISIBILITY_RULES = ("rays", "pixels")
+#: 20 pixels of a 120x120 image: about a third of a player standing at the 7 m range (50 to 80
+#: pixels there); a player 3 m ahead right behind another shows about 14 (its edges), and is hidden.
+VISIBLE_PIXEL_FRACTION = 20 / 120**2
 #: Scale of rho in the grounded state (ref: 1 / 2.5 m).
 RHO_OBS_SCALE = 1.0 / 2.5
 

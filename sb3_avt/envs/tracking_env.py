@@ -232,7 +232,10 @@ class TrackingParallelEnv(ParallelEnv):
         rho, theta, _ = relative_polar(self.poses, 0)
         self._rho, self._theta = rho, theta
         self._d = tracking_distance(rho, theta)
-        self._visible = self.world.visible(self.poses, rho, theta, self._active)
+        if self.config.visibility == "pixels":
+            self._visible = self.world.visible_in_image(self.poses, rho, self._active)
+        else:
+            self._visible = self.world.visible(self.poses, rho, theta, self._active)
         self._image: np.ndarray | None = None
 
     def _observations(self) -> dict[str, Any]:

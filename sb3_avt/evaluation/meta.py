@@ -53,16 +53,17 @@ def meta_tracker_table(
     scene: str = "simple_room",
     seed: int = 0,
     progress: bool = True,
+    visibility: str = "rays",
 ) -> dict[str, dict[str, Any]]:
-    """Summaries of ``tracker`` per setting (``"Nav-0"`` .. ``"Meta-2"``)."""
+    """Summaries of ``tracker`` per setting (``"Nav-0"`` .. ``"Meta-2"``), under the ``visibility`` rule."""
     rows: dict[str, dict[str, Any]] = {}
     for k in nav:
-        config = EnvConfig(scene=scene, num_distractors=k, scripted=NAV)
+        config = EnvConfig(scene=scene, num_distractors=k, scripted=NAV, visibility=visibility)
         rows[f"Nav-{k}"] = summarise(
             evaluate_batched(tracker, config, n_episodes, seed=seed, progress=progress, desc=f"Nav-{k}")
         )
     for k in meta:
-        config = EnvConfig(scene=scene, num_distractors=k)
+        config = EnvConfig(scene=scene, num_distractors=k, visibility=visibility)
         source = PoolOpponents(zoo, strategy)
         records = evaluate_batched(
             tracker, config, n_episodes, opponents=source, seed=seed, progress=progress, desc=f"Meta-{k}"

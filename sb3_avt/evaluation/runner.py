@@ -33,7 +33,7 @@ from sb3_avt.evaluation.metrics import EpisodeAccumulator, EpisodeRecord, summar
 
 SETTING_KINDS = ("nav", "meta")
 #: Env arguments a caller may set; the distractor count and the scripted roles come from the setting.
-ENV_KWARGS = ("scene", "observation", "image_size", "augment", "max_steps", "renderer")
+ENV_KWARGS = ("scene", "observation", "image_size", "augment", "max_steps", "renderer", "visibility")
 OPPONENT_ROLES = ("target", "distractor")
 _SETTING_RE = re.compile(r"^\s*(nav|meta)[-_ ]?(\d+)\s*$", re.IGNORECASE)
 
@@ -206,7 +206,7 @@ def evaluate(
         opponents: for ``meta-x``, the drivers of roles ``"target"`` and ``"distractor"`` (one actor
             drives all distractors); not allowed for ``nav-x``.
         env_kwargs: passed to :func:`sb3_avt.envs.parallel_env`: ``scene``, ``observation``,
-            ``image_size``, ``augment``, ``max_steps``, ``renderer``.
+            ``image_size``, ``augment``, ``max_steps``, ``renderer``, ``visibility``.
         deterministic: SB3 models take the most likely action instead of sampling.
         progress: show a tqdm progress bar.
 
