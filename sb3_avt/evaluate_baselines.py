@@ -11,7 +11,8 @@ Results already in a file for other settings are kept, so a suite can be finishe
 The tracker observes the 120x120 image; its gains come from ``--gains`` (written by
 ``python -m sb3_avt.baselines.tune``, tuned on Nav-0 only). Episode ``i`` uses env seed ``seed + i``.
 ``--report`` writes ``<out>/README.md`` from the JSON files present. ``--videos DIR`` also replays
-the first lost and mislead episodes of each setting into ``DIR/<tracker>/<scene>/``.
+the first lost and mislead episodes of each setting into ``DIR/<tracker>/<scene>/``; with
+``--videos-only`` it replays those of a suite already in ``<out>`` and evaluates nothing.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from sb3_avt.baselines.box_controller import load_gains
+from sb3_avt.baselines.box_controller import BoxController, load_gains
 from sb3_avt.baselines.two_stage import PASSIVE_TRACKERS, TwoStageTracker
 from sb3_avt.common.config_io import git_revision, write_atomic
 from sb3_avt.envs.constants import MAX_STEPS
@@ -81,6 +82,11 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--report", action="store_true", help="only write <out>/README.md from the JSON files")
     p.add_argument("--no-progress", action="store_true")
     add_video_arguments(p)
+    p.add_argument(
+        "--videos-only",
+        action="store_true",
+        help="with --videos: replay the failures already in <out>/<tracker>_<suite>.json, evaluate nothing",
+    )
     return p
 
 
@@ -128,11 +134,7 @@ def run_suite(args: argparse.Namespace, command: str) -> dict[str, EvaluationRes
         )
         seconds, cpu = time.perf_counter() - start, time.process_time() - cpu
         if args.videos is not None:  # before the result takes the key's name (``urban/nav-4``)
-            folder = args.videos / args.tracker / scene
-            entries = write_failure_videos(
-                tracker, result, folder, args.videos_per_kind, env_kwargs=env_kwargs
-            )
-            print(f"{key}: {len(entries)} failure videos in {folder}")
+            _videos(args, tracker, result, key, scene, env_kwargs)
         steps = sum(r.length for r in result.records)
         timing[key] = {
             "seconds": round(seconds, 1),
@@ -145,6 +147,38 @@ def run_suite(args: argparse.Namespace, command: str) -> dict[str, EvaluationRes
         results = dict(sorted(results.items(), key=lambda item: _order(item[0])))
         save_results(results, path, metadata)
     return results
+
+
+def _videos(
+    args: argparse.Namespace,
+    tracker: TwoStageTracker,
+    result: EvaluationResult,
+    key: str,
+    scene: str,
+    env_kwargs: dict[str, Any],
+) -> None:
+    folder = args.videos / args.tracker / scene
+    entries = write_failure_videos(tracker, result, folder, args.videos_per_kind, env_kwargs=env_kwargs)
+    print(f"{key}: {len(entries)} failure videos in {folder}")
+
+
+def replay_videos(args: argparse.Namespace) -> None:
+    """``--videos-only``: failure videos of a suite already evaluated, replaying its stored episodes
+    with the gains, parameters and env arguments the file records (nothing is re-evaluated)."""
+    path = args.out / f"{args.tracker}_{args.suite}.json"
+    if not path.is_file():
+        raise ValueError(f"{path}: no results to replay; evaluate the suite first")
+    results, metadata = load_results(path)
+    controller = BoxController(**metadata["gains"])
+    params = dict(metadata.get("params", {}))
+    for key, scene, setting in _runs(args.suite, args.settings):
+        if key not in results:
+            print(f"{key}: not in {path}, skipped")
+            continue
+        result = results[key]
+        env_kwargs = dict(result.config["env_kwargs"])
+        result.setting = setting
+        _videos(args, TwoStageTracker(args.tracker, controller, params), result, key, scene, env_kwargs)
 
 
 def _compare_table(
@@ -290,6 +324,14 @@ def main(argv: list[str] | None = None) -> dict[str, EvaluationResult]:
         load_gains(args.gains, args.tracker)
     except ValueError as e:
         parser.error(str(e))
+    if args.videos_only:
+        if args.videos is None:
+            parser.error("--videos-only needs --videos DIR")
+        try:
+            replay_videos(args)
+        except ValueError as e:
+            parser.error(str(e))
+        return {}
     command = shlex.join(
         ["python", "-m", "sb3_avt.evaluate_baselines", *(argv if argv is not None else sys.argv[1:])]
     )

@@ -232,3 +232,22 @@ def test_evaluate_baselines_entry_point(tmp_path):
     assert "urban/nav-4" in readme and "ATOM" in readme and "detect_thresh" in readme
     with pytest.raises(SystemExit):
         main(["--tracker", "kcf", "--gains", str(tmp_path / "missing.json"), "--out", str(tmp_path)])
+    # Videos of the stored failures, replayed with the recorded gains and env arguments.
+    videos = tmp_path / "videos"
+    main(
+        [
+            *common,
+            "--settings",
+            "nav-0",
+            "nav-1",
+            "--out",
+            str(tmp_path),
+            "--videos",
+            str(videos),
+            "--videos-only",
+        ]
+    )
+    index = json.loads((videos / "kcf" / "simple_room" / "index.json").read_text())
+    assert set(index) == {"nav-0", "nav-1"} and all(e["reproduced"] for v in index.values() for e in v)
+    with pytest.raises(SystemExit):
+        main([*common, "--out", str(tmp_path), "--videos-only"])  # needs --videos

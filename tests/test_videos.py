@@ -78,3 +78,14 @@ def test_entry_point_flags_an_unseeded_tracker(tmp_path, capsys):
     assert "failure videos" in capsys.readouterr().out
     with pytest.raises(SystemExit):
         main([*args, "--videos", str(out), "--videos-per-kind", "-1"])
+
+
+def test_a_passive_trackers_box_is_drawn():
+    from sb3_avt.evaluation.videos import compose
+
+    view = np.zeros((64, 64, 3), np.uint8)
+    map_img = np.full((120, 120, 3), 250, np.uint8)
+    plain = compose(view, map_img, "t")
+    boxed = compose(view, map_img, "t", box=(10, 10, 20, 30))
+    assert plain.shape == boxed.shape == (152, 240, 3)
+    assert (boxed[:120, :120] != plain[:120, :120]).any() and (boxed[:, 120:] == plain[:, 120:]).all()

@@ -6,7 +6,8 @@ episodes worth watching. :func:`write_failure_videos` picks the first failures o
 ("lost", "mislead") of an :class:`~sb3_avt.evaluation.runner.EvaluationResult`, replays them and
 writes, per episode, an MP4 (left: the tracker's first-person view; right: the room from above with
 the view cone, the target in red, distractors in orange, a ring on every player the tracker sees;
-below: step, whether the target is seen, the lost counter and the distractors in view) and the matplotlib top-down plot of the whole episode.
+below: step, whether the target is seen, the lost counter and the distractors in view; a two-stage
+tracker's box, from the frame before, in yellow) and the matplotlib top-down plot of the whole episode.
 
     python -m sb3_avt.evaluate --zoo zoo/meta --settings nav-4 --episodes 100 --videos results/videos
 
@@ -111,10 +112,19 @@ def map_frame(scene: SceneSpec, poses: np.ndarray, visible: np.ndarray, size: in
     return img
 
 
-def compose(view: np.ndarray, map_img: np.ndarray, text: str) -> np.ndarray:
-    """First-person view (upscaled to the map's height) beside the map, a text strip below."""
+def compose(
+    view: np.ndarray, map_img: np.ndarray, text: str, box: tuple[float, float, float, float] | None = None
+) -> np.ndarray:
+    """First-person view (upscaled to the map's height) beside the map, a text strip below.
+
+    ``box`` ``(x, y, w, h)`` in the view's pixels (a passive tracker's box) is drawn in yellow.
+    """
     h = map_img.shape[0]
+    scale = h / view.shape[0]
     view = cv2.resize(view, (h, h), interpolation=cv2.INTER_NEAREST)
+    if box is not None:
+        x, y, w, bh = (int(round(v * scale)) for v in box)
+        cv2.rectangle(view, (x, y), (x + w, y + bh), (255, 220, 0), 2)
     frame = np.full((h + _STRIP, 2 * h, 3), 255, np.uint8)
     frame[:h, :h], frame[:h, h:] = view, map_img
     cv2.putText(frame, text, (6, h + 21), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 0), 1, cv2.LINE_AA)
@@ -124,8 +134,9 @@ def compose(view: np.ndarray, map_img: np.ndarray, text: str) -> np.ndarray:
 class _Capture:
     """``on_step`` for :func:`replay_episode`: one composed frame and the poses per step."""
 
-    def __init__(self, label: str) -> None:
+    def __init__(self, label: str, tracker: Any = None) -> None:
         self.label = label
+        self.tracker = tracker
         self.frames: list[np.ndarray] = []
         self.poses: list[np.ndarray] = []
         self.scene: SceneSpec | None = None
@@ -141,7 +152,9 @@ class _Capture:
             f"{self.label}  step {status['step']:3d}  target {'seen' if status['target_visible'] else 'NOT seen'}"
             f"  lost {status['lost_steps']:2d}/50  distractors in view {status['distractors_in_view']}"
         )
-        self.frames.append(compose(env.tracker_view(), map_frame(env.scene, poses, env.visible), text))
+        box = getattr(self.tracker, "box", None)  # a two-stage tracker's box, from the frame before
+        frame = compose(env.tracker_view(), map_frame(env.scene, poses, env.visible), text, box)
+        self.frames.append(frame)
         self.poses.append(poses)
 
 
@@ -164,7 +177,7 @@ def write_episode_video(
         raise ValueError("the record has no seed: only seeded evaluation episodes can be replayed")
     kind = record.failure or "success"
     stem = f"{result.setting.lower()}_{kind}_seed{record.seed}"
-    capture = _Capture(f"{result.setting} seed {record.seed}")
+    capture = _Capture(f"{result.setting} seed {record.seed}", tracker)
     replayed = replay_episode(
         tracker, result.setting, record.seed, capture, opponents, env_kwargs, deterministic
     )
