@@ -9,7 +9,14 @@ Example:
 from sb3_avt.evaluation.follower import FollowerConfig, PrivilegedFollower
 from sb3_avt.evaluation.metrics import EpisodeAccumulator, EpisodeRecord, record_episode, summarise
 from sb3_avt.evaluation.report import format_table, load_results, markdown_table, print_table, save_results
-from sb3_avt.evaluation.runner import EvaluationResult, Setting, as_actor, evaluate, evaluate_settings
+from sb3_avt.evaluation.runner import (
+    EvaluationResult,
+    Setting,
+    as_actor,
+    evaluate,
+    evaluate_settings,
+    replay_episode,
+)
 
 __all__ = [
     "EpisodeAccumulator",
@@ -26,6 +33,7 @@ __all__ = [
     "markdown_table",
     "print_table",
     "record_episode",
+    "replay_episode",
     "save_results",
     "summarise",
 ]
