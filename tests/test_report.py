@@ -262,3 +262,22 @@ def test_failure_videos_are_listed_and_kept_out_of_the_tables(tmp_path):
     assert found.plots == [] and not found.measured
     readme = report_markdown(found, plot=None)
     assert "| videos/meta | nav-0 | lost | 16 | 146 | [mp4](videos/meta/nav-0_lost_seed16.mp4) |" in readme
+
+
+def test_results_under_the_pixel_rule_are_a_method_of_their_own(tmp_path):
+    from sb3_avt.evaluation.metrics import EpisodeRecord, summarise
+    from sb3_avt.evaluation.report import save_results
+
+    records = [EpisodeRecord(300.0, 500, True, None, 0.5, 0, 2, seed=i) for i in range(2)]
+    result = EvaluationResult("nav-2", records, summarise(records), {"env_kwargs": {"visibility": "pixels"}})
+    meta = {"tracker": "privileged follower", "env_kwargs": {"visibility": "pixels"}}
+    save_results({"nav-2": result}, tmp_path / "follower" / "nav_pixels.json", meta)
+    found = collect_results(tmp_path)
+    assert [m.method for m in found.measured] == [
+        "Privileged follower (grounded state, ours only) [pixels visibility]"
+    ]
+    # its own, labelled row: it never stands in for the default rule's follower row
+    assert (
+        "| Privileged follower (grounded state, ours only) [pixels visibility] | - | - | - | 300 | 500 | 1.00 |"
+        in (report_markdown(found, plot=None))
+    )

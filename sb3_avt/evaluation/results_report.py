@@ -174,7 +174,9 @@ def _read_results(
 ) -> None:
     results, meta = load_results(path)
     entry.kind, entry.tracker, entry.commands = "results", str(meta.get("tracker", "")), _commands(meta)
-    entry.method = chosen or method_of(meta, name)
+    entry.method = chosen or _under_rule(
+        method_of(meta, name), (meta.get("env_kwargs") or {}).get("visibility")
+    )
     file_scene = (meta.get("env_kwargs") or {}).get("scene") or meta.get("scene")
     for key, result in results.items():
         # keys and settings may carry the scene as a prefix, e.g. "urban/nav-4" (the baselines' transfer files)
@@ -185,12 +187,20 @@ def _read_results(
         entry.settings.append(f"{scene}/{setting}")
 
 
+def _under_rule(key: str, visibility: Any) -> str:
+    """Results under another "in view" rule than the default rays are a method of their own (a row
+    labelled with the rule), so that they never stand in for the default rule's row."""
+    if visibility in (None, "rays"):
+        return key
+    return f"{method(key).name} [{visibility} visibility]"
+
+
 def _read_meta_table(
     data: Mapping[str, Any], name: str, chosen: str | None, out: CollectedResults, entry: ResultsFile
 ) -> None:
     meta = {k: v for k, v in data.items() if k != "rows"}
     entry.kind, entry.tracker, entry.commands = "meta_table", str(meta.get("tracker", "")), _commands(meta)
-    entry.method = chosen or method_of(meta, name)
+    entry.method = chosen or _under_rule(method_of(meta, name), meta.get("visibility"))
     scene = _scene(data.get("scene"))
     parsed = [(Setting.parse(k).name, dict(s)) for k, s in data["rows"].items()]  # all or nothing
     for setting, summary in parsed:
