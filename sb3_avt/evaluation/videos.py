@@ -183,7 +183,8 @@ def write_episode_video(
     )
     out.mkdir(parents=True, exist_ok=True)
     write_file_atomic(
-        out / f"{stem}.mp4", lambda p: imageio.mimwrite(p, capture.frames, fps=fps, macro_block_size=8)
+        out / f"{stem}.mp4",
+        lambda p: imageio.mimwrite(p, capture.frames, fps=fps, macro_block_size=8, quality=4),
     )
     fig = plot_episode(
         capture.scene,
