@@ -237,3 +237,12 @@ def test_both_rules_start_from_the_same_layouts():
         np.testing.assert_array_equal(rays.world_poses(), pixels.world_poses())
     rays.close()
     pixels.close()
+
+
+def test_pixel_rule_image_is_the_render_it_measured():
+    env = _env(
+        1, scripted=("target", "distractor"), visibility="pixels", observation="image", renderer="tiny"
+    )
+    obs, *_ = env.step({"tracker": NOOP})
+    np.testing.assert_array_equal(obs["tracker"], env.world.render(env.world_poses()[0]))
+    env.close()

@@ -232,11 +232,12 @@ class TrackingParallelEnv(ParallelEnv):
         rho, theta, _ = relative_polar(self.poses, 0)
         self._rho, self._theta = rho, theta
         self._d = tracking_distance(rho, theta)
-        if self.config.visibility == "pixels":
-            self._visible = self.world.visible_in_image(self.poses, rho, self._active)
+        self._image: np.ndarray | None = None
+        if self.config.visibility == "pixels":  # one render gives both the mask and the tracker's image
+            self._image, mask = self.world.render(self.poses[0], segmentation=True)
+            self._visible = self.world.visible_in_image(mask, rho, self._active)
         else:
             self._visible = self.world.visible(self.poses, rho, theta, self._active)
-        self._image: np.ndarray | None = None
 
     def _observations(self) -> dict[str, Any]:
         rows = pose_rows(self.poses)

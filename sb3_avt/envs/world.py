@@ -298,12 +298,11 @@ class World:
             seen[k] = any(hit[0] == body for hit in hits[j * n : (j + 1) * n])
         return seen
 
-    def visible_in_image(self, poses: np.ndarray, rho: np.ndarray, active: int) -> np.ndarray:
+    def visible_in_image(self, mask: np.ndarray, rho: np.ndarray, active: int) -> np.ndarray:
         """Which active players the tracker's camera shows: within the 7 m range and covering at least
-        :data:`~sb3_avt.envs.constants.VISIBLE_PIXEL_FRACTION` of its image (segmentation mask of one
-        render at the world's image size). The ``"pixels"`` rule of
+        :data:`~sb3_avt.envs.constants.VISIBLE_PIXEL_FRACTION` of its image, read from ``mask``, the
+        body-id mask of ``render(tracker_pose, segmentation=True)``. The ``"pixels"`` rule of
         :data:`~sb3_avt.envs.constants.VISIBILITY_RULES`; row 0 (the tracker) is False."""
-        _, mask = self.render(poses[0], segmentation=True)
         ids = np.asarray(self.players[:active])
         counts = (mask.reshape(-1, 1) == ids.reshape(1, -1)).sum(axis=0)
         seen = (counts >= max(1, round(VISIBLE_PIXEL_FRACTION * mask.size))) & (rho[:active] <= VIEW_RANGE)
