@@ -92,6 +92,54 @@ def test_dead_slots_never_enter_the_loss():
     env.close()
 
 
+def test_dropping_dead_sequences_changes_no_loss_or_gradient():
+    """The compacted minibatches give the stock batches' masked losses and gradients."""
+    th.manual_seed(0)
+    env = SelfPlayVecEnv(EnvConfig(num_distractors=(0, 2)), "distractor", _opponents(), num_games=3, seed=5)
+    model = SelfPlayPPO(
+        "MultiInputLstmPolicy",
+        env,
+        n_steps=32,
+        batch_size=64,
+        policy_kwargs=meta_policy_kwargs("distractor"),
+        seed=0,
+    )
+    model.learn(32 * env.num_envs)
+    buffer, policy = model.rollout_buffer, model.policy
+
+    def loss_and_grads(batch):
+        policy.zero_grad()
+        actions = batch.actions.long().flatten()
+        values, log_prob, entropy = policy.evaluate_actions(
+            batch.observations, actions, batch.lstm_states, batch.episode_starts
+        )
+        m = batch.mask > 1e-8
+        loss = (
+            -th.mean((batch.advantages * log_prob)[m])
+            + th.mean(((batch.returns - values.flatten()) ** 2)[m])
+            - th.mean(entropy[m])
+        )
+        loss.backward()
+        return float(loss.detach()), [p.grad.clone() for p in policy.parameters() if p.grad is not None]
+
+    results = {}
+    for compact in (False, True):
+        buffer.compact = compact
+        np.random.seed(7)  # the buffer's split point
+        results[compact] = [(b.lstm_states.pi[0].shape[1], *loss_and_grads(b)) for b in buffer.get(64)]
+    assert len(results[False]) == len(results[True]) > 0
+    fewer = 0
+    for (n_full, loss_full, grads_full), (n_compact, loss_compact, grads_compact) in zip(
+        results[False], results[True], strict=True
+    ):
+        fewer += n_compact < n_full
+        assert loss_compact == pytest.approx(loss_full, rel=1e-5, abs=1e-6)
+        for a, b in zip(grads_full, grads_compact, strict=True):
+            th.testing.assert_close(b, a, rtol=1e-4, atol=1e-6)
+    assert fewer > 0, "no minibatch had a dead sequence to drop"
+    env.close()
+
+
 def test_pool_opponents_team_and_errors(tmp_path):
     zoo = Zoo.create(tmp_path / "pool")
     source = PoolOpponents(zoo, "uniform")
@@ -107,6 +155,9 @@ def test_pool_opponents_team_and_errors(tmp_path):
     for s in range(10):
         source.draw(["target", "distractor"], np.random.default_rng(s))
     assert all(d["target"] == d["distractor"] for d in source.drawn)
+    team = source.draw(["target", "distractor"], np.random.default_rng(0))
+    # one bank for both roles (same network layout): a step's pooled opponents run in one pass
+    assert team["target"].batch_group is team["distractor"].batch_group
     env.close()
 
 

@@ -94,7 +94,7 @@ def test_act_many_keeps_actors_apart_and_refuses_mixed_banks():
     other = BankActor(SnapshotBank(use_tracker_action=True), 0)
     with pytest.raises(ValueError, match="one bank"):
         act_many([(a, {"x": obs[0]}), (other, {"x": obs[1]})])
-    with pytest.raises(ValueError, match="one bank holds one role"):
+    with pytest.raises(ValueError, match="one bank holds one network layout"):
         bank.add(_policy("tracker", 0))
     with pytest.raises(RuntimeError, match="empty"):
         SnapshotBank(True).logits(batch, np.zeros(3, dtype=int), (np.zeros((3, 128)),) * 2, np.ones(3, bool))
@@ -117,7 +117,8 @@ def test_self_play_with_banked_opponents_follows_the_same_game():
         def draw(self, roles, rng):
             return {r: self.teams[int(rng.integers(2))][r] for r in roles}
 
-    banks = {"target": SnapshotBank(True), "d": SnapshotBank(True)}
+    shared = SnapshotBank(True)  # target and distractor snapshots in one bank, as PoolOpponents keeps them
+    banks = {"target": shared, "d": shared}
     sources = [
         Alternating(lambda p, r: SB3Actor(p, deterministic=True)),
         Alternating(lambda p, r: BankActor(banks[r], banks[r].add(p), deterministic=True)),

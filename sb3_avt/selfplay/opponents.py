@@ -28,9 +28,11 @@ class PoolOpponents:
         fixed: actors for roles not taken from the pool (e.g. the learner's own current policy).
         deterministic: take the most likely action instead of sampling (the SPEC samples).
         observation_space: checked against every loaded snapshot.
-        batched: hold meta-policy snapshots in one :class:`SnapshotBank` per role, so that all
-            games run one forward pass per role whatever snapshots they drew (same actions as
-            ``SB3Actor`` up to float rounding; other policies fall back to ``SB3Actor``).
+        batched: hold meta-policy snapshots in :class:`SnapshotBank` s, one per network layout
+            (target and distractor snapshots share one: both read the tracker's action), so that
+            all games run one forward pass for all pooled opponents of a step whatever snapshots
+            they drew (same actions as ``SB3Actor`` up to float rounding and the order of the
+            random draws; other policies fall back to ``SB3Actor``).
     """
 
     def __init__(
@@ -44,7 +46,7 @@ class PoolOpponents:
     ) -> None:
         self.zoo = zoo
         self.batched = batched
-        self._banks: dict[str, SnapshotBank] = {}
+        self._banks: dict[bool, SnapshotBank] = {}
         self.strategy = strategy
         self.fixed = dict(fixed or {})
         self.deterministic = deterministic
@@ -59,11 +61,12 @@ class PoolOpponents:
                 self._actors.pop(next(iter(self._actors)))
             policy = self.zoo.load_policy(entry, expect_observation_space=self.observation_space)
             if self.batched and bankable(policy):
-                bank = self._banks.get(entry.role)
+                # Keyed by layout, not role: target and distractor snapshots then run in one pass
+                # (in a tracker phase that halves the opponents' forward calls a step).
+                layout = bool(policy.features_extractor.use_tracker_action)
+                bank = self._banks.get(layout)
                 if bank is None or len(bank) >= 256:  # a full bank is left to the actors holding it
-                    bank = self._banks[entry.role] = SnapshotBank(
-                        policy.features_extractor.use_tracker_action
-                    )
+                    bank = self._banks[layout] = SnapshotBank(layout)
                 self._actors[key] = BankActor(bank, bank.add(policy), deterministic=self.deterministic)
             else:
                 self._actors[key] = SB3Actor(policy, deterministic=self.deterministic)

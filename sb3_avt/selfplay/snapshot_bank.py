@@ -4,7 +4,7 @@ Why: in a tracker phase (and in fine-tuning) the 8 games each face a team drawn 
 to 41 snapshots, so a step holds up to 8 distinct target and 8 distinct distractor policies. Run
 one by one through SB3's ``get_distribution`` that is ~16 small forward calls a step, each paying
 Python and dispatch overhead for a handful of rows: in a profile of fine-tuning, 63 % of the time
-went there. A :class:`SnapshotBank` keeps the parameters of every snapshot of one role stacked in
+went there. A :class:`SnapshotBank` keeps the parameters of every snapshot of one layout stacked in
 tensors and runs all agents, whatever snapshot drives them, through one grouped pass: agents are
 arranged as ``(snapshots in play, agents per snapshot)`` and every layer becomes one batched
 matrix product with each group's own weights.
@@ -48,10 +48,13 @@ def bankable(policy: Any) -> bool:
 
 
 class SnapshotBank:
-    """Stacked parameters of meta-policy snapshots of one role, run in one grouped forward pass.
+    """Stacked parameters of meta-policy snapshots, run in one grouped forward pass.
+
+    A bank may mix roles whose networks have the same layout (target and distractor snapshots:
+    both append the tracker's action); each snapshot keeps its own weights.
 
     Args:
-        use_tracker_action: whether the role's extractor appends the tracker's action (target and
+        use_tracker_action: whether the extractor appends the tracker's action (target and
             distractor); every snapshot added must agree.
     """
 
@@ -74,7 +77,7 @@ class SnapshotBank:
         if extractor.use_tracker_action != self.use_tracker_action:
             raise ValueError(
                 f"snapshot has use_tracker_action={extractor.use_tracker_action}, the bank "
-                f"{self.use_tracker_action}: one bank holds one role"
+                f"{self.use_tracker_action}: one bank holds one network layout"
             )
         gru, lstm = extractor.gru, policy.lstm_actor
         if self.hidden_size is None:
@@ -146,7 +149,7 @@ class SnapshotBank:
         poses = th.as_tensor(obs["poses"], dtype=th.float32)
         lengths = th.as_tensor(obs["mask"], dtype=th.float32).sum(1).round().long().clamp(1, poses.shape[1])
         x, n = grouped(poses), grouped(lengths)  # (U, G, T, F), (U, G)
-        T = x.shape[2]
+        T = int(lengths.max())  # rows at or past every prefix change no state: skip them
         feats = [self._gru(x, n, W, "gru_f", range(T)), self._gru(x, n, W, "gru_b", range(T - 1, -1, -1))]
         if self.use_tracker_action:
             feats.append(grouped(th.as_tensor(obs["tracker_action"], dtype=th.float32)))
@@ -174,6 +177,8 @@ class SnapshotBank:
 
         Rows past the prefix leave the state untouched, so the forward direction ends on row
         ``n - 1`` and the backward one starts there from zeros: what ``pack_padded_sequence`` gives.
+        The gates are PyTorch's GRU equations, written with as few tensor calls a step as possible
+        (each costs more in dispatch than in arithmetic at these sizes).
         """
         U, G, T, F = x.shape
         w_hh = W[f"{name}_weight_hh_l0"].transpose(1, 2)
@@ -184,14 +189,16 @@ class SnapshotBank:
             W[f"{name}_weight_ih_l0"].transpose(1, 2),
         ).reshape(U, G, T, 3 * hidden)
         b_hh = W[f"{name}_bias_hh_l0"][:, None]
+        valid = (th.arange(T)[None, None, :] < n[..., None])[..., None]  # (U, G, T, 1)
         h = x.new_zeros((U, G, hidden))
+        two = 2 * hidden
         for t in steps:
             gh = th.baddbmm(b_hh, h, w_hh)
-            ir, iz, in_ = gi[:, :, t].chunk(3, dim=-1)
-            hr, hz, hn = gh.chunk(3, dim=-1)
-            r, z = th.sigmoid(ir + hr), th.sigmoid(iz + hz)
-            new = (1 - z) * th.tanh(in_ + r * hn) + z * h
-            h = th.where((t < n)[..., None], new, h)
+            git = gi[:, :, t]
+            rz = th.sigmoid(git[..., :two] + gh[..., :two])
+            cand = th.tanh(git[..., two:] + rz[..., :hidden] * gh[..., two:])
+            # (1 - z) * cand + z * h, kept only on the valid prefix
+            h = th.where(valid[:, :, t], cand + rz[..., hidden:] * (h - cand), h)
         return h
 
 
@@ -239,10 +246,12 @@ def act_many(requests: Sequence[tuple[BankActor, Mapping[str, Any]]]) -> list[di
     keys = rows[0][2].keys()
     obs = {k: np.stack([o[k] for _, _, o in rows]) for k in keys}
     logits, (h, c) = bank.logits(obs, np.array([actor.slot for actor, _, _ in rows]), (h, c), starts)
-    sampled = th.distributions.Categorical(logits=logits).sample()
-    greedy = logits.argmax(dim=1)
+    # Categorical(logits=logits).sample() without the distribution object: the same multinomial
+    # draw from the softmax, minus its argument checks.
+    sampled = th.multinomial(th.softmax(logits, dim=1), 1, True).flatten().tolist()
+    greedy = logits.argmax(dim=1).tolist()
     out: dict[int, dict[str, int]] = {id(actor): {} for actor, _ in requests}
-    for k, (actor, a, _) in enumerate(rows):
-        actor._state[a] = (h[k], c[k])
-        out[id(actor)][a] = int(greedy[k] if actor.deterministic else sampled[k])
+    for k, ((actor, a, _), hk, ck) in enumerate(zip(rows, h.unbind(0), c.unbind(0), strict=True)):
+        actor._state[a] = (hk, ck)
+        out[id(actor)][a] = greedy[k] if actor.deterministic else sampled[k]
     return [out[id(actor)] for actor, _ in requests]
