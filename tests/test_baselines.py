@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ctypes
 import json
 import math
 
@@ -193,6 +194,19 @@ def test_csrt_keeps_the_target_for_a_short_nav0_episode():
         progress=False,
     )
     assert again.records == result.records  # deterministic
+
+
+def test_mil_episode_replays_whatever_ran_before():
+    """MIL samples from C's rand(); each episode reseeds it, so a replay matches whatever ran before."""
+    from sb3_avt.evaluation.runner import replay_episode
+
+    env_kwargs = {"observation": "image", "max_steps": 40}
+    result = evaluate(
+        TwoStageTracker("mil"), "nav-1", n_episodes=2, seed=3, env_kwargs=env_kwargs, progress=False
+    )
+    ctypes.CDLL(None).srand(12345)  # whatever state the generator is left in
+    replayed = replay_episode(TwoStageTracker("mil"), "nav-1", 4, lambda env: None, env_kwargs=env_kwargs)
+    assert replayed == result.records[1]
 
 
 # -- tuning ----------------------------------------------------------------------------------------

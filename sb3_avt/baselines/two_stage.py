@@ -7,6 +7,13 @@ images and updates its box, and :class:`~sb3_avt.baselines.box_controller.BoxCon
 each box into one of the 7 actions. The paper's two-stage rows use DaSiamRPN, ATOM and DiMP; these
 OpenCV trackers are the weight-free stand-ins.
 
+OpenCV's MIL draws its training samples from the C library's ``rand()`` (not from OpenCV's own
+generator: ``cv2.setRNGSeed`` does not change it), so an episode's boxes depended on every MIL
+episode run before it in the process. Each episode now reseeds it (``srand``) from a hash of its
+first frame and box; an episode is then a function of itself alone: evaluating it again, or
+replaying it for a video (:func:`sb3_avt.evaluation.runner.replay_episode`), gives the same boxes
+whatever ran before. (KCF and CSRT draw no random numbers.)
+
 The first box reaches the actor through ``observe_reset(env)``, which
 :func:`sb3_avt.evaluation.runner.evaluate` calls right after every ``env.reset`` (after
 ``reset(agents)``); outside the runner, call :meth:`TwoStageTracker.set_initial_box` yourself.
@@ -19,6 +26,8 @@ Example:
 
 from __future__ import annotations
 
+import ctypes
+import zlib
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -58,6 +67,22 @@ def make_passive_tracker(name: str, params: Mapping[str, Any] | None = None) -> 
             raise ValueError(f"unknown {key} parameter {k!r}; valid: {valid}")
         setattr(options, k, v)
     return factory(options)
+
+
+def _load_libc() -> Any:
+    try:
+        return ctypes.CDLL(None)  # the process's own C library (POSIX)
+    except OSError:  # pragma: no cover - e.g. Windows, where MIL episodes stay unseeded
+        return None
+
+
+_LIBC = _load_libc()
+
+
+def _seed_c_rand(seed: int) -> None:
+    """``srand(seed)`` of the C library that OpenCV links (MIL's sample positions come from ``rand()``)."""
+    if _LIBC is not None and hasattr(_LIBC, "srand"):
+        _LIBC.srand(ctypes.c_uint(seed & 0xFFFFFFFF))
 
 
 def _image_of(observation: Any) -> np.ndarray:
@@ -158,8 +183,10 @@ class TwoStageTracker:
         if box is None:
             self.box = None  # target not in the first frame: nothing to track, search all episode
             return
+        first = tuple(int(round(v)) for v in box)
+        _seed_c_rand(zlib.crc32(image.tobytes() + repr(first).encode()))  # for MIL: see the module doc
         self._passive = make_passive_tracker(self.name, self.params)
-        self._passive.init(image, tuple(int(round(v)) for v in box))
+        self._passive.init(image, first)
         self.box = box
 
 
