@@ -68,9 +68,12 @@ def test_bad_learner_and_scripted_learner():
         SelfPlayVecEnv(EnvConfig(num_distractors=0), "distractor", _opponents())
 
 
-def test_dead_slots_never_enter_the_loss():
+def _trained_distractor(env_seed: int) -> tuple[SelfPlayVecEnv, SelfPlayPPO]:
+    """A distractor learner after one rollout and update in 3 games of 0..2 distractors."""
     th.manual_seed(0)
-    env = SelfPlayVecEnv(EnvConfig(num_distractors=(0, 2)), "distractor", _opponents(), num_games=3, seed=3)
+    env = SelfPlayVecEnv(
+        EnvConfig(num_distractors=(0, 2)), "distractor", _opponents(), num_games=3, seed=env_seed
+    )
     model = SelfPlayPPO(
         "MultiInputLstmPolicy",
         env,
@@ -80,6 +83,11 @@ def test_dead_slots_never_enter_the_loss():
         seed=0,
     )
     model.learn(32 * env.num_envs)
+    return env, model
+
+
+def test_dead_slots_never_enter_the_loss():
+    env, model = _trained_distractor(3)
     buffer = model.rollout_buffer
     seen_dead = seen_live = 0
     for batch in buffer.get(64):
@@ -94,17 +102,7 @@ def test_dead_slots_never_enter_the_loss():
 
 def test_dropping_dead_sequences_changes_no_loss_or_gradient():
     """The compacted minibatches give the stock batches' masked losses and gradients."""
-    th.manual_seed(0)
-    env = SelfPlayVecEnv(EnvConfig(num_distractors=(0, 2)), "distractor", _opponents(), num_games=3, seed=5)
-    model = SelfPlayPPO(
-        "MultiInputLstmPolicy",
-        env,
-        n_steps=32,
-        batch_size=64,
-        policy_kwargs=meta_policy_kwargs("distractor"),
-        seed=0,
-    )
-    model.learn(32 * env.num_envs)
+    env, model = _trained_distractor(5)
     buffer, policy = model.rollout_buffer, model.policy
 
     def loss_and_grads(batch):
