@@ -138,6 +138,35 @@ def test_dropping_dead_sequences_changes_no_loss_or_gradient():
     env.close()
 
 
+def test_scripted_games_have_navigator_walkers_and_draw_no_team():
+    drawn = []
+
+    class Counting:
+        def draw(self, roles, rng):
+            drawn.append(tuple(roles))
+            return _opponents().draw(roles, rng)
+
+    env = SelfPlayVecEnv(
+        EnvConfig(num_distractors=2), "tracker", Counting(), num_games=3, seed=0, scripted_games=1
+    )
+    env.reset()
+    assert [sorted(g.agents) for g in env.games[:2]] == [
+        ["distractor_0", "distractor_1", "target", "tracker"]
+    ] * 2
+    assert env.games[2].agents == ["tracker"]  # target and distractors walk on the navigator
+    assert len(drawn) == 2
+    for _ in range(5):
+        env.step(np.zeros(3, dtype=int))
+    poses = env.games[2].poses.copy()
+    env.step(np.zeros(3, dtype=int))
+    assert not np.allclose(poses[1:], env.games[2].poses[1:])  # the walkers move
+    env.close()
+    with pytest.raises(ValueError, match="scripted_games=4 invalid; valid: 0 to num_games=3"):
+        SelfPlayVecEnv(EnvConfig(), "tracker", _opponents(), num_games=3, scripted_games=4)
+    with pytest.raises(ValueError, match="needs the tracker learner"):
+        SelfPlayVecEnv(EnvConfig(), "target", _opponents(), num_games=3, scripted_games=1)
+
+
 def test_pool_opponents_team_and_errors(tmp_path):
     zoo = Zoo.create(tmp_path / "pool")
     source = PoolOpponents(zoo, "uniform")
@@ -242,6 +271,10 @@ def test_config_errors():
     assert MetaConfig.from_preset("paper").finetune.interactions == 500_000
     with pytest.raises(ValueError, match="finetune.gamma=1.5 invalid"):
         MetaConfig.from_preset("quick", ["finetune.gamma=1.5"])
+    with pytest.raises(
+        ValueError, match="finetune.navigator_games=9 invalid; valid: 0 to finetune.num_games=8"
+    ):
+        MetaConfig.from_preset("quick", ["finetune.navigator_games=9"])
 
 
 def test_finetune_and_evaluate_meta_on_a_tiny_pool(tmp_path):
@@ -258,6 +291,7 @@ def test_finetune_and_evaluate_meta_on_a_tiny_pool(tmp_path):
         "wandb=disabled",
         "finetune.interactions=64",
         "finetune.num_games=2",
+        "finetune.navigator_games=1",
         "finetune.gamma=0.99",
         "finetune.ent_coef=0.002",
         "tracker.n_steps=16",

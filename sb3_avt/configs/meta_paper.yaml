@@ -32,5 +32,6 @@ finetune:
   gamma: 0.99
   ent_coef: null  # null keeps the tracker's own entropy bonus
   num_games: 8
+  navigator_games: 0  # games whose target and distractors are the scripted Nav-x walkers
 threads: 1
 wandb: offline

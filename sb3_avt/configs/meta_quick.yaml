@@ -24,5 +24,6 @@ finetune:
   gamma: null  # null keeps the tracker's own discount
   ent_coef: null  # null keeps the tracker's own entropy bonus
   num_games: 8
+  navigator_games: 0  # games whose target and distractors are the scripted Nav-x walkers
 threads: 1
 wandb: offline

@@ -88,7 +88,9 @@ class FinetuneConfig:
     """Fine-tuning the meta tracker against opponents drawn from the whole pool.
 
     ``gamma`` and ``ent_coef`` (optional) replace the discount and the entropy bonus the tracker
-    was trained with; ``None`` keeps them.
+    was trained with; ``None`` keeps them. ``navigator_games`` of the ``num_games`` games have their
+    target and distractors driven by the scripted navigator (the Nav-x walkers) instead of by pool
+    teams; 0, the SPEC's fine-tuning, uses pool teams only.
     """
 
     interactions: int = 500_000
@@ -97,6 +99,7 @@ class FinetuneConfig:
     num_games: int = 8
     gamma: float | None = None
     ent_coef: float | None = None
+    navigator_games: int = 0
 
     def overrides(self) -> dict[str, float]:
         """The RecurrentPPO arguments that replace the loaded tracker's (learning rate included)."""
@@ -142,6 +145,14 @@ class MetaConfig:
             raise ValueError(f"finetune.gamma={g!r} invalid; valid: null or 0 < gamma < 1")
         if ent is not None and not ent >= 0:
             raise ValueError(f"finetune.ent_coef={ent!r} invalid; valid: null or >= 0")
+        ft = self.finetune
+        if ft.num_games < 1:
+            raise ValueError(f"finetune.num_games={ft.num_games!r} invalid; valid: a positive int")
+        if not 0 <= ft.navigator_games <= ft.num_games:
+            raise ValueError(
+                f"finetune.navigator_games={ft.navigator_games!r} invalid; valid: 0 to "
+                f"finetune.num_games={ft.num_games}"
+            )
         if self.wandb not in ("offline", "online", "disabled"):
             raise ValueError(f"wandb={self.wandb!r} invalid; valid: 'offline', 'online', 'disabled'")
         if self.threads < 1:

@@ -272,6 +272,7 @@ class TrackerFinetuner:
             num_games=ft.num_games,
             seed=config.seed + 7919,
             normalizer=ReturnNormalizer(gamma=gamma),
+            scripted_games=ft.navigator_games,
         )
         if resume:
             source, entry = self.checkpoints, self.checkpoints.latest("tracker")

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Hashable, Mapping, Sequence
+from dataclasses import replace
 from typing import Any, Protocol
 
 import numpy as np
@@ -31,7 +32,7 @@ from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnv
 
 from sb3_avt.common.actors import Actor
-from sb3_avt.envs.config import EnvConfig
+from sb3_avt.envs.config import SCRIPTABLE_ROLES, EnvConfig
 from sb3_avt.envs.observations import with_tracker_action
 from sb3_avt.envs.single_agent import ROLES, role_of
 from sb3_avt.envs.tracking_env import TRACKER, TrackingParallelEnv, distractor_name
@@ -82,6 +83,9 @@ class SelfPlayVecEnv(VecEnv):
         normalizer: optional running reward normaliser of the learner's role; ``info["episode"]``
             always reports the raw return.
         stats_window: how many finished episodes ``episode_stats`` summarises.
+        scripted_games: how many of the games (the last ones) have every non-learner role driven
+            by the scripted navigator instead of by ``opponents`` (e.g. fine-tuning the tracker on a
+            mix of pool teams and Nav-x walkers); 0 to ``num_games``.
     """
 
     def __init__(
@@ -93,6 +97,7 @@ class SelfPlayVecEnv(VecEnv):
         seed: int = 0,
         normalizer: ReturnNormalizer | None = None,
         stats_window: int = 100,
+        scripted_games: int = 0,
     ) -> None:
         if learner not in ROLES:
             raise ValueError(f"unknown learner role {learner!r}; valid: {list(ROLES)}")
@@ -100,6 +105,12 @@ class SelfPlayVecEnv(VecEnv):
             raise ValueError(f"learner role {learner!r} is scripted in the config; remove it from scripted")
         if num_games < 1:
             raise ValueError(f"num_games={num_games!r} invalid; valid: a positive int")
+        if not 0 <= scripted_games <= num_games:
+            raise ValueError(f"scripted_games={scripted_games!r} invalid; valid: 0 to num_games={num_games}")
+        if scripted_games and learner != "tracker":
+            raise ValueError(
+                f"scripted_games needs the tracker learner (the navigator drives the others), got {learner!r}"
+            )
         low, high = config.distractor_range
         if learner == "distractor" and high == 0:
             raise ValueError("the distractor learner needs num_distractors with a high end of at least 1")
@@ -108,9 +119,10 @@ class SelfPlayVecEnv(VecEnv):
         self.opponents = opponents
         self.normalizer = normalizer
         self.games: list[TrackingParallelEnv] = []
+        walkers = replace(config, scripted=tuple(r for r in SCRIPTABLE_ROLES if r != learner))
         try:
-            for _ in range(num_games):
-                self.games.append(TrackingParallelEnv(config))
+            for g in range(num_games):
+                self.games.append(TrackingParallelEnv(walkers if g >= num_games - scripted_games else config))
         except Exception:
             for g in self.games:
                 g.close()
