@@ -4,8 +4,8 @@ One learner role (tracker, target or distractor) is trained; every other role is
 opponents that act inside ``step``. Per game and episode an :class:`OpponentSource` picks the
 opponents (for example a team sampled from the zoo); agents of all games that share an opponent
 are run in one batched ``predict`` call, each with its own recurrent state; actors of pool
-snapshots that share a :class:`~sb3_avt.selfplay.snapshot_bank.SnapshotBank` (every snapshot of a
-role) run in one grouped pass, whatever snapshot each game drew.
+snapshots that share a :class:`~sb3_avt.selfplay.snapshot_bank.SnapshotBank` (the pool's target
+and distractor snapshots together) run in one grouped pass, whatever snapshot each game drew.
 
 The tracker acts first (SPEC section 4): whenever the tracker is an opponent, its action for the
 coming step is chosen as soon as its observation exists, and written into the ``tracker_action``
@@ -179,7 +179,7 @@ class SelfPlayVecEnv(VecEnv):
             obs[key] = self._obs[g][a]
             names[key] = (g, a)
         out: dict[tuple[int, str], int] = {}
-        # Actors sharing a ``batch_group`` (a SnapshotBank: pool snapshots of one role) run together.
+        # Actors sharing a ``batch_group`` (a SnapshotBank of pool snapshots) run together.
         shared: dict[int, tuple[Any, list[tuple[Actor, dict[str, Any], dict[str, tuple[int, str]]]]]] = {}
         for actor, obs, names in groups.values():
             group = getattr(actor, "batch_group", None)
