@@ -43,7 +43,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import torch as th
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.utils import set_random_seed
@@ -51,7 +50,7 @@ from tqdm.auto import tqdm
 
 from sb3_avt.common.actors import SB3Actor
 from sb3_avt.common.config_io import apply_overrides, build, load_preset, save_run_info, to_dict
-from sb3_avt.common.run_state import open_run_state, save_run_checkpoint
+from sb3_avt.common.run_state import open_run_state, resume_model, save_run_checkpoint
 from sb3_avt.envs.config import EnvConfig
 from sb3_avt.envs.constants import MAX_DISTRACTORS
 from sb3_avt.policies.fast_recurrent import FastRecurrentPPO
@@ -59,10 +58,10 @@ from sb3_avt.policies.meta import meta_policy_kwargs
 from sb3_avt.policies.visual import VALID_IMAGE_SIZES, VisualTrackerPolicy
 from sb3_avt.selfplay.algorithm import SelfPlayPPO
 from sb3_avt.selfplay.config import PPOConfig
-from sb3_avt.selfplay.normalize import ReturnNormalizer
+from sb3_avt.selfplay.normalize import restore_normalizers
 from sb3_avt.selfplay.opponents import PoolOpponents
 from sb3_avt.selfplay.trainer import _Budget
-from sb3_avt.selfplay.vec_env import FixedOpponents, OpponentSource, SelfPlayVecEnv
+from sb3_avt.selfplay.vec_env import FixedOpponents, OpponentSource, SelfPlayVecEnv, recent_stats
 from sb3_avt.selfplay.zoo import STRATEGIES, Entry, Zoo
 
 #: The methods, and the folder names of their run and output pool.
@@ -265,9 +264,7 @@ class VisualRLTrainer:
         self.checkpoints = Zoo.create(self.run_dir / "checkpoint")
         set_random_seed(config.seed + self.state["game_steps"])
         self.roles: tuple[str, ...] = ("tracker", "target") if config.adversarial else ("tracker",)
-        self.normalizers = {role: ReturnNormalizer(gamma=self._ppo(role).gamma) for role in self.roles}
-        for role, saved in self.state.get("normalizers", {}).items():
-            self.normalizers[role].load_state_dict(saved)
+        self.normalizers = restore_normalizers({r: self._ppo(r).gamma for r in self.roles}, self.state)
         self.pool = Zoo.open(config.zoo) if config.method == "no_teacher" else None
         game = config.env_config()
         self.envs: dict[str, SelfPlayVecEnv] = {}
@@ -297,11 +294,7 @@ class VisualRLTrainer:
     def _model(self, role: str, resume: bool) -> BaseAlgorithm:
         device = "cpu" if role == "target" else self.config.device
         if resume:
-            entry = self.checkpoints.latest(role)
-            model = self.checkpoints.load(entry, env=self.envs[role], device=device)
-            model.num_timesteps = int(entry.metrics.get("num_timesteps", 0))
-            model.tensorboard_log = str(self.run_dir / "tb")
-            return model
+            return resume_model(self.checkpoints, role, self.envs[role], self.run_dir, device=device)
         common = dict(
             tensorboard_log=str(self.run_dir / "tb"),
             seed=self.config.seed + (0 if role == "tracker" else 1),
@@ -330,13 +323,7 @@ class VisualRLTrainer:
 
     # -- checkpoints ----------------------------------------------------------------------------
     def _stats(self) -> dict[str, float]:
-        stats = list(self.envs["tracker"].episode_stats)
-        if not stats:
-            return {}
-        return {
-            f"recent_{k}": float(np.mean([s[k] for s in stats]))
-            for k in ("tracker_return", "success", "distractors_in_view", "length")
-        }
+        return recent_stats([self.envs["tracker"]])
 
     def _checkpoint(self) -> None:
         self.state["normalizers"] = {r: n.state_dict() for r, n in self.normalizers.items()}

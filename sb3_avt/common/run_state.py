@@ -37,3 +37,12 @@ def save_run_checkpoint(
         for old in checkpoints.entries(role)[:-1]:
             checkpoints.remove(role, old.step)
     write_atomic(run_dir / STATE_FILE, json.dumps(state, indent=2) + "\n")
+
+
+def resume_model(checkpoints: Zoo, role: str, env: Any, run_dir: Path, **kwargs: Any) -> Any:
+    """The run's last checkpoint of ``role`` on ``env``, with its timestep count and tensorboard folder."""
+    entry = checkpoints.latest(role)
+    model = checkpoints.load(entry, env=env, **kwargs)
+    model.num_timesteps = int(entry.metrics.get("num_timesteps", 0))
+    model.tensorboard_log = str(Path(run_dir) / "tb")
+    return model

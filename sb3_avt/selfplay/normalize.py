@@ -56,3 +56,11 @@ class ReturnNormalizer:
         self.stats.mean = np.float64(state["mean"])
         self.stats.var = np.float64(state["var"])
         self.stats.count = float(state["count"])
+
+
+def restore_normalizers(gammas: dict[str, float], state: dict[str, Any]) -> dict[str, ReturnNormalizer]:
+    """One normaliser per role (``role -> gamma``), with the statistics a run saved in ``state["normalizers"]``."""
+    normalizers = {role: ReturnNormalizer(gamma=g) for role, g in gammas.items()}
+    for role, saved in state.get("normalizers", {}).items():
+        normalizers[role].load_state_dict(saved)
+    return normalizers

@@ -26,14 +26,14 @@ from tqdm.auto import tqdm
 
 from sb3_avt.common.actors import SB3Actor
 from sb3_avt.common.config_io import save_run_info, to_dict
-from sb3_avt.common.run_state import open_run_state, save_run_checkpoint
+from sb3_avt.common.run_state import open_run_state, resume_model, save_run_checkpoint
 from sb3_avt.envs.single_agent import ROLES
 from sb3_avt.policies.meta import meta_policy_kwargs
 from sb3_avt.selfplay.algorithm import SelfPlayPPO
 from sb3_avt.selfplay.config import MetaConfig
-from sb3_avt.selfplay.normalize import ReturnNormalizer
+from sb3_avt.selfplay.normalize import ReturnNormalizer, restore_normalizers
 from sb3_avt.selfplay.opponents import PoolOpponents
-from sb3_avt.selfplay.vec_env import FixedOpponents, SelfPlayVecEnv
+from sb3_avt.selfplay.vec_env import FixedOpponents, SelfPlayVecEnv, recent_stats
 from sb3_avt.selfplay.zoo import Zoo, ZooError
 
 
@@ -93,9 +93,7 @@ class AlternatingSelfPlay:
         self.pool = Zoo.create(config.zoo)
         self.checkpoints = Zoo.create(self.run_dir / "checkpoint")
         set_random_seed(config.seed + self.state["interactions"])
-        self.normalizers = {r: ReturnNormalizer(gamma=config.ppo(r).gamma) for r in ROLES}
-        for role, saved in self.state.get("normalizers", {}).items():
-            self.normalizers[role].load_state_dict(saved)
+        self.normalizers = restore_normalizers({r: config.ppo(r).gamma for r in ROLES}, self.state)
         game = config.game.env_config()
         self.envs = {
             role: SelfPlayVecEnv(
@@ -126,11 +124,7 @@ class AlternatingSelfPlay:
     def _model(self, role: str, resume: bool) -> SelfPlayPPO:
         ppo = self.config.ppo(role)
         if resume:
-            entry = self.checkpoints.latest(role)
-            model = self.checkpoints.load(entry, env=self.envs[role])
-            model.num_timesteps = int(entry.metrics.get("num_timesteps", 0))
-            model.tensorboard_log = str(self.run_dir / "tb")
-            return model
+            return resume_model(self.checkpoints, role, self.envs[role], self.run_dir)
         return SelfPlayPPO(
             "MultiInputLstmPolicy",
             self.envs[role],
@@ -159,13 +153,7 @@ class AlternatingSelfPlay:
 
     # -- checkpoints ----------------------------------------------------------------------------
     def _stats(self) -> dict[str, float]:
-        stats = [s for env in self.envs.values() for s in env.episode_stats]
-        if not stats:
-            return {}
-        return {
-            f"recent_{k}": float(np.mean([s[k] for s in stats]))
-            for k in ("tracker_return", "success", "distractors_in_view", "length")
-        }
+        return recent_stats(self.envs.values())
 
     def _checkpoint(self) -> None:
         """Save the three models and the run state (see :func:`~sb3_avt.common.run_state.save_run_checkpoint`)."""

@@ -23,7 +23,7 @@ all its slots, so no return or advantage ever runs across a dead and a live stre
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Hashable, Mapping, Sequence
+from collections.abc import Hashable, Iterable, Mapping, Sequence
 from dataclasses import replace
 from typing import Any, Protocol
 
@@ -63,6 +63,18 @@ class FixedOpponents:
         if missing:
             raise ValueError(f"no opponent for roles {missing}; have {sorted(self.actors)}")
         return {r: self.actors[r] for r in roles}
+
+
+def recent_stats(envs: Iterable[SelfPlayVecEnv]) -> dict[str, float]:
+    """Means over the recent episodes of ``envs`` (``recent_tracker_return``, ``recent_success``,
+    ``recent_distractors_in_view``, ``recent_length``); empty before any episode has ended."""
+    stats = [s for env in envs for s in env.episode_stats]
+    if not stats:
+        return {}
+    return {
+        f"recent_{k}": float(np.mean([s[k] for s in stats]))
+        for k in ("tracker_return", "success", "distractors_in_view", "length")
+    }
 
 
 def _zeros_like_space(space: spaces.Space) -> Any:
