@@ -88,7 +88,8 @@ def _parser() -> argparse.ArgumentParser:
         "--visibility",
         choices=VISIBILITY_RULES,
         default="rays",
-        help="what 'in view' means: rays (default, as trained) or pixels (what the image shows)",
+        help="what 'in view' means: rays (default, as trained), pixels (what the image shows) or "
+        "cone (the SPEC's: cone and range, occlusion ignored)",
     )
     p.add_argument("--threads", type=int, default=1, help="torch threads for --model")
     p.add_argument("--out", type=Path, help="write the results as JSON here")

@@ -209,16 +209,27 @@ def test_mislead_flag_when_a_distractor_holds_the_expected_pose():
 
 
 def test_pixel_visibility_follows_the_image():
-    """The "pixels" rule counts what the camera shows; the "rays" rule tests the players' axes."""
-    cases = {  # tracker, target, distractor: (rays, pixels) verdict on the target
-        "clear": ([[-3.0, 0.0, 0.0], [0.0, 0.0, 0.0], [3.0, 3.0, 0.0]], (True, True)),
-        "right behind a distractor": ([[-3.0, 0.0, 0.0], [0.0, 0.0, 0.0], [-1.5, 0.0, 0.0]], (False, False)),
+    """The "pixels" rule counts what the camera shows; the "rays" rule tests the players' axes; the
+    "cone" rule (the SPEC's) only the angle and the distance."""
+    cases = {  # tracker, target, distractor: (rays, pixels, cone) verdict on the target
+        "clear": ([[-3.0, 0.0, 0.0], [0.0, 0.0, 0.0], [3.0, 3.0, 0.0]], (True, True, True)),
+        "right behind a distractor": (
+            [[-3.0, 0.0, 0.0], [0.0, 0.0, 0.0], [-1.5, 0.0, 0.0]],
+            (False, False, True),
+        ),
         # 0.2 m aside: the distractor covers the target's axis, not its left side.
-        "half hidden": ([[-3.0, 0.0, 0.0], [0.0, 0.0, 0.0], [-1.5, 0.2, 0.0]], (False, True)),
-        "distractor on the camera": ([[-3.0, 0.0, 0.0], [0.0, 0.0, 0.0], [-2.5, 0.0, 0.0]], (False, False)),
-        "beyond the range": ([[-4.5, -4.5, math.pi / 4], [0.6, 0.6, 0.0], [3.0, -3.0, 0.0]], (False, False)),
+        "half hidden": ([[-3.0, 0.0, 0.0], [0.0, 0.0, 0.0], [-1.5, 0.2, 0.0]], (False, True, True)),
+        "distractor on the camera": (
+            [[-3.0, 0.0, 0.0], [0.0, 0.0, 0.0], [-2.5, 0.0, 0.0]],
+            (False, False, True),
+        ),
+        "beyond the range": (
+            [[-4.5, -4.5, math.pi / 4], [0.6, 0.6, 0.0], [3.0, -3.0, 0.0]],
+            (False, False, False),
+        ),
+        "beside the cone": ([[-3.0, 0.0, 0.0], [-1.0, 2.5, 0.0], [3.0, 3.0, 0.0]], (False, False, False)),
     }
-    for k, rule in enumerate(("rays", "pixels")):
+    for k, rule in enumerate(("rays", "pixels", "cone")):
         env = _env(1, scripted=("target", "distractor"), visibility=rule, renderer="tiny")
         for name, (poses, verdicts) in cases.items():
             env.set_world_poses(np.array(poses))
@@ -229,14 +240,14 @@ def test_pixel_visibility_follows_the_image():
         parallel_env(visibility="eyes")
 
 
-def test_both_rules_start_from_the_same_layouts():
-    rays, pixels = (_env(2, scripted=("target", "distractor"), visibility=v) for v in ("rays", "pixels"))
+def test_every_rule_starts_from_the_same_layouts():
+    envs = [_env(2, scripted=("target", "distractor"), visibility=v) for v in ("rays", "pixels", "cone")]
     for seed in range(3):
-        rays.reset(seed=seed)
-        pixels.reset(seed=seed)
-        np.testing.assert_array_equal(rays.world_poses(), pixels.world_poses())
-    rays.close()
-    pixels.close()
+        first, *others = (env.reset(seed=seed) and env.world_poses() for env in envs)
+        for poses in others:
+            np.testing.assert_array_equal(first, poses)
+    for env in envs:
+        env.close()
 
 
 def test_pixel_rule_image_is_the_render_it_measured():

@@ -31,9 +31,10 @@ class EnvConfig:
             ``"distractor"``); scripted agents are in the world but not in ``env.agents``.
         renderer: ``"tiny"`` (CPU), ``"egl"`` (GPU) or ``"auto"`` (EGL when a GPU is present).
         visibility: what "in view" means for the lost rule, SR, Freq and the failure split:
-            ``"rays"`` (the default, the rule every pool here was trained with) or ``"pixels"`` (what
-            the rendered image shows; see :data:`~sb3_avt.envs.constants.VISIBILITY_RULES`). Spawning
-            always uses the rays, so both rules start from the same layouts.
+            ``"rays"`` (the default, the rule every pool here was trained with), ``"pixels"`` (what
+            the rendered image shows) or ``"cone"`` (cone and range only, as the SPEC and the
+            reference define it; see :data:`~sb3_avt.envs.constants.VISIBILITY_RULES`). Spawning
+            always uses the rays, so every rule starts from the same layouts.
     """
 
     scene: str = "simple_room"

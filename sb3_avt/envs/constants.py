@@ -59,10 +59,12 @@ FOV_DEG = 90.0
 HALF_FOV = math.radians(FOV_DEG / 2.0)
 VIEW_RANGE = 7.0
 #: How "in view" is decided: ``"rays"`` (in the cone and range, and a ray from the camera to the
-#: player's legs, torso or head hits it first) or ``"pixels"`` (in range, and at least
+#: player's legs, torso or head hits it first), ``"pixels"`` (in range, and at least
 #: ``VISIBLE_PIXEL_FRACTION`` of the tracker's image shows it, read from the renderer's
-#: segmentation mask: what the camera shows, partial occlusion included; one extra render a step).
-VISIBILITY_RULES = ("rays", "pixels")
+#: segmentation mask: what the camera shows, partial occlusion included; one extra render a step)
+#: or ``"cone"`` (in the 90-degree cone and the 7 m range, occlusion ignored: the SPEC's definition,
+#: and the reference environment's, whose lost test reads only distance and angle).
+VISIBILITY_RULES = ("rays", "pixels", "cone")
 #: 20 pixels of a 120x120 image: about a third of a player standing at the 7 m range (50 to 80
 #: pixels there); a player 3 m ahead right behind another shows about 14 (its edges), and is hidden.
 VISIBLE_PIXEL_FRACTION = 20 / 120**2

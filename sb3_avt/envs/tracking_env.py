@@ -236,6 +236,8 @@ class TrackingParallelEnv(ParallelEnv):
         if self.config.visibility == "pixels":  # one render gives both the mask and the tracker's image
             self._image, mask = self.world.render(self.poses[0], segmentation=True)
             self._visible = self.world.visible_in_image(mask, rho, self._active)
+        elif self.config.visibility == "cone":
+            self._visible = self.world.visible_in_cone(rho, theta, self._active)
         else:
             self._visible = self.world.visible(self.poses, rho, theta, self._active)
 

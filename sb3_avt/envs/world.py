@@ -298,6 +298,14 @@ class World:
             seen[k] = any(hit[0] == body for hit in hits[j * n : (j + 1) * n])
         return seen
 
+    @staticmethod
+    def visible_in_cone(rho: np.ndarray, theta: np.ndarray, active: int) -> np.ndarray:
+        """Which active players are inside the 90-degree cone and the 7 m range, occlusion ignored:
+        the ``"cone"`` rule of :data:`~sb3_avt.envs.constants.VISIBILITY_RULES`; row 0 is False."""
+        seen = (rho[:active] <= VIEW_RANGE) & (np.abs(theta[:active]) < HALF_FOV)
+        seen[0] = False
+        return seen
+
     def visible_in_image(self, mask: np.ndarray, rho: np.ndarray, active: int) -> np.ndarray:
         """Which active players the tracker's camera shows: within the 7 m range and covering at least
         :data:`~sb3_avt.envs.constants.VISIBLE_PIXEL_FRACTION` of its image, read from ``mask``, the
