@@ -163,3 +163,15 @@ def test_vec_env_runs_one_call_per_bank(monkeypatch):
     env.step(np.zeros(6, dtype=int))
     assert calls == [6]  # six games, up to three snapshots: one pass
     env.close()
+
+
+def test_batched_evaluation_does_not_depend_on_what_ran_before():
+    from sb3_avt.evaluation.batched import evaluate_batched
+
+    config = EnvConfig(num_distractors=1, scripted=("target", "distractor"), max_steps=30)
+    tracker = _policy("tracker", 3)
+    runs = []
+    for _ in range(2):
+        runs.append(evaluate_batched(SB3Actor(tracker), config, 4, seed=2, num_games=2, progress=False))
+        th.rand(17)  # other work drawing from torch's generator in between
+    assert runs[0] == runs[1]

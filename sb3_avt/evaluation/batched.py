@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import torch as th
 from tqdm.auto import tqdm
 
 from sb3_avt.common.actors import Actor
@@ -38,7 +39,11 @@ def evaluate_batched(
         n_episodes: episodes to record in all.
         opponents: actors of the roles that are not scripted (``ValueError`` if some are needed
             and none is given).
-        seed: seeds the games' episodes and the opponent draws.
+        seed: seeds the games' episodes, the opponent draws and torch's generator (the actions
+            SB3 players sample), so the records do not depend on what ran before in the process.
+            Episodes are not paired one by one across two calls that differ (say, in the
+            visibility rule): the games share one torch stream, so once an episode ends at another
+            step, the later samples differ.
         num_games: games run side by side.
         progress: show a progress bar.
         desc: the progress bar's label.
@@ -50,6 +55,7 @@ def evaluate_batched(
         raise ValueError(
             f"roles {needs} are not scripted: give opponents= (e.g. PoolOpponents) or script them"
         )
+    th.manual_seed(seed)
     num_games = min(num_games, n_episodes)
     quota = math.ceil(n_episodes / num_games)
     env = SelfPlayVecEnv(config, "tracker", opponents or FixedOpponents({}), num_games=num_games, seed=seed)
