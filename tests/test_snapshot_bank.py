@@ -175,3 +175,8 @@ def test_batched_evaluation_does_not_depend_on_what_ran_before():
         runs.append(evaluate_batched(SB3Actor(tracker), config, 4, seed=2, num_games=2, progress=False))
         th.rand(17)  # other work drawing from torch's generator in between
     assert runs[0] == runs[1]
+    th.manual_seed(11)
+    expected = th.rand(3)
+    th.manual_seed(11)
+    evaluate_batched(SB3Actor(tracker), config, 2, seed=2, num_games=2, progress=False)
+    assert th.equal(th.rand(3), expected)  # the caller's generator is left as it was

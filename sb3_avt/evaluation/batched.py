@@ -40,7 +40,9 @@ def evaluate_batched(
         opponents: actors of the roles that are not scripted (``ValueError`` if some are needed
             and none is given).
         seed: seeds the games' episodes, the opponent draws and torch's generator (the actions
-            SB3 players sample), so the records do not depend on what ran before in the process.
+            SB3 players sample), so the records do not depend on what ran before in the process;
+            the caller's torch generator is restored afterwards (an evaluation inside a training
+            run leaves the run's random stream alone).
             Episodes are not paired one by one across two calls that differ (say, in the
             visibility rule): the games share one torch stream, so once an episode ends at another
             step, the later samples differ.
@@ -55,9 +57,24 @@ def evaluate_batched(
         raise ValueError(
             f"roles {needs} are not scripted: give opponents= (e.g. PoolOpponents) or script them"
         )
-    th.manual_seed(seed)
     num_games = min(num_games, n_episodes)
     quota = math.ceil(n_episodes / num_games)
+    with th.random.fork_rng(devices=[]):
+        th.manual_seed(seed)
+        return _play(tracker, config, opponents, seed, num_games, quota, n_episodes, progress, desc)
+
+
+def _play(
+    tracker: Actor,
+    config: EnvConfig,
+    opponents: OpponentSource | None,
+    seed: int,
+    num_games: int,
+    quota: int,
+    n_episodes: int,
+    progress: bool,
+    desc: str,
+) -> list[EpisodeRecord]:
     env = SelfPlayVecEnv(config, "tracker", opponents or FixedOpponents({}), num_games=num_games, seed=seed)
     env.keep_records = True
     keys = [f"game{g}" for g in range(num_games)]
