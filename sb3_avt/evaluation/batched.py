@@ -59,45 +59,36 @@ def evaluate_batched(
         )
     num_games = min(num_games, n_episodes)
     quota = math.ceil(n_episodes / num_games)
-    with th.random.fork_rng(devices=[]):
-        th.manual_seed(seed)
-        return _play(tracker, config, opponents, seed, num_games, quota, n_episodes, progress, desc)
-
-
-def _play(
-    tracker: Actor,
-    config: EnvConfig,
-    opponents: OpponentSource | None,
-    seed: int,
-    num_games: int,
-    quota: int,
-    n_episodes: int,
-    progress: bool,
-    desc: str,
-) -> list[EpisodeRecord]:
     env = SelfPlayVecEnv(config, "tracker", opponents or FixedOpponents({}), num_games=num_games, seed=seed)
     env.keep_records = True
-    keys = [f"game{g}" for g in range(num_games)]
     try:
-        obs = env.reset()
-        tracker.reset(keys)
-        bar = tqdm(total=num_games * quota, desc=desc, disable=not progress, leave=False, dynamic_ncols=True)
-        done_before = 0
-        while min(len(r) for r in env.records) < quota:
-            batch = {k: _slot(obs, g) for g, k in enumerate(keys)}
-            actions = tracker.act(batch)
-            obs, _, dones, _ = env.step(np.array([actions[k] for k in keys]))
-            finished = [k for k, d in zip(keys, dones, strict=True) if d]
-            if finished:
-                tracker.reset(finished)
-                total = sum(min(len(r), quota) for r in env.records)
-                bar.update(total - done_before)
-                done_before = total
-        bar.close()
+        with th.random.fork_rng(devices=[]):
+            th.manual_seed(seed)
+            _play(tracker, env, quota, progress, desc)
     finally:
         env.close()
     records = [rec for game in env.records for rec in game[:quota]]
     return records[:n_episodes] if len(records) > n_episodes else records
+
+
+def _play(tracker: Actor, env: SelfPlayVecEnv, quota: int, progress: bool, desc: str) -> None:
+    """Step all of ``env``'s games until each has recorded ``quota`` episodes."""
+    keys = [f"game{g}" for g in range(len(env.games))]
+    obs = env.reset()
+    tracker.reset(keys)
+    bar = tqdm(total=len(keys) * quota, desc=desc, disable=not progress, leave=False, dynamic_ncols=True)
+    done_before = 0
+    while min(len(r) for r in env.records) < quota:
+        batch = {k: _slot(obs, g) for g, k in enumerate(keys)}
+        actions = tracker.act(batch)
+        obs, _, dones, _ = env.step(np.array([actions[k] for k in keys]))
+        finished = [k for k, d in zip(keys, dones, strict=True) if d]
+        if finished:
+            tracker.reset(finished)
+            total = sum(min(len(r), quota) for r in env.records)
+            bar.update(total - done_before)
+            done_before = total
+    bar.close()
 
 
 def _slot(obs, g: int):
