@@ -46,7 +46,8 @@ from sb3_avt.evaluation.adversarial import (
 from sb3_avt.evaluation.follower import PrivilegedFollower
 from sb3_avt.evaluation.meta import meta_tracker_entry
 from sb3_avt.evaluation.report import write_json
-from sb3_avt.selfplay.zoo import Zoo, ZooError
+from sb3_avt.evaluation.trackers import observation_of, student_entry
+from sb3_avt.selfplay.zoo import Zoo
 
 TRACKERS = ("meta", "student", "follower", "random")
 LABELS = {"meta": "meta tracker", "student": "student", "follower": "privileged follower", "random": "random"}
@@ -64,16 +65,6 @@ class FrozenTracker:
     image_size: int = 120
 
 
-def _observation_of(space: Any) -> tuple[str, int]:
-    from sb3_avt.evaluate import observation_of
-
-    observation = observation_of(space)
-    if observation == "state":
-        return observation, 120
-    image = space["image"] if observation == "both" else space
-    return observation, int(image.shape[0])
-
-
 def resolve_tracker(name: str, zoo: Zoo) -> FrozenTracker:
     """The tracker called ``name``: one of :data:`TRACKERS` or a path to an SB3 ``.zip``.
 
@@ -85,14 +76,9 @@ def resolve_tracker(name: str, zoo: Zoo) -> FrozenTracker:
         policy = zoo.load_policy(entry)
         return FrozenTracker(LABELS[name], f"{zoo.root}/{entry.file}", lambda seed: SB3Actor(policy))
     if name == "student":
-        students = [
-            e for e in zoo.entries("tracker") if e.metrics.get("student") and not e.metrics.get("ablations")
-        ]
-        if not students:
-            raise ZooError(f"pool {zoo.root} has no student tracker: run python -m sb3_avt.distill first")
-        entry = students[-1]
+        entry = student_entry(zoo)
         policy = zoo.load_policy(entry)
-        observation, size = _observation_of(policy.observation_space)
+        observation, size = observation_of(policy.observation_space)
         return FrozenTracker(
             LABELS[name], f"{zoo.root}/{entry.file}", lambda seed: SB3Actor(policy), observation, size
         )
@@ -112,7 +98,7 @@ def resolve_tracker(name: str, zoo: Zoo) -> FrozenTracker:
     from sb3_avt.evaluate import load_model
 
     model = load_model(path)
-    observation, size = _observation_of(model.observation_space)
+    observation, size = observation_of(model.observation_space)
     return FrozenTracker(
         path.stem, f"{type(model).__name__} {path}", lambda seed: SB3Actor(model), observation, size
     )

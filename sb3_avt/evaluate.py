@@ -26,7 +26,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from gymnasium import spaces
 
 from sb3_avt.common.actors import RandomActor
 from sb3_avt.common.config_io import git_revision
@@ -36,6 +35,7 @@ from sb3_avt.envs.scenes import SCENES
 from sb3_avt.evaluation.follower import PrivilegedFollower
 from sb3_avt.evaluation.report import print_table, save_results
 from sb3_avt.evaluation.runner import EvaluationResult, Setting, evaluate_settings
+from sb3_avt.evaluation.trackers import observation_of
 from sb3_avt.evaluation.videos import add_video_arguments, write_failure_videos
 
 TRACKERS = ("follower", "random")
@@ -80,7 +80,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--observation", choices=OBSERVATIONS, help="tracker input (default: state, or the model's)"
     )
-    p.add_argument("--image-size", type=int, default=120)
+    p.add_argument("--image-size", type=int, help="image side (default: the model's, else 120, the paper's)")
     p.add_argument("--augment", action="store_true", help="randomise textures and light per episode")
     p.add_argument("--max-steps", type=int, default=MAX_STEPS)
     p.add_argument("--renderer", choices=RENDERERS, default="auto")
@@ -123,19 +123,8 @@ def load_model(path: Path, algo: str = "auto") -> Any:
     return algorithm.load(path, device="cpu", custom_objects=SAFE_CUSTOM_OBJECTS)
 
 
-def observation_of(space: spaces.Space) -> str:
-    """The env ``observation`` argument whose tracker space matches a model's observation space."""
-    if isinstance(space, spaces.Dict):
-        return "both" if "image" in space.spaces else "state"
-    if isinstance(space, spaces.Box) and len(space.shape) == 3:
-        return "image"
-    raise ValueError(
-        f"a model observing {space} cannot track here; valid: the grounded state, an image, or both"
-    )
-
-
-def build_tracker(args: argparse.Namespace) -> tuple[Any, str, str]:
-    """The tracker, a description for the results file, and the observation it needs."""
+def build_tracker(args: argparse.Namespace) -> tuple[Any, str, str, int]:
+    """The tracker, a description for the results file, and the observation and image side it needs."""
     if args.zoo is not None:
         import torch
 
@@ -145,16 +134,16 @@ def build_tracker(args: argparse.Namespace) -> tuple[Any, str, str]:
         torch.set_num_threads(args.threads)
         zoo = Zoo.open(args.zoo)
         entry = meta_tracker_entry(zoo)
-        return sb3_tracker(zoo, entry, args.deterministic), f"{args.zoo}/{entry.file}", "state"
+        return sb3_tracker(zoo, entry, args.deterministic), f"{args.zoo}/{entry.file}", "state", 120
     if args.model is not None:
         import torch
 
         torch.set_num_threads(args.threads)
         model = load_model(args.model, args.algo)
-        return model, f"{type(model).__name__} {args.model}", observation_of(model.observation_space)
+        return model, f"{type(model).__name__} {args.model}", *observation_of(model.observation_space)
     if args.tracker == "follower":
-        return PrivilegedFollower(), "privileged follower", "state"
-    return RandomActor(np.random.default_rng(args.seed)), "random", "state"
+        return PrivilegedFollower(), "privileged follower", "state", 120
+    return RandomActor(np.random.default_rng(args.seed)), "random", "state", 120
 
 
 def main(argv: list[str] | None = None) -> dict[str, EvaluationResult]:
@@ -173,14 +162,14 @@ def main(argv: list[str] | None = None) -> dict[str, EvaluationResult]:
         )
     if args.episodes < 1:
         parser.error(f"--episodes {args.episodes}: valid: a positive int")
-    tracker, name, needed = build_tracker(args)
+    tracker, name, needed, size = build_tracker(args)
     observation = args.observation or needed
     if args.tracker == "follower" and args.model is None and args.zoo is None and observation == "image":
         parser.error("the follower reads the grounded state: use --observation state or both")
     env_kwargs = {
         "scene": args.scene,
         "observation": observation,
-        "image_size": args.image_size,
+        "image_size": args.image_size or size,
         "augment": args.augment,
         "max_steps": args.max_steps,
         "renderer": args.renderer,

@@ -228,7 +228,7 @@ def test_empty_pool_and_bad_tracker_names(tmp_path: Path, zoo: Zoo) -> None:
         resolve_tracker("teacher", zoo)
     with pytest.raises(ValueError, match="no such file"):
         resolve_tracker(str(tmp_path / "missing.zip"), zoo)
-    with pytest.raises(ZooError, match="no student tracker"):
+    with pytest.raises(ZooError, match="no full-method student"):
         resolve_tracker("student", zoo)
     with pytest.raises(TypeError, match="must be an Actor"):
         AdversarialTest(lambda obs: 0, zoo, _tiny())  # type: ignore[arg-type]

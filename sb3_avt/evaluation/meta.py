@@ -20,6 +20,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from sb3_avt.common.actors import Actor, SB3Actor  # noqa: E402
 from sb3_avt.envs.config import EnvConfig  # noqa: E402
+from sb3_avt.envs.constants import MAX_STEPS  # noqa: E402
 from sb3_avt.evaluation.batched import evaluate_batched  # noqa: E402
 from sb3_avt.evaluation.metrics import summarise  # noqa: E402
 from sb3_avt.selfplay.opponents import PoolOpponents, snapshot_team  # noqa: E402
@@ -54,16 +55,30 @@ def meta_tracker_table(
     seed: int = 0,
     progress: bool = True,
     visibility: str = "rays",
+    observation: str = "state",
+    image_size: int = 120,
+    max_steps: int = MAX_STEPS,
 ) -> dict[str, dict[str, Any]]:
-    """Summaries of ``tracker`` per setting (``"Nav-0"`` .. ``"Meta-2"``), under the ``visibility`` rule."""
+    """Summaries of ``tracker`` per setting (``"Nav-0"`` .. ``"Meta-2"``), under the ``visibility`` rule.
+
+    ``observation`` and ``image_size`` are what the tracker reads (``"image"`` or ``"both"`` for a
+    visual tracker: the games then render its camera); Meta-x opponents are drawn from ``zoo``;
+    episodes last at most ``max_steps`` (the paper's 500).
+    """
     rows: dict[str, dict[str, Any]] = {}
+    view = {
+        "visibility": visibility,
+        "observation": observation,
+        "image_size": image_size,
+        "max_steps": max_steps,
+    }
     for k in nav:
-        config = EnvConfig(scene=scene, num_distractors=k, scripted=NAV, visibility=visibility)
+        config = EnvConfig(scene=scene, num_distractors=k, scripted=NAV, **view)
         rows[f"Nav-{k}"] = summarise(
             evaluate_batched(tracker, config, n_episodes, seed=seed, progress=progress, desc=f"Nav-{k}")
         )
     for k in meta:
-        config = EnvConfig(scene=scene, num_distractors=k, visibility=visibility)
+        config = EnvConfig(scene=scene, num_distractors=k, **view)
         source = PoolOpponents(zoo, strategy)
         records = evaluate_batched(
             tracker, config, n_episodes, opponents=source, seed=seed, progress=progress, desc=f"Meta-{k}"

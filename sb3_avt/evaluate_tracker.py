@@ -1,0 +1,139 @@
+"""Evaluate one pool tracker in the columns of the paper's tables (the student, an ablation, a visual RL baseline).
+
+    python -m sb3_avt.evaluate_tracker --zoo zoo/meta --tracker student --out results/student
+    python -m sb3_avt.evaluate_tracker --zoo zoo/meta --tracker student --ablation no_attention \\
+        --out results/ablations
+    python -m sb3_avt.evaluate_tracker --zoo zoo/baselines/sarl --tracker latest --opponents zoo/meta \\
+        --out results/visual_rl
+    python -m sb3_avt.evaluate_tracker --zoo zoo/meta --tracker meta --tables transfer --out results/transfer
+
+``--tracker`` picks the pool entry: ``meta`` (the fine-tuned meta tracker), ``student`` (the latest
+distilled student; ``--ablation no_curriculum`` / ``no_attention`` picks that ablation's run) or
+``latest`` (the pool's latest tracker, e.g. a visual RL baseline's pool). It is loaded from its
+parameters only (never unpickled) and reads what its observation space says: the grounded state,
+or the rendered camera at its own image size. ``--tables`` (default: the tables the paper lists the
+method in) gives the columns: ``simple_room`` (Nav-0..4), ``ablation`` (Nav-4, Meta-2), ``transfer``
+(Urban City Nav-4, Parking Lot Nav-2). Meta-x teams are drawn uniformly from ``--opponents``
+(default: the tracker's pool) every episode. Ten games run side by side; episodes are seeded from
+``--seed`` and actions are sampled, as the SPEC evaluates.
+
+Writes ``<out>/<method>_<scene>.json`` per scene (rewritten after every setting; a rerun with the
+same tracker and rules adds to it), with the method the report files the rows under: ``ours``,
+``no_curriculum``, ``no_attention``, ``sarl``, ``sarl_plus``, ... taken from the entry's metrics,
+or ``--method`` (any other name makes rows of their own, e.g. a pilot run at a smaller budget).
+Then ``python -m sb3_avt.report --results results`` lays them beside the paper's figures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import torch as th
+
+from sb3_avt.common.actors import SB3Actor
+from sb3_avt.common.config_io import git_revision
+from sb3_avt.envs.constants import MAX_STEPS, VISIBILITY_RULES
+from sb3_avt.evaluation.paper import PAPER_TABLES, method
+from sb3_avt.evaluation.report import markdown_table
+from sb3_avt.evaluation.tables import check_opponents, evaluate_columns, results_path, table_columns
+from sb3_avt.evaluation.trackers import (
+    STUDENT_ABLATIONS,
+    TRACKER_KINDS,
+    describe,
+    entry_method,
+    observation_of,
+    tracker_entry,
+)
+from sb3_avt.selfplay.zoo import Zoo, ZooError
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="python -m sb3_avt.evaluate_tracker",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--zoo", default="zoo/meta", help="the pool holding the tracker (default: zoo/meta)")
+    p.add_argument(
+        "--tracker", choices=TRACKER_KINDS, default="student", help="which entry (default: student)"
+    )
+    p.add_argument(
+        "--ablation",
+        action="append",
+        choices=STUDENT_ABLATIONS,
+        default=[],
+        help="the student of that ablation",
+    )
+    p.add_argument("--opponents", help="pool of the Meta-x teams (default: --zoo)")
+    p.add_argument(
+        "--tables", nargs="+", choices=sorted(PAPER_TABLES), help="paper tables whose columns to run"
+    )
+    p.add_argument("--method", help="the method key the rows are filed under (default: from the entry)")
+    p.add_argument("--episodes", type=int, default=100, help="episodes per setting (default: 100)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--max-steps", type=int, default=MAX_STEPS, help="episode limit (default: 500, the paper's)"
+    )
+    p.add_argument("--visibility", choices=VISIBILITY_RULES, default="rays", help="the 'in view' rule")
+    p.add_argument("--deterministic", action="store_true", help="take the most likely action")
+    p.add_argument("--out", type=Path, default=Path("results/student"), help="output folder")
+    p.add_argument("--threads", type=int, default=1, help="torch threads")
+    p.add_argument("--no-progress", action="store_true")
+    return p
+
+
+def main(argv: list[str] | None = None) -> dict:
+    """Parse, pick and load the tracker, evaluate its columns, print the tables; returns the rows."""
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if args.episodes < 1:
+        parser.error(f"--episodes {args.episodes}: valid: a positive int")
+    if args.max_steps < 1:
+        parser.error(f"--max-steps {args.max_steps}: valid: a positive int")
+    th.set_num_threads(args.threads)
+    try:
+        zoo = Zoo.open(args.zoo)
+        entry = tracker_entry(zoo, args.tracker, args.ablation)
+        key = args.method or entry_method(entry)
+        tables = args.tables or list(method(key).expected) or ["simple_room"]
+        columns = table_columns(tables)
+        opponents = Zoo.open(args.opponents) if args.opponents else zoo
+        check_opponents(opponents, columns)
+        policy = zoo.load_policy(entry)
+        observation, image_size = observation_of(policy.observation_space)
+    except (ValueError, ZooError) as e:
+        parser.error(str(e))
+    command = " ".join(["python -m sb3_avt.evaluate_tracker", *(argv if argv is not None else sys.argv[1:])])
+    header = {
+        "method": key,
+        **describe(zoo, entry),
+        "opponents": opponents.root.as_posix(),
+        "deterministic": args.deterministic,
+        "command": command,
+        "git_revision": git_revision(),
+    }
+    print(f"{method(key).name}: {header['tracker']} (step {entry.step}), {observation} {image_size}px")
+    rows = evaluate_columns(
+        SB3Actor(policy, deterministic=args.deterministic),
+        columns,
+        args.out,
+        header,
+        opponents=opponents,
+        n_episodes=args.episodes,
+        seed=args.seed,
+        visibility=args.visibility,
+        observation=observation,
+        image_size=image_size,
+        max_steps=args.max_steps,
+        progress=not args.no_progress,
+    )
+    for scene, table in rows.items():
+        print(f"\n{scene} ({results_path(args.out, key, scene)})\n")
+        print(markdown_table(table))
+    return rows
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])

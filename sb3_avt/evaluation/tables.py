@@ -1,0 +1,150 @@
+"""Evaluating one tracker in the columns of the paper's tables, with a results file per scene.
+
+The columns come from :data:`sb3_avt.evaluation.paper.PAPER_TABLES` (Simple Room Nav-0..4, the
+ablation's Nav-4 and Meta-2, the transfer's Urban City Nav-4 and Parking Lot Nav-2), so that a
+method's rows are measured exactly where the paper reports it. Each scene's rows go to one file in
+the format of ``evaluate_meta``'s table (``{"tracker", "method", "scene", "rows": {...}}``), which
+:mod:`sb3_avt.report` reads; the file is rewritten after every setting, so an interrupted run
+keeps what it finished and a rerun adds to it.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from sb3_avt.common.actors import Actor
+from sb3_avt.envs.constants import MAX_STEPS
+from sb3_avt.evaluation.meta import meta_tracker_table
+from sb3_avt.evaluation.paper import PAPER_TABLES
+from sb3_avt.evaluation.report import write_json
+from sb3_avt.evaluation.runner import Setting
+from sb3_avt.selfplay.zoo import Zoo, ZooError
+
+
+def table_columns(tables: Sequence[str]) -> list[tuple[str, str]]:
+    """The ``(scene, setting)`` columns of ``tables`` (keys of ``PAPER_TABLES``), in order, each once.
+
+    Raises:
+        ValueError: an unknown table.
+    """
+    columns: list[tuple[str, str]] = []
+    for key in tables:
+        if key not in PAPER_TABLES:
+            raise ValueError(f"unknown table {key!r}; valid: {list(PAPER_TABLES)}")
+        for c in PAPER_TABLES[key].columns:
+            if (c.scene, c.setting) not in columns:
+                columns.append((c.scene, c.setting))
+    return columns
+
+
+def check_opponents(zoo: Zoo | None, columns: Sequence[tuple[str, str]]) -> None:
+    """``ZooError`` unless ``zoo`` can field the target and distractors of every Meta-x column."""
+    needs = sorted({s for _, s in columns if Setting.parse(s).kind == "meta"})
+    if not needs:
+        return
+    if zoo is None:
+        raise ZooError(f"settings {needs} draw target and distractors from a pool: give one")
+    for role in ("target", "distractor"):
+        if not zoo.entries(role):
+            raise ZooError(
+                f"pool {zoo.root} has no {role!r} snapshot for settings {needs}; "
+                "draw the opponents from a meta-stage pool (e.g. zoo/meta)"
+            )
+
+
+def results_path(out: Path, method: str, scene: str) -> Path:
+    """``<out>/<method>_<scene>.json``, the method's key made file-safe (``sarl+`` -> ``sarl_plus``)."""
+    safe = "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in method.replace("+", "_plus"))
+    return out / f"{safe}_{scene}.json"
+
+
+def _kept(path: Path, header: Mapping[str, Any]) -> tuple[dict[str, Any], list[str]]:
+    """Rows and commands of an earlier run of the same tracker, method and rules at ``path`` (else none)."""
+    if not path.is_file():
+        return {}, []
+    old = json.loads(path.read_text())
+    same = ("tracker", "method", "episodes", "seed", "visibility", "deterministic", "max_steps")
+    if any(old.get(k) != header.get(k) for k in same):
+        return {}, []
+    return dict(old.get("rows") or {}), [str(c) for c in old.get("commands") or []]
+
+
+def evaluate_columns(
+    tracker: Actor,
+    columns: Sequence[tuple[str, str]],
+    out: Path,
+    header: Mapping[str, Any],
+    opponents: Zoo | None = None,
+    n_episodes: int = 100,
+    seed: int = 0,
+    visibility: str = "rays",
+    observation: str = "state",
+    image_size: int = 120,
+    max_steps: int = MAX_STEPS,
+    progress: bool = True,
+    on_row: Callable[[str, str, Mapping[str, Any]], None] | None = None,
+) -> dict[str, dict[str, Any]]:
+    """Evaluate ``tracker`` in each ``(scene, setting)`` column and write ``<out>/<method>_<scene>.json``.
+
+    Args:
+        tracker: the tracker, acting in all games at once (:func:`~sb3_avt.evaluation.batched.evaluate_batched`).
+        columns: from :func:`table_columns`.
+        out: the output folder.
+        header: what each file records besides its rows: ``method`` (a key of
+            :data:`~sb3_avt.evaluation.paper.METHODS`) and ``tracker`` at least, and the command.
+        opponents: the pool Meta-x teams are drawn from (uniformly, every episode).
+        n_episodes: episodes per setting.
+        seed: episode and sampling seed of every setting.
+        visibility: the "in view" rule.
+        observation: what the tracker reads (``"state"``, ``"image"``, ``"both"``).
+        image_size: the tracker's image side.
+        max_steps: episode limit (the paper's 500).
+        progress: progress bars.
+        on_row: called with ``(scene, setting name, summary)`` after each setting.
+
+    Returns:
+        ``{scene: {"Nav-0": summary, ...}}`` of the settings evaluated in this call.
+    """
+    check_opponents(opponents, columns)
+    header = {
+        **header,
+        "episodes": n_episodes,
+        "seed": seed,
+        "visibility": visibility,
+        "observation": observation,
+        "image_size": image_size,
+        "max_steps": max_steps,
+    }
+    done: dict[str, dict[str, Any]] = {}
+    for scene, name in columns:
+        setting = Setting.parse(name)
+        nav = [setting.num_distractors] if setting.kind == "nav" else []
+        meta = [setting.num_distractors] if setting.kind == "meta" else []
+        rows = meta_tracker_table(
+            tracker,
+            opponents,  # type: ignore[arg-type]  # read only for Meta-x columns, checked above
+            n_episodes,
+            nav=nav,
+            meta=meta,
+            scene=scene,
+            seed=seed,
+            progress=progress,
+            visibility=visibility,
+            observation=observation,
+            image_size=image_size,
+            max_steps=max_steps,
+        )
+        path = results_path(out, str(header["method"]), scene)
+        kept, commands = _kept(path, header)
+        kept.update(rows)
+        command = str(header.get("command", ""))
+        commands = [*commands, command] if command and command not in commands else commands
+        write_json(path, {**header, "scene": scene, "commands": commands, "rows": kept})
+        done.setdefault(scene, {}).update(rows)
+        if on_row is not None:
+            for key, summary in rows.items():
+                on_row(scene, key, summary)
+    return done

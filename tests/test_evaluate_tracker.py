@@ -1,0 +1,140 @@
+"""Picking a pool's tracker, evaluating it in the paper's columns, and the report reading the files."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import torch as th
+
+from sb3_avt.distill.config import DistillConfig
+from sb3_avt.distill.models import make_student
+from sb3_avt.evaluate_tracker import main
+from sb3_avt.evaluation.results_report import collect_results
+from sb3_avt.evaluation.tables import results_path, table_columns
+from sb3_avt.evaluation.trackers import entry_method, observation_of, student_entry, tracker_entry
+from sb3_avt.selfplay.zoo import Zoo, ZooError
+
+th.set_num_threads(1)
+
+
+@pytest.fixture(scope="module")
+def pool(tmp_path_factory, meta_model):
+    """Two target-distractor snapshots, a meta tracker, and three students (full, no-attention, full again)."""
+    zoo = Zoo.create(tmp_path_factory.mktemp("pool") / "meta")
+    for step in (0, 100):
+        zoo.add("target", meta_model("target", step), step, optimizer=False)
+        zoo.add("distractor", meta_model("distractor", step + 1), step, optimizer=False)
+    zoo.add("tracker", meta_model("tracker", 6), 150, metrics={"meta_tracker": True}, optimizer=False)
+    config = DistillConfig.from_preset("quick", ["student.attention=false", "game.image_size=115"])
+    for step, ablations in ((160, []), (170, ["no_attention"]), (180, [])):
+        student = make_student(config, device="cpu")
+        zoo.add("tracker", student, step, metrics={"student": True, "ablations": ablations}, optimizer=False)
+    return zoo
+
+
+def test_tracker_kinds_pick_their_entries(pool):
+    assert tracker_entry(pool, "meta").step == 150
+    assert student_entry(pool).step == 180  # the latest full-method student
+    assert student_entry(pool, ["no_attention"]).step == 170
+    assert tracker_entry(pool, "latest").step == 180
+    assert [entry_method(tracker_entry(pool, k)) for k in ("meta", "student")] == ["teacher", "ours"]
+    assert entry_method(student_entry(pool, ["no_attention"])) == "no_attention"
+    with pytest.raises(ZooError, match="no no_curriculum student"):
+        student_entry(pool, ["no_curriculum"])
+    with pytest.raises(ValueError, match="unknown ablation 'no_teacher'"):
+        student_entry(pool, ["no_teacher"])
+    with pytest.raises(ValueError, match="select a student"):
+        tracker_entry(pool, "meta", ["no_attention"])
+    with pytest.raises(ValueError, match="unknown tracker kind"):
+        tracker_entry(pool, "best")
+    student = pool.load_policy(student_entry(pool))
+    assert observation_of(student.observation_space) == ("both", 115)
+    assert observation_of(pool.load_policy(tracker_entry(pool, "meta")).observation_space)[0] == "state"
+
+
+def test_visual_rl_methods_keep_their_key(pool, meta_model, tmp_path):
+    baselines = Zoo.create(tmp_path / "sarl_plus")
+    entry = baselines.add(
+        "tracker", meta_model("tracker", 1), 7, metrics={"method": "sarl+"}, optimizer=False
+    )
+    assert entry_method(entry) == "sarl+"
+    other = baselines.add(
+        "tracker", meta_model("tracker", 2), 8, metrics={"method": "no_teacher"}, optimizer=False
+    )
+    assert entry_method(other) == "no_teacher_student"
+    assert results_path(tmp_path, "sarl+", "urban").name == "sarl_plus_urban.json"
+
+
+def test_columns_follow_the_paper_tables():
+    assert table_columns(["ablation"]) == [("simple_room", "nav-4"), ("simple_room", "meta-2")]
+    columns = table_columns(["simple_room", "ablation", "transfer"])
+    assert len(columns) == 8 and columns.count(("simple_room", "nav-4")) == 1
+    assert columns[-2:] == [("urban", "nav-4"), ("parking", "nav-2")]
+    with pytest.raises(ValueError, match="unknown table 'nav'"):
+        table_columns(["nav"])
+
+
+def test_the_student_in_the_ablation_columns_then_the_report(pool, tmp_path, capsys):
+    """The student reads its camera in Nav-4 and Meta-2 (pool teams); a rerun adds to the file."""
+    out = tmp_path / "results" / "student"
+    args = [
+        "--zoo",
+        str(pool.root),
+        "--episodes",
+        "2",
+        "--max-steps",
+        "8",
+        "--out",
+        str(out),
+        "--no-progress",
+    ]
+    rows = main([*args, "--tables", "ablation"])
+    assert set(rows["simple_room"]) == {"Nav-4", "Meta-2"}
+    data = json.loads((out / "ours_simple_room.json").read_text())
+    assert data["method"] == "ours" and data["observation"] == "both" and data["image_size"] == 115
+    assert data["tracker"].endswith(student_entry(pool).file) and data["tracker_metrics"]["student"] is True
+    assert all(r["episodes"] == 2 and r["EL"] <= 8 for r in data["rows"].values())
+    main([*args, "--tables", "transfer"])
+    assert json.loads((out / "ours_urban.json").read_text())["rows"].keys() == {"Nav-4"}
+    found = collect_results(tmp_path / "results")
+    got = {(m.method, m.scene, m.setting) for m in found.measured}
+    assert {("ours", "simple_room", "nav-4"), ("ours", "simple_room", "meta-2")} <= got
+    assert {("ours", "urban", "nav-4"), ("ours", "parking", "nav-2")} <= got
+    # the same tracker and rules again: its rows are kept and the file lists both commands
+    main([*args, "--tables", "ablation", "--method", "ours"])
+    again = json.loads((out / "ours_simple_room.json").read_text())
+    assert len(again["commands"]) == 2 and again["rows"].keys() == {"Nav-4", "Meta-2"}
+    # a pilot filed under a name of its own never stands in for the method's row
+    main([*args, "--tables", "ablation", "--tracker", "meta", "--method", "teacher, 8-step pilot"])
+    assert results_path(out, "teacher, 8-step pilot", "simple_room").is_file()
+    assert "teacher, 8-step pilot" in {m.method for m in collect_results(tmp_path / "results").measured}
+
+
+def test_bad_input_is_refused_before_evaluating(pool, tmp_path, meta_model, capsys):
+    args = ["--zoo", str(pool.root), "--out", str(tmp_path / "out"), "--no-progress"]
+    with pytest.raises(SystemExit):
+        main([*args, "--ablation", "no_curriculum"])
+    assert "no no_curriculum student" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main([*args, "--episodes", "0"])
+    assert "--episodes 0" in capsys.readouterr().err
+    lone = Zoo.create(tmp_path / "lone")
+    lone.add("tracker", meta_model("tracker", 3), 5, metrics={"method": "sarl"}, optimizer=False)
+    with pytest.raises(SystemExit):  # Meta-2 needs a pool with teams: refused before any episode
+        main(
+            [
+                "--zoo",
+                str(lone.root),
+                "--tracker",
+                "latest",
+                "--tables",
+                "ablation",
+                "--out",
+                str(tmp_path / "o"),
+            ]
+        )
+    assert "no 'target' snapshot" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+    with pytest.raises(SystemExit):
+        main([*args, "--zoo", str(tmp_path / "missing")])
