@@ -29,6 +29,8 @@ from sb3_avt.baselines.box_controller import BoxController, load_gains
 from sb3_avt.baselines.two_stage import PASSIVE_TRACKERS, TwoStageTracker
 from sb3_avt.common.config_io import git_revision, write_atomic
 from sb3_avt.envs.constants import MAX_STEPS
+from sb3_avt.evaluation.paper import SIMPLE_ROOM, Figures, PaperTable
+from sb3_avt.evaluation.paper import TRANSFER as TRANSFER_TABLE
 from sb3_avt.evaluation.report import load_results, markdown_table, print_table, save_results
 from sb3_avt.evaluation.runner import EvaluationResult, Setting, evaluate
 from sb3_avt.evaluation.videos import add_video_arguments, write_failure_videos
@@ -39,26 +41,17 @@ NAV_SETTINGS = ("nav-0", "nav-1", "nav-2", "nav-3", "nav-4")
 TRANSFER = (("urban", "nav-4"), ("parking", "nav-2"))
 DEFAULT_GAINS = Path("results/baselines/gains.json")
 
-#: The paper's two-stage rows and teacher (AR / EL / SR), for the tables.
-PAPER_NAV = {
-    "DaSiamRPN": ((170, 460, 0.80), (58, 343, 0.45), (45, 321, 0.37), (15, 302, 0.27), (3, 259, 0.23)),
-    "ATOM": ((286, 497, 0.94), (210, 423, 0.77), (193, 403, 0.63), (117, 337, 0.40), (103, 318, 0.38)),
-    "DiMP": ((336, 500, 1.00), (255, 449, 0.76), (204, 399, 0.59), (113, 339, 0.38), (97, 307, 0.26)),
-    "Ours (paper)": (
-        (412, 500, 1.00),
-        (357, 471, 0.88),
-        (303, 438, 0.76),
-        (276, 427, 0.65),
-        (250, 401, 0.54),
-    ),
-    "Teacher (paper)": ((420, 500, 1.0), (413, 500, 1.0), (410, 500, 1.0), (409, 500, 1.0), (407, 500, 1.0)),
-}
-PAPER_TRANSFER = {
-    "DaSiamRPN": ((120, 301, 0.24), (52, 195, 0.10)),
-    "ATOM": ((156, 336, 0.32), (113, 286, 0.25)),
-    "DiMP": ((170, 348, 0.38), (111, 271, 0.24)),
-    "Ours (paper)": ((227, 381, 0.51), (186, 331, 0.39)),
-}
+
+def _paper_rows(table: PaperTable, names: tuple[str, ...]) -> dict[str, tuple[Figures, ...]]:
+    """The paper's rows of ``names`` in ``table`` (``Ours`` and ``Teacher`` marked as the paper's)."""
+    return {
+        (f"{n} (paper)" if n in ("Ours", "Teacher") else n): table.rows[n] for n in names if n in table.rows
+    }
+
+
+#: The paper's two-stage rows, its tracker and its teacher (AR / EL / SR), for the tables.
+PAPER_NAV = _paper_rows(SIMPLE_ROOM, ("DaSiamRPN", "ATOM", "DiMP", "Ours", "Teacher"))
+PAPER_TRANSFER = _paper_rows(TRANSFER_TABLE, ("DaSiamRPN", "ATOM", "DiMP", "Ours"))
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -182,7 +175,10 @@ def replay_videos(args: argparse.Namespace) -> None:
 
 
 def _compare_table(
-    ours: dict[str, dict[str, Any]], paper: dict[str, tuple], keys: list[str], titles: list[str]
+    ours: dict[str, dict[str, Any]],
+    paper: dict[str, tuple[Figures, ...]],
+    keys: list[str],
+    titles: list[str],
 ) -> list[str]:
     """One row per tracker, ours (measured, 100 episodes) above the paper's, cells AR / EL / SR."""
     lines = ["| tracker | " + " | ".join(titles) + " |", "|" + "---|" * (len(titles) + 1)]
@@ -193,7 +189,7 @@ def _compare_table(
         ]
         lines.append(f"| {name} (ours) | " + " | ".join(cells) + " |")
     for name, cells in paper.items():
-        lines.append(f"| {name} | " + " | ".join(f"{ar} / {el} / {sr:.2f}" for ar, el, sr in cells) + " |")
+        lines.append(f"| {name} | " + " | ".join(f"{f.AR:g} / {f.EL:g} / {f.SR:.2f}" for f in cells) + " |")
     return lines
 
 

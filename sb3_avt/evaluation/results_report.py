@@ -66,9 +66,15 @@ STAGE_COMMANDS = (
         " and `--scene parking --settings nav-2` for the transfer table)",
     ),
     (
+        "a pool's visual student, its ablations, a visual RL baseline: every column the paper lists it in",
+        "python -m sb3_avt.evaluate_tracker --zoo zoo/meta --tracker student --out results/student",
+        "`student/ours_<scene>.json` (`--ablation no_attention` etc. for the ablations; `--zoo "
+        "zoo/baselines/sarl --tracker latest --opponents zoo/meta` for a visual RL pool: `<method>_<scene>.json`)",
+    ),
+    (
         "two-stage baselines (OpenCV CSRT / KCF / MIL + box controller)",
-        "the entry point of sb3_avt.baselines",
-        "`baselines/*.json` (save_results format; the tracker named in the metadata)",
+        "python -m sb3_avt.evaluate_baselines --tracker csrt --suite nav --out results/baselines",
+        "`baselines/*.json` (save_results format; the tracker named in the metadata; `--suite transfer`)",
     ),
     (
         "adversarial testing (frozen tracker vs. learning target and distractors)",
