@@ -95,6 +95,7 @@ def test_the_student_in_the_ablation_columns_then_the_report(pool, tmp_path, cap
     assert data["method"] == "ours" and data["observation"] == "both" and data["image_size"] == 115
     assert data["tracker"].endswith(student_entry(pool).file) and data["tracker_metrics"]["student"] is True
     assert all(r["episodes"] == 2 and r["EL"] <= 8 for r in data["rows"].values())
+    assert data["timing"].keys() == {"Nav-4", "Meta-2"} and data["timing"]["Nav-4"]["cpu_seconds"] > 0
     main([*args, "--tables", "transfer"])
     assert json.loads((out / "ours_urban.json").read_text())["rows"].keys() == {"Nav-4"}
     found = collect_results(tmp_path / "results")
@@ -105,6 +106,7 @@ def test_the_student_in_the_ablation_columns_then_the_report(pool, tmp_path, cap
     main([*args, "--tables", "ablation", "--method", "ours"])
     again = json.loads((out / "ours_simple_room.json").read_text())
     assert len(again["commands"]) == 2 and again["rows"].keys() == {"Nav-4", "Meta-2"}
+    assert again["timing"].keys() == {"Nav-4", "Meta-2"}
     # a pilot filed under a name of its own never stands in for the method's row
     main([*args, "--tables", "ablation", "--tracker", "meta", "--method", "teacher, 8-step pilot"])
     assert results_path(out, "teacher, 8-step pilot", "simple_room").is_file()

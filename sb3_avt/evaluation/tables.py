@@ -3,14 +3,15 @@
 The columns come from :data:`sb3_avt.evaluation.paper.PAPER_TABLES` (Simple Room Nav-0..4, the
 ablation's Nav-4 and Meta-2, the transfer's Urban City Nav-4 and Parking Lot Nav-2), so that a
 method's rows are measured exactly where the paper reports it. Each scene's rows go to one file in
-the format of ``evaluate_meta``'s table (``{"tracker", "method", "scene", "rows": {...}}``), which
-:mod:`sb3_avt.report` reads; the file is rewritten after every setting, so an interrupted run
+the format of ``evaluate_meta``'s table (``{"tracker", "method", "scene", "rows": {...}}``, with the
+wall-clock and process CPU seconds of each setting under ``timing``), which :mod:`sb3_avt.report` reads; the file is rewritten after every setting, so an interrupted run
 keeps what it finished and a rerun adds to it.
 """
 
 from __future__ import annotations
 
 import json
+import time
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -61,15 +62,19 @@ def results_path(out: Path, method: str, scene: str) -> Path:
     return out / f"{safe}_{scene}.json"
 
 
-def _kept(path: Path, header: Mapping[str, Any]) -> tuple[dict[str, Any], list[str]]:
-    """Rows and commands of an earlier run of the same tracker, method and rules at ``path`` (else none)."""
+def _kept(path: Path, header: Mapping[str, Any]) -> tuple[dict[str, Any], list[str], dict[str, Any]]:
+    """Rows, commands and timing of an earlier run of the same tracker, method and rules at ``path``."""
     if not path.is_file():
-        return {}, []
+        return {}, [], {}
     old = json.loads(path.read_text())
     same = ("tracker", "method", "episodes", "seed", "visibility", "deterministic", "max_steps")
     if any(old.get(k) != header.get(k) for k in same):
-        return {}, []
-    return dict(old.get("rows") or {}), [str(c) for c in old.get("commands") or []]
+        return {}, [], {}
+    return (
+        dict(old.get("rows") or {}),
+        [str(c) for c in old.get("commands") or []],
+        dict(old.get("timing") or {}),
+    )
 
 
 def evaluate_columns(
@@ -123,6 +128,7 @@ def evaluate_columns(
         setting = Setting.parse(name)
         nav = [setting.num_distractors] if setting.kind == "nav" else []
         meta = [setting.num_distractors] if setting.kind == "meta" else []
+        wall, cpu = time.perf_counter(), time.process_time()
         rows = meta_tracker_table(
             tracker,
             opponents,  # type: ignore[arg-type]  # read only for Meta-x columns, checked above
@@ -137,12 +143,14 @@ def evaluate_columns(
             image_size=image_size,
             max_steps=max_steps,
         )
+        seconds = {"seconds": time.perf_counter() - wall, "cpu_seconds": time.process_time() - cpu}
         path = results_path(out, str(header["method"]), scene)
-        kept, commands = _kept(path, header)
+        kept, commands, timing = _kept(path, header)
         kept.update(rows)
+        timing.update({key: {k: round(v, 1) for k, v in seconds.items()} for key in rows})
         command = str(header.get("command", ""))
         commands = [*commands, command] if command and command not in commands else commands
-        write_json(path, {**header, "scene": scene, "commands": commands, "rows": kept})
+        write_json(path, {**header, "scene": scene, "commands": commands, "timing": timing, "rows": kept})
         done.setdefault(scene, {}).update(rows)
         if on_row is not None:
             for key, summary in rows.items():
