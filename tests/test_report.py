@@ -281,3 +281,14 @@ def test_results_under_the_pixel_rule_are_a_method_of_their_own(tmp_path):
         "| Privileged follower (grounded state, ours only) [pixels visibility] | - | - | - | 300 | 500 | 1.00 |"
         in (report_markdown(found, plot=None))
     )
+
+
+def test_the_folders_notes_come_after_the_header(tmp_path):
+    _hand_made_results(tmp_path)
+    (tmp_path / "notes.md").write_text("The student rows wait for a GPU.\n")
+    with pytest.warns(ResultsFileWarning):
+        main(["--results", str(tmp_path)])
+    readme = (tmp_path / "README.md").read_text()
+    notes = readme.index("The student rows wait for a GPU.")
+    assert readme.index("## Where the tables stand") < notes < readme.index("## Simple Room")
+    assert "notes.md" not in readme[readme.index("## Files read") :]  # not a results file

@@ -47,6 +47,8 @@ if TYPE_CHECKING:
     from sb3_avt.selfplay.zoo import Zoo
 
 README = "README.md"
+#: A hand-written note in the results folder that the report shows after its header.
+NOTES = "notes.md"
 NORMALISED_PLOT = "normalised_reward.png"
 #: The folder of failure videos (``--videos results/videos/...``), read for their indexes only.
 VIDEOS = "videos"
@@ -447,8 +449,17 @@ def _stage_readmes(found: CollectedResults) -> list[str]:
     return ["## The stages' own reports", "", *(f"- [{r}]({r})" for r in readmes), ""]
 
 
+def _notes(found: CollectedResults) -> list[str]:
+    """The folder's hand-written ``notes.md`` (where the tables stand and why), under a heading of its own."""
+    path = found.root / NOTES
+    if not path.is_file():
+        return []
+    return ["## Where the tables stand (`notes.md`, written by hand)", "", path.read_text().strip(), ""]
+
+
 def report_markdown(found: CollectedResults, plot: str | None = NORMALISED_PLOT) -> str:
-    """The README text of a results folder: the commands, every paper table beside ours, the curriculum, the plots.
+    """The README text of a results folder: the commands, the folder's ``notes.md`` if any, every paper
+    table beside ours, the curriculum, the plots.
 
     Args:
         found: what :func:`collect_results` read.
@@ -475,6 +486,7 @@ def report_markdown(found: CollectedResults, plot: str | None = NORMALISED_PLOT)
         "paper normalises it). Rows of ours without results read *not measured*; the paper's rows we "
         "do not reproduce read *paper only*.",
         "",
+        *_notes(found),
     ]
     for table in PAPER_TABLES.values():
         text += [f"## {table.title}", "", f"The paper's {table.source}.", ""]
