@@ -1,0 +1,49 @@
+"""Training curves drawn from a run folder's tensorboard events."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from torch.utils.tensorboard import SummaryWriter
+
+from sb3_avt.evaluation.curves import main, moving_average, read_scalars
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+def _run(tmp_path, name="tb"):
+    for part in ("first", "resumed"):  # a resumed run writes a second event file
+        writer = SummaryWriter(str(tmp_path / name))
+        steps = range(0, 50) if part == "first" else range(50, 80)
+        for s in steps:
+            writer.add_scalar("train/kl", 2.0 - s / 100, s)
+            writer.add_scalar("episode/success", float(s % 2), s)
+        writer.close()
+    return tmp_path
+
+
+def test_scalars_of_every_event_file_in_step_order(tmp_path):
+    scalars = read_scalars(_run(tmp_path), ["train/kl", "episode/success"])
+    steps, kl = scalars["train/kl"]
+    np.testing.assert_array_equal(steps, np.arange(80))
+    np.testing.assert_allclose(kl, 2.0 - np.arange(80) / 100, rtol=1e-6)
+    with pytest.raises(ValueError, match=r"tags \['eval/SR'\] were not logged.*train/kl"):
+        read_scalars(tmp_path, ["eval/SR"])
+    with pytest.raises(ValueError, match="no tensorboard events"):
+        read_scalars(tmp_path / "nothing", ["train/kl"])
+
+
+def test_moving_average():
+    np.testing.assert_allclose(moving_average(np.array([1.0, 3.0, 5.0, 7.0]), 2), [1.0, 2.0, 4.0, 6.0])
+    with pytest.raises(ValueError, match="window=0"):
+        moving_average(np.ones(3), 0)
+
+
+def test_cli_writes_the_picture(tmp_path, capsys):
+    out = main(
+        [str(_run(tmp_path)), "--tags", "train/kl", "episode/success", "--out", str(tmp_path / "c.png")]
+    )
+    assert out.read_bytes()[:8] == PNG_MAGIC and not list(tmp_path.glob(".*.tmp.png"))
+    with pytest.raises(SystemExit):
+        main([str(tmp_path), "--tags", "eval/SR"])
+    assert "were not logged" in capsys.readouterr().err
