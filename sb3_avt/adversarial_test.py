@@ -2,15 +2,18 @@
 
     python -m sb3_avt.adversarial_test --tracker meta --tracker follower --zoo zoo/meta
     python -m sb3_avt.adversarial_test --tracker runs/student.zip --interactions 50000 --seeds 0 1
+    python -m sb3_avt.adversarial_test --tracker kcf --tracker csrt --out results/adversarial_two_stage
     python -m sb3_avt.adversarial_test --preset quick --out results/adversarial_quick   # seconds
 
 The target and distractors start from the pool's latest meta policies and learn for
 ``interactions`` (default 100K) in alternating phases, one run per seed (default 0 1 2); the
 tracker is frozen. Trackers (``--tracker``, repeatable, all in one plot): ``meta`` (the pool's
 fine-tuned meta tracker), ``student`` (the pool's latest distilled visual student), ``follower``
-(the privileged hand-written follower), ``random``, or the path of an SB3 ``.zip`` (PPO or
-RecurrentPPO; SB3's loader unpickles parts of it: only for files you trust). Image trackers get
-the game's rendered camera; the adversaries always learn from the grounded state.
+(the privileged hand-written follower), ``random``, ``csrt`` / ``kcf`` / ``mil`` (the two-stage
+baselines with the gains of ``--gains``, standing in for the paper's DiMP and ATOM), or the path of
+an SB3 ``.zip`` (PPO or RecurrentPPO; SB3's loader unpickles parts of it: only for files you
+trust). Image trackers get the game's rendered camera; the adversaries always learn from the
+grounded state.
 
 Writes to ``--out``: ``adversarial.json`` (config, command, every seed's curve, the binned mean and
 SEM), ``adversarial.png`` (the tracker's reward curve, mean and SEM over seeds, one line per
@@ -30,6 +33,8 @@ from typing import Any
 
 import numpy as np
 
+from sb3_avt.baselines.box_controller import load_gains
+from sb3_avt.baselines.two_stage import PASSIVE_TRACKERS, TwoStageTrackers
 from sb3_avt.common.actors import Actor, RandomActor, SB3Actor
 from sb3_avt.common.cli import add_config_arguments
 from sb3_avt.common.config_io import git_revision, to_dict, write_atomic
@@ -49,9 +54,16 @@ from sb3_avt.evaluation.report import write_json
 from sb3_avt.evaluation.trackers import observation_of, student_entry
 from sb3_avt.selfplay.zoo import Zoo
 
-TRACKERS = ("meta", "student", "follower", "random")
-LABELS = {"meta": "meta tracker", "student": "student", "follower": "privileged follower", "random": "random"}
+TRACKERS = ("meta", "student", "follower", "random", *PASSIVE_TRACKERS)
+LABELS = {
+    "meta": "meta tracker",
+    "student": "student",
+    "follower": "privileged follower",
+    "random": "random",
+    **{name: f"{name.upper()} + box controller" for name in PASSIVE_TRACKERS},
+}
 RESULTS, PLOT, REPORT = "adversarial.json", "adversarial.png", "README.md"
+DEFAULT_GAINS = Path("results/baselines/gains.json")
 
 
 @dataclass(frozen=True)
@@ -65,8 +77,12 @@ class FrozenTracker:
     image_size: int = 120
 
 
-def resolve_tracker(name: str, zoo: Zoo) -> FrozenTracker:
+def resolve_tracker(name: str, zoo: Zoo, gains: Path = DEFAULT_GAINS) -> FrozenTracker:
     """The tracker called ``name``: one of :data:`TRACKERS` or a path to an SB3 ``.zip``.
+
+    A two-stage tracker (``csrt``, ``kcf``, ``mil``) takes its tuned gains and OpenCV parameters from
+    ``gains`` (``python -m sb3_avt.baselines.tune``) and reads the 120x120 camera; each game gets its
+    own passive tracker, initialised on the target's true box in the first frame.
 
     Raises:
         ValueError: for an unknown name or a missing file; ``ZooError`` when the pool lacks it.
@@ -85,6 +101,15 @@ def resolve_tracker(name: str, zoo: Zoo) -> FrozenTracker:
     if name == "follower":
         return FrozenTracker(
             LABELS[name], "privileged follower", lambda seed: one_per_agent(PrivilegedFollower)
+        )
+    if name in PASSIVE_TRACKERS:
+        controller, params = load_gains(gains, name)
+        return FrozenTracker(
+            LABELS[name],
+            f"two-stage {name} + box controller (gains: {gains})",
+            lambda seed: TwoStageTrackers(name, controller, params),
+            "image",
+            120,
         )
     if name == "random":
         return FrozenTracker(
@@ -247,6 +272,12 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         help=f"{' | '.join(TRACKERS)} | PATH.zip; repeatable (default: meta)",
     )
     parser.add_argument("--zoo", default="zoo/meta", help="the pool of meta policies (default: zoo/meta)")
+    parser.add_argument(
+        "--gains",
+        type=Path,
+        default=DEFAULT_GAINS,
+        help=f"two-stage trackers' gains (default: {DEFAULT_GAINS})",
+    )
     add_config_arguments(parser, default_preset="paper", resume=False)
     parser.add_argument("--interactions", type=int, help="adversarial learning interactions per seed")
     parser.add_argument("--seeds", type=int, nargs="+", help="one run per seed")
@@ -263,7 +294,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         zoo = Zoo.open(args.zoo)
         trackers = {}
         for name in names:
-            tracker = resolve_tracker(name, zoo)
+            tracker = resolve_tracker(name, zoo, args.gains)
             trackers[tracker.label] = tracker
     except ValueError as e:  # ZooError is a ValueError
         parser.error(str(e))

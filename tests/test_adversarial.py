@@ -224,7 +224,9 @@ def test_empty_pool_and_bad_tracker_names(tmp_path: Path, zoo: Zoo) -> None:
         AdversarialTest(RandomActor(np.random.default_rng(0)), empty, _tiny())
     with pytest.raises(ZooError, match="has no tracker"):
         resolve_tracker("meta", empty)
-    with pytest.raises(ValueError, match="unknown tracker 'teacher'; valid: meta, student, follower, random"):
+    with pytest.raises(
+        ValueError, match="unknown tracker 'teacher'; valid: meta, student, follower, random, csrt"
+    ):
         resolve_tracker("teacher", zoo)
     with pytest.raises(ValueError, match="no such file"):
         resolve_tracker(str(tmp_path / "missing.zip"), zoo)
@@ -261,6 +263,38 @@ def test_one_per_agent_keeps_other_agents_memory() -> None:
     actor.act({"0:tracker": None, "1:tracker": None})
     actor.reset(["0:tracker"])
     assert actor.act({"0:tracker": None, "1:tracker": None}) == {"0:tracker": 1, "1:tracker": 2}
+
+
+def test_two_stage_tracker_is_tested_from_its_tuned_gains(tmp_path: Path, zoo: Zoo) -> None:
+    """A passive tracker per game, started on that game's true first box; its gains from the file."""
+    from sb3_avt.baselines.box_controller import BoxController, save_gains
+
+    gains = tmp_path / "gains.json"
+    with pytest.raises(ValueError, match="no gains file"):
+        resolve_tracker("kcf", zoo, gains)
+    save_gains(gains, "kcf", BoxController(p_linear=0.5, p_angular=90.0))
+    tracker = resolve_tracker("kcf", zoo, gains)
+    assert (tracker.label, tracker.observation, tracker.image_size) == ("KCF + box controller", "image", 120)
+    actor = tracker.make(0)
+    assert actor.controller.p_linear == 0.5
+    starts: list[tuple[str, ...]] = []
+    observe = actor.observe_game_reset
+
+    def spy(agents, game):
+        starts.append(tuple(agents))
+        observe(agents, game)
+
+    actor.observe_game_reset = spy  # type: ignore[method-assign]
+    config = _tiny(
+        "interactions=40", "phase_interactions=40", "eval_every=40", "eval_episodes=2", "max_steps=12"
+    )
+    test = AdversarialTest(actor, zoo, config, observation="image", image_size=120)
+    try:
+        curve = test.run()
+    finally:
+        test.close()
+    assert len(curve.returns) == 4 and starts  # 2 points x 2 episodes; every game handed its first box over
+    assert all(len(a) == 1 for a in starts) and set(actor.trackers) <= {a for s in starts for a in s}
 
 
 def test_cli_end_to_end_writes_json_plot_and_readme(tmp_path: Path, zoo: Zoo) -> None:

@@ -265,3 +265,34 @@ def test_evaluate_baselines_entry_point(tmp_path):
     assert set(index) == {"nav-0", "nav-1"} and all(e["reproduced"] for v in index.values() for e in v)
     with pytest.raises(SystemExit):
         main([*common, "--out", str(tmp_path), "--videos-only"])  # needs --videos
+
+
+def test_two_stage_trackers_in_games_side_by_side_start_on_each_games_true_box():
+    from sb3_avt.baselines.two_stage import TwoStageTrackers
+    from sb3_avt.envs.config import EnvConfig
+    from sb3_avt.evaluation.batched import evaluate_batched
+
+    actor = TwoStageTrackers("kcf")
+    firsts: list[tuple] = []
+    observe = actor.observe_game_reset
+
+    def spy(agents, game):
+        observe(agents, game)
+        firsts.append((agents[0], game.target_box()))
+
+    actor.observe_game_reset = spy  # type: ignore[method-assign]
+    config = EnvConfig(
+        num_distractors=1, scripted=("target", "distractor"), observation="image", max_steps=15
+    )
+    records = evaluate_batched(actor, config, n_episodes=4, num_games=2, progress=False)
+    assert len(records) == 4 and all(1 <= r.length <= 15 for r in records)
+    assert len(firsts) >= 4 and {a for a, _ in firsts} == {"game0", "game1"}
+    with pytest.raises(RuntimeError, match="before reset"):
+        actor.act({"game9": np.zeros((120, 120, 3), np.uint8)})
+    # the first act starts the passive tracker on exactly the box it was handed
+    one = TwoStageTrackers("kcf")
+    one.reset(["a"])
+    one.trackers["a"].set_initial_box((50.0, 40.0, 12.0, 30.0))
+    rng = np.random.default_rng(0)
+    one.act({"a": rng.integers(0, 255, (120, 120, 3), dtype=np.uint8)})
+    assert one.trackers["a"].box == (50.0, 40.0, 12.0, 30.0)

@@ -2,7 +2,7 @@
 
 - Two-stage (``box_controller.py``, ``two_stage.py``, ``tune.py``): passive OpenCV trackers (CSRT,
   KCF, MIL) initialised with the target's true first box and driven by the bounding-box
-  controller; exported here.
+  controller; exported here (``TwoStageTrackers``: one per game, for games run side by side).
 - End-to-end visual RL (``visual_rl.py``): SARL, AD-VAT and their ``+`` variants.
 
 Example:
@@ -12,12 +12,18 @@ Example:
 """
 
 from sb3_avt.baselines.box_controller import BoxController, load_gains, nearest_action, save_gains
-from sb3_avt.baselines.two_stage import PASSIVE_TRACKERS, TwoStageTracker, make_passive_tracker
+from sb3_avt.baselines.two_stage import (
+    PASSIVE_TRACKERS,
+    TwoStageTracker,
+    TwoStageTrackers,
+    make_passive_tracker,
+)
 
 __all__ = [
     "PASSIVE_TRACKERS",
     "BoxController",
     "TwoStageTracker",
+    "TwoStageTrackers",
     "load_gains",
     "make_passive_tracker",
     "nearest_action",

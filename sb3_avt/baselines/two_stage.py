@@ -190,4 +190,54 @@ class TwoStageTracker:
         self.box = box
 
 
-__all__ = ["PASSIVE_TRACKERS", "TwoStageTracker", "make_passive_tracker"]
+class TwoStageTrackers:
+    """One :class:`TwoStageTracker` per agent, for games run side by side.
+
+    :class:`~sb3_avt.selfplay.vec_env.SelfPlayVecEnv` (and so the batched evaluator and the
+    adversarial test) hands every agent of a freshly reset game to ``reset`` and then to
+    :meth:`observe_game_reset` with the game, whose ``target_box()`` gives the first box, as the
+    sequential runner's ``observe_reset(env)`` does for one tracker.
+
+    Args:
+        tracker, controller, params: as for :class:`TwoStageTracker` (the controller is shared: it
+            holds only gains).
+    """
+
+    def __init__(
+        self,
+        tracker: str = "csrt",
+        controller: BoxController | None = None,
+        params: Mapping[str, Any] | None = None,
+    ) -> None:
+        make_passive_tracker(tracker, params)
+        self.name = tracker.lower()
+        self.controller = controller or BoxController()
+        self.params = dict(params or {})
+        self.trackers: dict[str, TwoStageTracker] = {}
+
+    def reset(self, agents: Sequence[str]) -> None:
+        """A fresh passive tracker for each of ``agents`` (it waits for its first box)."""
+        for a in agents:
+            self.trackers[a] = TwoStageTracker(self.name, self.controller, self.params)
+
+    def observe_game_reset(self, agents: Sequence[str], game: Any) -> None:
+        """The target's true box in the first frame of ``game`` (``game.target_box()``) for ``agents``."""
+        box = game.target_box()
+        for a in agents:
+            self.trackers[a].set_initial_box(box)
+
+    def forget(self, agents: Sequence[str]) -> None:
+        for a in agents:
+            self.trackers.pop(a, None)
+
+    def act(self, observations: Mapping[str, Any]) -> dict[str, int]:
+        """Each agent's action from its own passive tracker and image."""
+        out: dict[str, int] = {}
+        for agent, observation in observations.items():
+            if agent not in self.trackers:
+                raise RuntimeError(f"agent {agent!r} acts before reset([{agent!r}]) and observe_game_reset")
+            out.update(self.trackers[agent].act({agent: observation}))
+        return out
+
+
+__all__ = ["PASSIVE_TRACKERS", "TwoStageTracker", "TwoStageTrackers", "make_passive_tracker"]

@@ -34,7 +34,9 @@ def evaluate_batched(
     """Records of ``n_episodes`` episodes of ``tracker`` in the game ``config``.
 
     Args:
-        tracker: drives the tracker of every game (its ``reset`` is called per episode and game).
+        tracker: drives the tracker of every game (its ``reset`` is called per episode and game,
+            then its ``observe_game_reset(agents, game)`` if it has one, e.g.
+            :class:`~sb3_avt.baselines.two_stage.TwoStageTrackers`).
         config: the game; scripted roles are driven by the navigator.
         n_episodes: episodes to record in all.
         opponents: actors of the roles that are not scripted (``ValueError`` if some are needed
@@ -74,17 +76,25 @@ def evaluate_batched(
 def _play(tracker: Actor, env: SelfPlayVecEnv, quota: int, progress: bool, desc: str) -> None:
     """Step all of ``env``'s games until each has recorded ``quota`` episodes."""
     keys = [f"game{g}" for g in range(len(env.games))]
+    observe = getattr(tracker, "observe_game_reset", None)  # e.g. passive trackers' first box
+
+    def start(games: list[int]) -> None:
+        tracker.reset([keys[g] for g in games])
+        if callable(observe):
+            for g in games:
+                observe([keys[g]], env.games[g])
+
     obs = env.reset()
-    tracker.reset(keys)
+    start(list(range(len(keys))))
     bar = tqdm(total=len(keys) * quota, desc=desc, disable=not progress, leave=False, dynamic_ncols=True)
     done_before = 0
     while min(len(r) for r in env.records) < quota:
         batch = {k: _slot(obs, g) for g, k in enumerate(keys)}
         actions = tracker.act(batch)
         obs, _, dones, _ = env.step(np.array([actions[k] for k in keys]))
-        finished = [k for k, d in zip(keys, dones, strict=True) if d]
+        finished = [g for g, d in enumerate(dones) if d]
         if finished:
-            tracker.reset(finished)
+            start(finished)
             total = sum(min(len(r), quota) for r in env.records)
             bar.update(total - done_before)
             done_before = total

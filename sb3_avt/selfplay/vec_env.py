@@ -173,7 +173,11 @@ class SelfPlayVecEnv(VecEnv):
         roles = sorted({role_of(a) for a in game.agents} - {self.learner})
         actors = dict(self.opponents.draw(roles, self.rng)) if roles else {}
         for role, actor in actors.items():
-            actor.reset([self._key(g, a) for a in game.agents if role_of(a) == role])
+            keys = [self._key(g, a) for a in game.agents if role_of(a) == role]
+            actor.reset(keys)
+            observe = getattr(actor, "observe_game_reset", None)
+            if callable(observe):  # e.g. passive trackers reading the target's true first box
+                observe(keys, game)
         self._actors[g] = actors
         self._obs[g] = obs
         self._trackers[g] = EpisodeAccumulator(self.config.max_steps)
