@@ -64,6 +64,7 @@ def test_visual_rl_methods_keep_their_key(pool, meta_model, tmp_path):
     )
     assert entry_method(other) == "no_teacher_student"
     assert results_path(tmp_path, "sarl+", "urban").name == "sarl_plus_urban.json"
+    assert results_path(tmp_path, "Ours, pilot (50K)", "parking").name == "ours_pilot_50k_parking.json"
 
 
 def test_columns_follow_the_paper_tables():

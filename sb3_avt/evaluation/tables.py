@@ -11,6 +11,7 @@ keeps what it finished and a rerun adds to it.
 from __future__ import annotations
 
 import json
+import re
 import time
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -57,8 +58,9 @@ def check_opponents(zoo: Zoo | None, columns: Sequence[tuple[str, str]]) -> None
 
 
 def results_path(out: Path, method: str, scene: str) -> Path:
-    """``<out>/<method>_<scene>.json``, the method's key made file-safe (``sarl+`` -> ``sarl_plus``)."""
-    safe = "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in method.replace("+", "_plus"))
+    """``<out>/<method>_<scene>.json``, the method's key made file-safe (``sarl+`` -> ``sarl_plus``,
+    ``"Ours, pilot (50K)"`` -> ``ours_pilot_50k``)."""
+    safe = re.sub(r"[^a-z0-9]+", "_", method.replace("+", "_plus").lower()).strip("_") or "tracker"
     return out / f"{safe}_{scene}.json"
 
 
