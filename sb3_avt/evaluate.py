@@ -4,9 +4,12 @@
         --episodes 100 --seed 0 --scene simple_room --out results/follower_nav.json
     python -m sb3_avt.evaluate --model runs/tracker.zip --settings nav-2 --out results/tracker.json
     python -m sb3_avt.evaluate --zoo zoo/meta --settings nav-4 --videos results/videos/meta
+    python -m sb3_avt.evaluate --zoo zoo/meta --pool-tracker student --settings nav-4 --videos results/videos/student
 
-Trackers: ``follower`` (the privileged hand-written controller, grounded state), ``random``, or an
-SB3 checkpoint given with ``--model`` (PPO or RecurrentPPO; actions are sampled, as the SPEC's
+Trackers: ``follower`` (the privileged hand-written controller, grounded state), ``random``, a
+pool's tracker with ``--zoo`` (``--pool-tracker meta``, ``student`` or ``latest``; it reads what
+its observation space says, the camera at its own image size for a visual one), or an SB3
+checkpoint given with ``--model`` (PPO or RecurrentPPO; actions are sampled, as the SPEC's
 evaluation does, unless ``--deterministic``). SB3's loader unpickles parts of the file: only load
 checkpoints you made yourself. Episode ``i`` of every setting uses env seed ``seed + i``. Settings
 ``nav-x`` script the target and ``x`` distractors with the navigator; ``meta-x`` settings need
@@ -23,7 +26,7 @@ import json
 import sys
 import zipfile
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -35,7 +38,13 @@ from sb3_avt.envs.scenes import SCENES
 from sb3_avt.evaluation.follower import PrivilegedFollower
 from sb3_avt.evaluation.report import print_table, save_results
 from sb3_avt.evaluation.runner import EvaluationResult, Setting, evaluate_settings
-from sb3_avt.evaluation.trackers import observation_of
+from sb3_avt.evaluation.trackers import (
+    STUDENT_ABLATIONS,
+    TRACKER_KINDS,
+    entry_method,
+    observation_of,
+    tracker_entry,
+)
 from sb3_avt.evaluation.videos import add_video_arguments, write_failure_videos
 
 TRACKERS = ("follower", "random")
@@ -63,8 +72,15 @@ def _parser() -> argparse.ArgumentParser:
     who.add_argument(
         "--zoo",
         type=Path,
-        help="a pool folder: evaluate its meta tracker, loaded from parameters only (safe for any pool)",
+        help="a pool folder: evaluate one of its trackers (--pool-tracker), loaded from parameters only",
     )
+    p.add_argument(
+        "--pool-tracker",
+        choices=TRACKER_KINDS,
+        default="meta",
+        help="with --zoo: meta (default), student (--ablation picks an ablation's) or latest",
+    )
+    p.add_argument("--ablation", action="append", choices=STUDENT_ABLATIONS, default=[], help="with --zoo")
     p.add_argument(
         "--algo", choices=ALGOS, default="auto", help="class of --model; auto reads it from the file"
     )
@@ -123,27 +139,42 @@ def load_model(path: Path, algo: str = "auto") -> Any:
     return algorithm.load(path, device="cpu", custom_objects=SAFE_CUSTOM_OBJECTS)
 
 
-def build_tracker(args: argparse.Namespace) -> tuple[Any, str, str, int]:
-    """The tracker, a description for the results file, and the observation and image side it needs."""
+class BuiltTracker(NamedTuple):
+    """A tracker to evaluate: the actor, its description, what it observes, and its method if known."""
+
+    actor: Any
+    name: str
+    observation: str
+    image_size: int
+    method: str | None = None
+
+
+def build_tracker(args: argparse.Namespace) -> BuiltTracker:
+    """The tracker of the parsed arguments (``ValueError``, e.g. a ``ZooError``, for a bad pool)."""
     if args.zoo is not None:
         import torch
 
-        from sb3_avt.evaluation.meta import meta_tracker_entry, sb3_tracker
+        from sb3_avt.common.actors import SB3Actor
         from sb3_avt.selfplay.zoo import Zoo
 
         torch.set_num_threads(args.threads)
         zoo = Zoo.open(args.zoo)
-        entry = meta_tracker_entry(zoo)
-        return sb3_tracker(zoo, entry, args.deterministic), f"{args.zoo}/{entry.file}", "state", 120
+        entry = tracker_entry(zoo, args.pool_tracker, args.ablation)
+        policy = zoo.load_policy(entry)
+        actor = SB3Actor(policy, deterministic=args.deterministic)
+        observation, size = observation_of(policy.observation_space)
+        return BuiltTracker(actor, f"{args.zoo}/{entry.file}", observation, size, entry_method(entry))
     if args.model is not None:
         import torch
 
         torch.set_num_threads(args.threads)
         model = load_model(args.model, args.algo)
-        return model, f"{type(model).__name__} {args.model}", *observation_of(model.observation_space)
+        return BuiltTracker(
+            model, f"{type(model).__name__} {args.model}", *observation_of(model.observation_space)
+        )
     if args.tracker == "follower":
-        return PrivilegedFollower(), "privileged follower", "state", 120
-    return RandomActor(np.random.default_rng(args.seed)), "random", "state", 120
+        return BuiltTracker(PrivilegedFollower(), "privileged follower", "state", 120)
+    return BuiltTracker(RandomActor(np.random.default_rng(args.seed)), "random", "state", 120)
 
 
 def main(argv: list[str] | None = None) -> dict[str, EvaluationResult]:
@@ -162,7 +193,10 @@ def main(argv: list[str] | None = None) -> dict[str, EvaluationResult]:
         )
     if args.episodes < 1:
         parser.error(f"--episodes {args.episodes}: valid: a positive int")
-    tracker, name, needed, size = build_tracker(args)
+    try:
+        tracker, name, needed, size, method = build_tracker(args)
+    except ValueError as e:
+        parser.error(str(e))
     observation = args.observation or needed
     if args.tracker == "follower" and args.model is None and args.zoo is None and observation == "image":
         parser.error("the follower reads the grounded state: use --observation state or both")
@@ -179,6 +213,7 @@ def main(argv: list[str] | None = None) -> dict[str, EvaluationResult]:
         "command": " ".join(["python -m sb3_avt.evaluate", *(argv if argv is not None else sys.argv[1:])]),
         "git_revision": git_revision(),
         "tracker": name,
+        **({"method": method} if method else {}),  # a pool's student is not its teacher
         "episodes": args.episodes,
         "seed": args.seed,
         "env_kwargs": env_kwargs,

@@ -141,3 +141,20 @@ def test_bad_input_is_refused_before_evaluating(pool, tmp_path, meta_model, caps
     assert not (tmp_path / "o").exists()
     with pytest.raises(SystemExit):
         main([*args, "--zoo", str(tmp_path / "missing")])
+
+
+def test_evaluate_plays_a_pools_student_one_episode_at_a_time(pool, tmp_path, capsys):
+    """``evaluate --zoo --pool-tracker student``: the sequential runner (and its videos) for a student."""
+    from sb3_avt.evaluate import main as evaluate_main
+    from sb3_avt.evaluation.report import load_results
+
+    out = tmp_path / "student_nav.json"
+    args = ["--zoo", str(pool.root), "--settings", "nav-1", "--episodes", "1", "--max-steps", "6"]
+    evaluate_main([*args, "--pool-tracker", "student", "--out", str(out), "--no-progress"])
+    results, meta = load_results(out)
+    assert meta["method"] == "ours" and meta["tracker"].endswith(student_entry(pool).file)
+    assert meta["env_kwargs"]["observation"] == "both" and meta["env_kwargs"]["image_size"] == 115
+    assert results["nav-1"].records[0].length <= 6
+    with pytest.raises(SystemExit):
+        evaluate_main([*args, "--pool-tracker", "student", "--ablation", "no_curriculum"])
+    assert "no no_curriculum student" in capsys.readouterr().err

@@ -277,10 +277,9 @@ def test_zoo_tracker_honours_deterministic(tiny_pool):
     from sb3_avt.evaluate import _parser, build_tracker
 
     for flag, expected in (([], False), (["--deterministic"], True)):
-        actor, name, observation, _ = build_tracker(
-            _parser().parse_args(["--zoo", str(tiny_pool.root), *flag])
-        )
-        assert actor.deterministic is expected and observation == "state" and "tracker-" in name
+        built = build_tracker(_parser().parse_args(["--zoo", str(tiny_pool.root), *flag]))
+        assert built.actor.deterministic is expected and built.observation == "state"
+        assert "tracker-" in built.name and built.method == "teacher"
 
 
 def test_entry_point_visibility_rule(tmp_path):
