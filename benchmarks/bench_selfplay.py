@@ -9,6 +9,8 @@ is the pool's latest self-play snapshot of its role with the preset's PPO settin
 the other roles' latest snapshots as fixed opponents. An interaction is one game step, whatever
 the number of learner slots (a distractor learner has four per game). To compare two revisions,
 run this file against each (``PYTHONPATH=<other checkout>``) on the same pool, back to back.
+What the grouped opponents' pass saves: ``--phases finetune tracker --unbatched`` against the same
+without ``--unbatched``.
 """
 
 from __future__ import annotations
@@ -32,13 +34,16 @@ def _latest(zoo: Zoo, role: str):
     return max((e for e in zoo.entries(role) if not e.metrics.get("meta_tracker")), key=lambda e: e.step)
 
 
-def measure(zoo: Zoo, config: MetaConfig, phase: str, interactions: int, seed: int) -> float:
-    """Game steps per second of one phase kind, after a warm-up rollout."""
+def measure(
+    zoo: Zoo, config: MetaConfig, phase: str, interactions: int, seed: int, batched: bool = True
+) -> float:
+    """Game steps per second of one phase kind, after a warm-up rollout (``batched=False``: pool
+    opponents make one SB3 call per snapshot instead of the grouped ``SnapshotBank`` pass)."""
     role = "tracker" if phase == "finetune" else phase
     ppo = config.ppo(role)
     if phase in ("tracker", "finetune"):
         strategy = config.finetune.strategy if phase == "finetune" else config.selfplay.strategy
-        opponents = PoolOpponents(zoo, strategy)
+        opponents = PoolOpponents(zoo, strategy, batched=batched)
     else:
         opponents = FixedOpponents(
             {
@@ -80,12 +85,20 @@ def main() -> None:
     parser.add_argument("--interactions", type=int, default=16384, help="game steps measured per phase")
     parser.add_argument("--repeats", type=int, default=2)
     parser.add_argument("--label", default="this checkout", help="row label (e.g. the revision)")
+    parser.add_argument(
+        "--unbatched",
+        action="store_true",
+        help="pool opponents without the SnapshotBank (one SB3 call per snapshot), to measure what it saves",
+    )
     args = parser.parse_args()
     th.set_num_threads(1)
     zoo = Zoo.open(args.zoo)
     config = MetaConfig.from_preset("paper")
     rates = {
-        p: [measure(zoo, config, p, args.interactions, seed=1 + r) for r in range(args.repeats)]
+        p: [
+            measure(zoo, config, p, args.interactions, seed=1 + r, batched=not args.unbatched)
+            for r in range(args.repeats)
+        ]
         for p in args.phases
     }
     print(
