@@ -18,7 +18,8 @@ method in) gives the columns: ``simple_room`` (Nav-0..4), ``ablation`` (Nav-4, M
 ``--seed`` and actions are sampled, as the SPEC evaluates.
 
 Writes ``<out>/<method>_<scene>.json`` per scene (rewritten after every setting; a rerun with the
-same tracker and rules adds to it), with the method the report files the rows under: ``ours``,
+same tracker and rules skips the settings it holds and adds the others, ``--redo`` evaluates all
+again; run one process per scene file), with the method the report files the rows under: ``ours``,
 ``no_curriculum``, ``no_attention``, ``sarl``, ``sarl_plus``, ... taken from the entry's metrics,
 or ``--method`` (any other name makes rows of their own, e.g. a pilot run at a smaller budget).
 Then ``python -m sb3_avt.report --results results`` lays them beside the paper's figures.
@@ -78,6 +79,9 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--visibility", choices=VISIBILITY_RULES, default="rays", help="the 'in view' rule")
     p.add_argument("--deterministic", action="store_true", help="take the most likely action")
+    p.add_argument(
+        "--redo", action="store_true", help="evaluate again the settings the output files already hold"
+    )
     p.add_argument("--out", type=Path, default=Path("results/student"), help="output folder")
     p.add_argument("--threads", type=int, default=1, help="torch threads")
     p.add_argument("--no-progress", action="store_true")
@@ -128,6 +132,7 @@ def main(argv: list[str] | None = None) -> dict:
         image_size=image_size,
         max_steps=args.max_steps,
         progress=not args.no_progress,
+        redo=args.redo,
     )
     for scene, table in rows.items():
         print(f"\n{scene} ({results_path(args.out, key, scene)})\n")

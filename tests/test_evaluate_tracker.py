@@ -103,11 +103,18 @@ def test_the_student_in_the_ablation_columns_then_the_report(pool, tmp_path, cap
     got = {(m.method, m.scene, m.setting) for m in found.measured}
     assert {("ours", "simple_room", "nav-4"), ("ours", "simple_room", "meta-2")} <= got
     assert {("ours", "urban", "nav-4"), ("ours", "parking", "nav-2")} <= got
-    # the same tracker and rules again: its rows are kept and the file lists both commands
-    main([*args, "--tables", "ablation", "--method", "ours"])
+    # the same tracker and rules again: the settings it holds are skipped (a rerun resumes) ...
+    before = (out / "ours_simple_room.json").read_text()
+    assert main([*args, "--tables", "simple_room", "ablation"]).keys() == {"simple_room"}
+    resumed = json.loads((out / "ours_simple_room.json").read_text())
+    assert resumed["rows"]["Nav-4"] == json.loads(before)["rows"]["Nav-4"]  # kept, not re-run
+    assert resumed["rows"].keys() == {"Nav-0", "Nav-1", "Nav-2", "Nav-3", "Nav-4", "Meta-2"}
+    assert main([*args, "--tables", "ablation"]) == {}  # nothing left to do
+    # ... unless --redo; the file lists every command that made it
+    main([*args, "--tables", "ablation", "--method", "ours", "--redo"])
     again = json.loads((out / "ours_simple_room.json").read_text())
-    assert len(again["commands"]) == 2 and again["rows"].keys() == {"Nav-4", "Meta-2"}
-    assert again["timing"].keys() == {"Nav-4", "Meta-2"}
+    assert len(again["commands"]) == 3 and len(again["rows"]) == 6
+    assert len(again["timing"]) == 6
     # a pilot filed under a name of its own never stands in for the method's row
     main([*args, "--tables", "ablation", "--tracker", "meta", "--method", "teacher, 8-step pilot"])
     assert results_path(out, "teacher, 8-step pilot", "simple_room").is_file()

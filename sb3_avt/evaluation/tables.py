@@ -79,6 +79,11 @@ def _kept(path: Path, header: Mapping[str, Any]) -> tuple[dict[str, Any], list[s
     )
 
 
+def _display(setting: Setting) -> str:
+    """The row key ``meta_tracker_table`` gives a setting (``"Nav-0"``, ``"Meta-2"``)."""
+    return f"{setting.kind.capitalize()}-{setting.num_distractors}"
+
+
 def evaluate_columns(
     tracker: Actor,
     columns: Sequence[tuple[str, str]],
@@ -93,6 +98,7 @@ def evaluate_columns(
     max_steps: int = MAX_STEPS,
     progress: bool = True,
     on_row: Callable[[str, str, Mapping[str, Any]], None] | None = None,
+    redo: bool = False,
 ) -> dict[str, dict[str, Any]]:
     """Evaluate ``tracker`` in each ``(scene, setting)`` column and write ``<out>/<method>_<scene>.json``.
 
@@ -111,9 +117,13 @@ def evaluate_columns(
         max_steps: episode limit (the paper's 500).
         progress: progress bars.
         on_row: called with ``(scene, setting name, summary)`` after each setting.
+        redo: evaluate columns again that the file already holds for this tracker and these rules
+            (by default they are kept and skipped, so a rerun resumes where a run stopped).
 
     Returns:
         ``{scene: {"Nav-0": summary, ...}}`` of the settings evaluated in this call.
+
+    Two processes must not write the same scene's file at once (each rewrites it whole).
     """
     check_opponents(opponents, columns)
     header = {
@@ -128,6 +138,9 @@ def evaluate_columns(
     done: dict[str, dict[str, Any]] = {}
     for scene, name in columns:
         setting = Setting.parse(name)
+        path = results_path(out, str(header["method"]), scene)
+        if not redo and _display(setting) in _kept(path, header)[0]:
+            continue
         nav = [setting.num_distractors] if setting.kind == "nav" else []
         meta = [setting.num_distractors] if setting.kind == "meta" else []
         wall, cpu = time.perf_counter(), time.process_time()
@@ -146,7 +159,6 @@ def evaluate_columns(
             max_steps=max_steps,
         )
         seconds = {"seconds": time.perf_counter() - wall, "cpu_seconds": time.process_time() - cpu}
-        path = results_path(out, str(header["method"]), scene)
         kept, commands, timing = _kept(path, header)
         kept.update(rows)
         timing.update({key: {k: round(v, 1) for k, v in seconds.items()} for key in rows})
