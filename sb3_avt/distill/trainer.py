@@ -250,8 +250,16 @@ class DaggerTrainer:
             if source is not None:
                 source.close()
                 source = None
-            while self._can_update():  # train on the last episodes as much as the ratio allows
+            # Train on the last episodes as much as the ratio allows. With a learner slower than the
+            # samplers (a CPU learner sits at the minimum ratio) this tail is up to (max - min) *
+            # total_steps updates, longer than the collection itself; it checkpoints at the
+            # collection's pace in updates, since an interruption loses the buffer (a resumed run
+            # starts it empty and so skips what is left of the tail).
+            every = max(1, round(self.config.checkpoint_every * self.config.learner.max_updates_per_step))
+            while self._can_update():
                 self._update(None)
+                if self.learner.updates % every == 0:
+                    self._checkpoint()
         finally:
             if source is not None:
                 source.close()
