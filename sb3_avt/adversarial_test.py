@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,7 +35,7 @@ import numpy as np
 from sb3_avt.baselines.box_controller import load_gains
 from sb3_avt.baselines.two_stage import PASSIVE_TRACKERS, TwoStageTrackers
 from sb3_avt.common.actors import Actor, RandomActor, SB3Actor
-from sb3_avt.common.cli import add_config_arguments
+from sb3_avt.common.cli import add_config_arguments, command_line
 from sb3_avt.common.config_io import git_revision, to_dict, write_atomic
 from sb3_avt.evaluation.adversarial import (
     AdversarialConfig,
@@ -298,7 +297,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             trackers[tracker.label] = tracker
     except ValueError as e:  # ZooError is a ValueError
         parser.error(str(e))
-    command = " ".join(["python -m sb3_avt.adversarial_test", *(argv if argv is not None else sys.argv[1:])])
+    command = command_line("sb3_avt.adversarial_test", argv)
     payload: dict[str, Any] = {
         "format_version": 1,
         "command": command,

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import zipfile
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -31,6 +30,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from sb3_avt.common.actors import RandomActor
+from sb3_avt.common.cli import command_line
 from sb3_avt.common.config_io import git_revision
 from sb3_avt.envs.config import OBSERVATIONS, RENDERERS
 from sb3_avt.envs.constants import MAX_STEPS, VISIBILITY_RULES
@@ -210,7 +210,7 @@ def main(argv: list[str] | None = None) -> dict[str, EvaluationResult]:
         "visibility": args.visibility,
     }
     metadata = {
-        "command": " ".join(["python -m sb3_avt.evaluate", *(argv if argv is not None else sys.argv[1:])]),
+        "command": command_line("sb3_avt.evaluate", argv),
         "git_revision": git_revision(),
         "tracker": name,
         **({"method": method} if method else {}),  # a pool's student is not its teacher

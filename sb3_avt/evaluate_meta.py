@@ -17,13 +17,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch as th
 
+from sb3_avt.common.cli import command_line
 from sb3_avt.common.config_io import write_atomic
 from sb3_avt.envs.constants import VISIBILITY_RULES
 from sb3_avt.evaluation.follower import PrivilegedFollower
@@ -130,7 +130,7 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
     th.set_num_threads(args.threads)
-    command = " ".join(["python -m sb3_avt.evaluate_meta", *(argv if argv is not None else sys.argv[1:])])
+    command = command_line("sb3_avt.evaluate_meta", argv)
     zoo = Zoo.open(args.zoo)
     progress = not args.no_progress
     result: dict[str, Any] = {}

@@ -34,6 +34,7 @@ from pathlib import Path
 import torch as th
 
 from sb3_avt.common.actors import SB3Actor
+from sb3_avt.common.cli import command_line
 from sb3_avt.common.config_io import git_revision
 from sb3_avt.envs.constants import MAX_STEPS, VISIBILITY_RULES
 from sb3_avt.evaluation.paper import PAPER_TABLES, method
@@ -109,7 +110,7 @@ def main(argv: list[str] | None = None) -> dict:
         observation, image_size = observation_of(policy.observation_space)
     except (ValueError, ZooError) as e:
         parser.error(str(e))
-    command = " ".join(["python -m sb3_avt.evaluate_tracker", *(argv if argv is not None else sys.argv[1:])])
+    command = command_line("sb3_avt.evaluate_tracker", argv)
     header = {
         "method": key,
         **describe(zoo, entry),

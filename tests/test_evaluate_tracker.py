@@ -117,7 +117,8 @@ def test_the_student_in_the_ablation_columns_then_the_report(pool, tmp_path, cap
     assert len(again["timing"]) == 6
     # a pilot filed under a name of its own never stands in for the method's row
     main([*args, "--tables", "ablation", "--tracker", "meta", "--method", "teacher, 8-step pilot"])
-    assert results_path(out, "teacher, 8-step pilot", "simple_room").is_file()
+    pilot = json.loads(results_path(out, "teacher, 8-step pilot", "simple_room").read_text())
+    assert "--method 'teacher, 8-step pilot'" in pilot["command"]  # a command a shell takes back
     assert "teacher, 8-step pilot" in {m.method for m in collect_results(tmp_path / "results").measured}
 
 

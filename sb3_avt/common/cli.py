@@ -1,10 +1,12 @@
-"""Shared pieces of the stage entry points: preset and override arguments, wandb set-up."""
+"""Shared pieces of the stage entry points: preset and override arguments, wandb set-up, the command line."""
 
 from __future__ import annotations
 
 import argparse
 import os
-from collections.abc import Callable
+import shlex
+import sys
+from collections.abc import Callable, Sequence
 from typing import Any
 
 
@@ -71,3 +73,12 @@ def run_and_close(runner: Any, run: Any = None) -> Any:
         runner.close()
         if run is not None:
             run.finish()
+
+
+def command_line(module: str, argv: Sequence[str] | None = None) -> str:
+    """``python -m <module> <args>`` as a shell would take it back (arguments with spaces quoted).
+
+    ``argv``: the arguments (``None``: this process's ``sys.argv[1:]``).
+    """
+    args = list(sys.argv[1:] if argv is None else argv)
+    return " ".join(["python", "-m", module, *(shlex.quote(a) for a in args)])
