@@ -3,6 +3,8 @@
     python -m sb3_avt.adversarial_test --tracker meta --tracker follower --zoo zoo/meta
     python -m sb3_avt.adversarial_test --tracker runs/student.zip --interactions 50000 --seeds 0 1
     python -m sb3_avt.adversarial_test --tracker kcf --tracker csrt --out results/adversarial_two_stage
+    python -m sb3_avt.adversarial_test --combine results/adversarial results/adversarial_two_stage \
+        --out results/adversarial_all                                   # one plot of both runs
     python -m sb3_avt.adversarial_test --preset quick --out results/adversarial_quick   # seconds
 
 The target and distractors start from the pool's latest meta policies and learn for
@@ -192,6 +194,12 @@ def write_report(out: Path, payload: dict[str, Any]) -> str:
         "",
         "Trackers: " + "; ".join(f"{n}: `{t['description']}`" for n, t in payload["trackers"].items()),
     ]
+    if payload.get("combined_from"):
+        lines += ["", "Combined from the runs (same config and pool):", ""]
+        lines += [
+            f"- `{r['folder']}`: `{r['command']}` (git `{r['git_revision']}`)"
+            for r in payload["combined_from"]
+        ]
     text = "\n".join(lines) + "\n"
     write_atomic(out / REPORT, text)
     return text
@@ -257,6 +265,44 @@ def _run_tracker(
     )
 
 
+def combine(folders: list[Path], command: str) -> dict[str, Any]:
+    """One payload of the trackers of several runs' ``adversarial.json`` (for one plot).
+
+    Raises:
+        ValueError: a folder without results, runs of different configs or pools, or one tracker
+            label in two runs.
+    """
+    payloads = []
+    for folder in folders:
+        path = folder / RESULTS
+        if not path.is_file():
+            raise ValueError(
+                f"{folder}: no {RESULTS}; valid: folders written by python -m sb3_avt.adversarial_test"
+            )
+        payloads.append(json.loads(path.read_text()))
+    first = payloads[0]
+    trackers: dict[str, Any] = {}
+    for folder, payload in zip(folders, payloads, strict=True):
+        if payload["config"] != first["config"] or payload["zoo"] != first["zoo"]:
+            raise ValueError(
+                f"{folder} ran another config or pool than {folders[0]}: their curves do not compare"
+            )
+        clash = sorted(set(trackers) & set(payload["trackers"]))
+        if clash:
+            raise ValueError(f"{folder}: tracker {clash[0]!r} is in two of the runs")
+        trackers.update(payload["trackers"])
+    return {
+        **first,
+        "command": command,
+        "git_revision": git_revision(),
+        "combined_from": [
+            {"folder": str(f), "command": p["command"], "git_revision": p["git_revision"]}
+            for f, p in zip(folders, payloads, strict=True)
+        ],
+        "trackers": trackers,
+    }
+
+
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser = argparse.ArgumentParser(
         prog="python -m sb3_avt.adversarial_test",
@@ -281,7 +327,23 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--interactions", type=int, help="adversarial learning interactions per seed")
     parser.add_argument("--seeds", type=int, nargs="+", help="one run per seed")
     parser.add_argument("--out", type=Path, default=Path("results/adversarial"), help="output folder")
+    parser.add_argument(
+        "--combine",
+        type=Path,
+        nargs="+",
+        metavar="DIR",
+        help="run nothing: put the trackers of these runs (same config and pool) in one plot in --out",
+    )
     args = parser.parse_args(argv)
+    if args.combine:
+        try:
+            payload = combine(args.combine, command_line("sb3_avt.adversarial_test", argv))
+        except ValueError as e:
+            parser.error(str(e))
+        args.out.mkdir(parents=True, exist_ok=True)
+        write_json(args.out / RESULTS, payload)
+        print(write_report(args.out, payload))
+        return payload
     overrides = list(args.overrides)
     if args.interactions is not None:
         overrides.append(f"interactions={args.interactions}")

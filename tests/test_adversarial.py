@@ -349,3 +349,51 @@ def test_cli_errors(args: list[str], match: str, zoo: Zoo, capsys: pytest.Captur
         adversarial_main([*base, *args])
     assert exit_info.value.code == 2
     assert match in capsys.readouterr().err
+
+
+def test_combine_puts_runs_of_one_config_in_one_plot(tmp_path: Path, zoo: Zoo, capsys) -> None:
+    overrides = [x for o in TINY[2:] for x in ("--set", o)]
+    common = [
+        "--preset",
+        "quick",
+        "--zoo",
+        str(zoo.root),
+        "--interactions",
+        "200",
+        "--seeds",
+        "0",
+        "--no-progress",
+    ]
+    adversarial_main([*common, *overrides, "--tracker", "meta", "--out", str(tmp_path / "a")])
+    adversarial_main([*common, *overrides, "--tracker", "random", "--out", str(tmp_path / "b")])
+    both = adversarial_main(
+        ["--combine", str(tmp_path / "a"), str(tmp_path / "b"), "--out", str(tmp_path / "ab")]
+    )
+    assert set(both["trackers"]) == {"meta tracker", "random"}
+    assert (tmp_path / "ab" / "adversarial.png").stat().st_size > 0
+    assert "Combined from the runs" in (tmp_path / "ab" / "README.md").read_text()
+    with pytest.raises(SystemExit):  # the same tracker twice
+        adversarial_main(
+            ["--combine", str(tmp_path / "a"), str(tmp_path / "a"), "--out", str(tmp_path / "x")]
+        )
+    assert "is in two of the runs" in capsys.readouterr().err
+    adversarial_main(
+        [
+            *common,
+            *overrides,
+            "--set",
+            "eval_episodes=3",
+            "--tracker",
+            "follower",
+            "--out",
+            str(tmp_path / "c"),
+        ]
+    )
+    with pytest.raises(SystemExit):  # another config: the curves do not compare
+        adversarial_main(
+            ["--combine", str(tmp_path / "a"), str(tmp_path / "c"), "--out", str(tmp_path / "x")]
+        )
+    assert "another config" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        adversarial_main(["--combine", str(tmp_path / "nothing"), "--out", str(tmp_path / "x")])
+    assert not (tmp_path / "x").exists()
