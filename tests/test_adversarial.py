@@ -276,7 +276,7 @@ def test_two_stage_tracker_is_tested_from_its_tuned_gains(tmp_path: Path, zoo: Z
     tracker = resolve_tracker("kcf", zoo, gains)
     assert (tracker.label, tracker.observation, tracker.image_size) == ("KCF + box controller", "image", 120)
     actor = tracker.make(0)
-    assert actor.controller.p_linear == 0.5
+    assert actor.prototype.controller.p_linear == 0.5
     starts: list[tuple[str, ...]] = []
     observe = actor.observe_game_reset
 

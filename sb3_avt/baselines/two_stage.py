@@ -199,26 +199,23 @@ class TwoStageTrackers:
     sequential runner's ``observe_reset(env)`` does for one tracker.
 
     Args:
-        tracker, controller, params: as for :class:`TwoStageTracker` (the controller is shared: it
-            holds only gains).
+        args, kwargs: those of :class:`TwoStageTracker` (``tracker``, ``controller``, ``params``);
+            the controller is shared, it holds only gains.
+
+    Attributes:
+        prototype: a tracker of those arguments; each agent's is a fresh copy of it.
+        trackers: each agent's tracker.
     """
 
-    def __init__(
-        self,
-        tracker: str = "csrt",
-        controller: BoxController | None = None,
-        params: Mapping[str, Any] | None = None,
-    ) -> None:
-        make_passive_tracker(tracker, params)
-        self.name = tracker.lower()
-        self.controller = controller or BoxController()
-        self.params = dict(params or {})
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        self.prototype = TwoStageTracker(*args, **kwargs)  # checks the name and parameters now
         self.trackers: dict[str, TwoStageTracker] = {}
 
     def reset(self, agents: Sequence[str]) -> None:
         """A fresh passive tracker for each of ``agents`` (it waits for its first box)."""
+        p = self.prototype
         for a in agents:
-            self.trackers[a] = TwoStageTracker(self.name, self.controller, self.params)
+            self.trackers[a] = TwoStageTracker(p.name, p.controller, p.params)
 
     def observe_game_reset(self, agents: Sequence[str], game: Any) -> None:
         """The target's true box in the first frame of ``game`` (``game.target_box()``) for ``agents``."""
