@@ -33,6 +33,24 @@ def test_scalars_of_every_event_file_in_step_order(tmp_path):
         read_scalars(tmp_path / "nothing", ["train/kl"])
 
 
+def test_points_at_one_step_are_kept_and_can_be_drawn_against_another_tag(tmp_path, capsys):
+    writer = SummaryWriter(str(tmp_path / "tb"))
+    for k in range(6):  # training after collection: six updates logged at the last collected step
+        writer.add_scalar("train/kl", 1.0 - k / 10, 500)
+        writer.add_scalar("train/updates", float(5 * (k + 1)), 500)
+    writer.add_scalar("episode/success", 1.0, 500)
+    writer.close()
+    steps, kl = read_scalars(tmp_path, ["train/kl"])["train/kl"]
+    assert steps.tolist() == [500] * 6 and np.allclose(kl, 1.0 - np.arange(6) / 10)
+    out = main(
+        [str(tmp_path), "--tags", "train/kl", "--x", "train/updates", "--out", str(tmp_path / "u.png")]
+    )
+    assert out.read_bytes()[:8] == PNG_MAGIC
+    with pytest.raises(SystemExit):  # logged once, not once per update
+        main([str(tmp_path), "--tags", "episode/success", "--x", "train/updates"])
+    assert "once per point" in capsys.readouterr().err
+
+
 def test_moving_average():
     np.testing.assert_allclose(moving_average(np.array([1.0, 3.0, 5.0, 7.0]), 2), [1.0, 2.0, 4.0, 6.0])
     with pytest.raises(ValueError, match="window=0"):

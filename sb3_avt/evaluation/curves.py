@@ -2,6 +2,7 @@
 
     python -m sb3_avt.evaluation.curves runs/distill --out results/student/training.png
     python -m sb3_avt.evaluation.curves runs/distill --tags train/kl episode/success --window 20
+    python -m sb3_avt.evaluation.curves runs/distill --tags train/kl --x train/updates
 
 Every stage logs to ``<run_dir>/tb``; tensorboard shows those curves live. This draws chosen
 scalars (default: the distillation's KL, training-game success, return and episode length) against
@@ -25,7 +26,9 @@ DISTILL_TAGS = ("train/kl", "episode/success", "episode/return", "episode/length
 
 
 def read_scalars(run_dir: str | Path, tags: Sequence[str]) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """``{tag: (steps, values)}`` from all event files under ``<run_dir>/tb`` (a resumed run's too).
+    """``{tag: (steps, values)}`` of every logged point under ``<run_dir>/tb`` in the order they were
+    written (all event files: a resumed run's too). Points may share a step: the distillation logs
+    its post-collection updates at the last collected step.
 
     Raises:
         ValueError: no event files, or a tag that none of them logged (the message lists the tags found).
@@ -35,7 +38,7 @@ def read_scalars(run_dir: str | Path, tags: Sequence[str]) -> dict[str, tuple[np
     files = sorted((Path(run_dir) / "tb").glob("**/events.out.tfevents.*"))
     if not files:
         raise ValueError(f"no tensorboard events under {Path(run_dir) / 'tb'}")
-    points: dict[str, dict[int, float]] = {t: {} for t in tags}
+    points: dict[str, list[tuple[float, int, float]]] = {t: [] for t in tags}
     found: set[str] = set()
     for path in files:
         events = EventAccumulator(str(path), size_guidance={"scalars": 0})
@@ -43,15 +46,26 @@ def read_scalars(run_dir: str | Path, tags: Sequence[str]) -> dict[str, tuple[np
         logged = set(events.Tags().get("scalars", []))
         found |= logged
         for tag in logged & set(tags):
-            points[tag].update({e.step: e.value for e in events.Scalars(tag)})
+            points[tag] += [(e.wall_time, e.step, e.value) for e in events.Scalars(tag)]
     missing = [t for t in tags if not points[t]]
     if missing:
         raise ValueError(f"tags {missing} were not logged in {run_dir}; logged: {sorted(found)}")
     out = {}
-    for tag, by_step in points.items():
-        steps = np.array(sorted(by_step))
-        out[tag] = (steps, np.array([by_step[s] for s in steps]))
+    for tag, items in points.items():
+        items.sort(key=lambda p: (p[0], p[1]))
+        out[tag] = (np.array([p[1] for p in items]), np.array([p[2] for p in items]))
     return out
+
+
+def against(
+    scalars: dict[str, tuple[np.ndarray, np.ndarray]], x: np.ndarray
+) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """The same curves drawn against ``x`` (the values of another tag logged with each point, e.g.
+    ``train/updates``), for tags logged as often as it; ``ValueError`` otherwise."""
+    bad = [t for t, (_, v) in scalars.items() if len(v) != len(x)]
+    if bad:
+        raise ValueError(f"tags {bad} were not logged once per point of the x tag ({len(x)} points)")
+    return {t: (x, v) for t, (_, v) in scalars.items()}
 
 
 def moving_average(values: np.ndarray, window: int) -> np.ndarray:
@@ -65,7 +79,7 @@ def moving_average(values: np.ndarray, window: int) -> np.ndarray:
 
 
 def plot_curves(
-    scalars: dict[str, tuple[np.ndarray, np.ndarray]], window: int = 20, title: str = ""
+    scalars: dict[str, tuple[np.ndarray, np.ndarray]], window: int = 20, title: str = "", xlabel: str = "step"
 ) -> plt.Figure:
     """One panel per tag: the logged points, faint, and their moving average."""
     n = len(scalars)
@@ -76,7 +90,7 @@ def plot_curves(
         ax.plot(steps, values, ".", alpha=0.25, markersize=3)
         ax.plot(steps, moving_average(values, window), lw=2, label=f"mean of last {window}")
         ax.set_title(tag)
-        ax.set_xlabel("step")
+        ax.set_xlabel(xlabel)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     for ax in list(axes.flat)[n:]:
@@ -98,17 +112,20 @@ def main(argv: list[str] | None = None) -> Path:
     parser.add_argument("--tags", nargs="+", default=list(DISTILL_TAGS), help="scalars to draw")
     parser.add_argument("--window", type=int, default=20, help="moving-average points (default: 20)")
     parser.add_argument("--title", default="", help="the figure's title")
+    parser.add_argument("--x", default="step", help="x axis: step (default) or a tag, e.g. train/updates")
     parser.add_argument("--out", type=Path, help="the PNG (default: <run_dir>/curves.png)")
     args = parser.parse_args(argv)
     if args.window < 1:
         parser.error(f"--window {args.window}: valid: a positive int")
     try:
         scalars = read_scalars(args.run_dir, args.tags)
+        if args.x != "step":
+            scalars = against(scalars, read_scalars(args.run_dir, [args.x])[args.x][1])
     except ValueError as e:
         parser.error(str(e))
     out = args.out or args.run_dir / "curves.png"
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig = plot_curves(scalars, args.window, args.title)
+    fig = plot_curves(scalars, args.window, args.title, xlabel=args.x)
     tmp = out.with_name(f".{out.name}.tmp.png")
     fig.savefig(tmp, dpi=110)
     plt.close(fig)
