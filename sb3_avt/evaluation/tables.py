@@ -79,11 +79,6 @@ def _kept(path: Path, header: Mapping[str, Any]) -> tuple[dict[str, Any], list[s
     )
 
 
-def _display(setting: Setting) -> str:
-    """The row key ``meta_tracker_table`` gives a setting (``"Nav-0"``, ``"Meta-2"``)."""
-    return f"{setting.kind.capitalize()}-{setting.num_distractors}"
-
-
 def evaluate_columns(
     tracker: Actor,
     columns: Sequence[tuple[str, str]],
@@ -139,7 +134,8 @@ def evaluate_columns(
     for scene, name in columns:
         setting = Setting.parse(name)
         path = results_path(out, str(header["method"]), scene)
-        if not redo and _display(setting) in _kept(path, header)[0]:
+        kept, commands, timing = _kept(path, header)
+        if not redo and setting.name in {Setting.parse(k).name for k in kept}:
             continue
         nav = [setting.num_distractors] if setting.kind == "nav" else []
         meta = [setting.num_distractors] if setting.kind == "meta" else []
@@ -159,7 +155,6 @@ def evaluate_columns(
             max_steps=max_steps,
         )
         seconds = {"seconds": time.perf_counter() - wall, "cpu_seconds": time.process_time() - cpu}
-        kept, commands, timing = _kept(path, header)
         kept.update(rows)
         timing.update({key: {k: round(v, 1) for k, v in seconds.items()} for key in rows})
         command = str(header.get("command", ""))
