@@ -11,7 +11,7 @@
   logging and the final pool entry; ``python -m sb3_avt.distill`` is its entry point.
 """
 
-from sb3_avt.distill.beta import BetaSchedule, ConstantBeta, ExponentialBeta, LinearBeta, make_beta
+from sb3_avt.distill.beta import BetaSchedule, ConstantBeta, ExponentialBeta, HeldBeta, LinearBeta, make_beta
 from sb3_avt.distill.buffer import Episode, EpisodeBuffer, WindowBatch
 from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.learner import DaggerLearner, flip_windows, kl_teacher_student
@@ -28,6 +28,7 @@ __all__ = [
     "Episode",
     "EpisodeBuffer",
     "ExponentialBeta",
+    "HeldBeta",
     "LinearBeta",
     "WindowBatch",
     "flip_windows",

@@ -95,8 +95,27 @@ class ExponentialBeta:
         return max(self.end, self.start * math.pow(self.decay, step / self.steps))
 
 
+@dataclass(frozen=True)
+class HeldBeta:
+    """``start`` for the first ``hold`` steps, then ``schedule(step - hold)``: behaviour cloning
+    (``start=1``: the teacher drives) before a DAgger schedule."""
+
+    schedule: BetaSchedule
+    hold: int
+    start: float = 1.0
+
+    def __post_init__(self) -> None:
+        _check_probability("start", self.start)
+        if self.hold < 0:
+            raise ValueError(f"beta hold={self.hold!r} invalid; valid: an int >= 0")
+
+    def __call__(self, step: int) -> float:
+        _check_step(step)
+        return self.start if step < self.hold else self.schedule(step - self.hold)
+
+
 def make_beta(
-    kind: str, start: float, end: float = 0.0, steps: int = 100_000, decay: float = 0.5
+    kind: str, start: float, end: float = 0.0, steps: int = 100_000, decay: float = 0.5, hold: int = 0
 ) -> BetaSchedule:
     """The schedule of a :class:`~sb3_avt.distill.config.BetaConfig`'s fields.
 
@@ -104,9 +123,11 @@ def make_beta(
         ValueError: an unknown ``kind`` or out-of-range values.
     """
     if kind == "constant":
-        return ConstantBeta(start)
-    if kind == "linear":
-        return LinearBeta(start, end, steps)
-    if kind == "exponential":
-        return ExponentialBeta(start, decay, steps, end)
-    raise ValueError(f"unknown beta kind {kind!r}; valid: 'constant', 'linear', 'exponential'")
+        schedule: BetaSchedule = ConstantBeta(start)
+    elif kind == "linear":
+        schedule = LinearBeta(start, end, steps)
+    elif kind == "exponential":
+        schedule = ExponentialBeta(start, decay, steps, end)
+    else:
+        raise ValueError(f"unknown beta kind {kind!r}; valid: 'constant', 'linear', 'exponential'")
+    return HeldBeta(schedule, hold, start) if hold else schedule

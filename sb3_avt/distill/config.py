@@ -22,7 +22,8 @@ class DistillGameConfig:
     Attributes:
         scene: the training scene (the SPEC: the simple room).
         num_distractors: fixed at 2 in this stage (SPEC section 5); a ``(low, high)`` range is allowed.
-        image_size: side of the tracker's image; the student takes 115..122 (the paper: 120).
+        image_size: side of the tracker's image (the paper: 120); the student adapts to any side in
+            ``VALID_IMAGE_SIZES`` (its CNN map is ``cnn_output_side(image_size)`` wide).
         augment: random illumination and textures every episode (SPEC section 5).
         max_steps: episode length limit (the SPEC: 500).
         renderer: ``"auto"``, ``"tiny"`` (CPU) or ``"egl"`` (GPU).
@@ -60,6 +61,9 @@ class BetaConfig:
         kind: ``"constant"`` (``start``), ``"linear"`` (``start`` to ``end`` over ``steps``) or
             ``"exponential"`` (``start * decay ** (step / steps)``, floored at ``end``).
         start, end, steps, decay: see ``kind``; ``steps`` counts collected env steps.
+        hold: collected env steps at ``start`` before the schedule begins (behaviour cloning
+            first: ``start=1`` with a hold has the teacher drive, and while beta is exactly 1 the
+            samplers skip the student's forward pass).
     """
 
     kind: str = "constant"
@@ -67,6 +71,7 @@ class BetaConfig:
     end: float = 0.0
     steps: int = 100_000
     decay: float = 0.5
+    hold: int = 0
 
 
 @dataclass(frozen=True)
@@ -100,6 +105,8 @@ class LearnerConfig:
 
     Attributes:
         learning_rate: Adam's step size (the SPEC: 1e-4).
+        adam_eps: Adam's epsilon (SB3's default 1e-5; with ConvLSTM gradients of about 1e-7 per
+            element it caps their steps at about 1 % of the learning rate, so the ``cpu`` preset uses 1e-8).
         batch_size: windows per batch (the SPEC: 8 sequences).
         window: steps per window, the truncated-BPTT length (the SPEC: 20-30).
         buffer_episodes: episodes the buffer keeps, newest replacing oldest (the SPEC: 500).
@@ -112,9 +119,14 @@ class LearnerConfig:
         max_grad_norm: gradient-norm clip (0: none; not in the SPEC, a safety net).
         device: ``"auto"`` (CUDA when present), ``"cpu"`` or ``"cuda"``.
         compress_level: zlib level of the stored frames (1: fast, lossless).
+        refresh_every: learner updates between two recomputations of every buffered episode's
+            stored window-start states by the current student (0: never; the states then stay
+            those the sampler's student had, and teacher-driven episodes collected without the
+            student's forward pass keep zero states).
     """
 
     learning_rate: float = 1e-4
+    adam_eps: float = 1e-5
     batch_size: int = 8
     window: int = 25
     buffer_episodes: int = 500
@@ -126,14 +138,28 @@ class LearnerConfig:
     max_grad_norm: float = 10.0
     device: str = "auto"
     compress_level: int = 1
+    refresh_every: int = 0
 
 
 @dataclass(frozen=True)
 class StudentConfig:
-    """The student network (:class:`~sb3_avt.policies.visual.VisualTrackerPolicy`)."""
+    """The student network (:class:`~sb3_avt.policies.visual.VisualTrackerPolicy`); defaults: the paper's.
+
+    Attributes:
+        attention: keep the ConvLSTM recurrent attention branch (False: the ablation).
+        lstm_hidden_size: units of the final LSTM (the paper: 256).
+        conv_lstm_channels: hidden channels of the ConvLSTM (the paper: 128).
+        conv_lstm_kernel: its kernel size, odd (the paper: 5).
+        attention_channels: channels of the attention conv, a divisor of 128 (the paper: 16).
+        feature_channels: channels of the C1x1 before the LayerNorm (the paper: 16).
+    """
 
     attention: bool = True
     lstm_hidden_size: int = 256
+    conv_lstm_channels: int = 128
+    conv_lstm_kernel: int = 5
+    attention_channels: int = 16
+    feature_channels: int = 16
 
 
 @dataclass(frozen=True)
@@ -178,13 +204,27 @@ class DistillConfig:
                 f"game.image_size={game.image_size!r}: the student's network takes image sides "
                 f"{VALID_IMAGE_SIZES[0]}..{VALID_IMAGE_SIZES[-1]} (the paper uses 120)"
             )
+        st = self.student
+        _positive(
+            st,
+            "lstm_hidden_size",
+            "conv_lstm_channels",
+            "conv_lstm_kernel",
+            "attention_channels",
+            "feature_channels",
+            where="student",
+        )
+        if st.conv_lstm_kernel % 2 == 0 or 128 % st.attention_channels:
+            raise ValueError(
+                f"student.conv_lstm_kernel={st.conv_lstm_kernel!r} (valid: odd) or student.attention_channels="
+                f"{st.attention_channels!r} (valid: a divisor of 128) invalid"
+            )
         game.env_config()  # validates scene, distractors, max_steps, renderer
         _positive(self, "total_steps", "checkpoint_every", "log_every", "threads", "eval_episodes")
         _positive(
             self.sampler, "games_per_sampler", "publish_every", "queue_size", "threads", where="sampler"
         )
         _positive(self.learner, "batch_size", "window", "buffer_episodes", where="learner")
-        _positive(self.student, "lstm_hidden_size", where="student")
         if self.eval_every < 0 or self.sampler.num_samplers < 0 or self.learner.learning_starts < 0:
             raise ValueError("eval_every, sampler.num_samplers and learner.learning_starts must be >= 0")
         if self.sampler.strategy not in STRATEGIES:
@@ -196,6 +236,12 @@ class DistillConfig:
             )
         self.beta_schedule()  # validates the schedule's kind and values
         lr = self.learner
+        if not 0 < lr.adam_eps < 1 or lr.refresh_every < 0 or self.sampler.beta.hold < 0:
+            raise ValueError(
+                f"learner.adam_eps={lr.adam_eps!r} (valid: 0 < eps < 1), learner.refresh_every="
+                f"{lr.refresh_every!r} (valid: >= 0) or sampler.beta.hold={self.sampler.beta.hold!r} "
+                "(valid: >= 0) invalid"
+            )
         if not lr.learning_rate > 0 or lr.max_grad_norm < 0:
             raise ValueError(
                 f"learner.learning_rate={lr.learning_rate!r} (valid: > 0) or learner.max_grad_norm="
@@ -236,11 +282,11 @@ class DistillConfig:
     def beta_schedule(self) -> BetaSchedule:
         """The samplers' beta schedule (a callable of the collected env steps)."""
         b = self.sampler.beta
-        return make_beta(b.kind, b.start, b.end, b.steps, b.decay)
+        return make_beta(b.kind, b.start, b.end, b.steps, b.decay, hold=b.hold)
 
     @classmethod
     def from_preset(cls, preset: str, overrides: list[str] | tuple[str, ...] = ()) -> DistillConfig:
-        """A preset (``"quick"``, ``"paper"`` or a YAML path) with ``key.sub=value`` overrides."""
+        """A preset (``"quick"``, ``"cpu"``, ``"paper"`` or a YAML path) with ``key.sub=value`` overrides."""
         data: dict[str, Any] = load_preset("sb3_avt.configs", "distill", preset)
         return build(cls, apply_overrides(data, list(overrides)))
 

@@ -6,6 +6,13 @@ runs the student over each window in one fused call from the window's stored rec
 ``KL(p_teacher || p_student) = sum_a p_t(a) (log p_t(a) - log p_s(a))`` with Adam (the SPEC:
 lr 1e-4). Padding steps past an episode end are masked out.
 
+Stored-state refresh (:meth:`DaggerLearner.refresh_states`): the window-start states kept with each
+episode are those of the student that collected it (zeros for teacher-driven episodes collected
+without the student's forward pass). Every ``refresh_every`` updates the trainer has the current
+student rerun every buffered episode from its start, window by window, and overwrite them, so
+truncated BPTT starts from states the current network would have had (the buffer's states go stale
+as the network moves; on behaviour-cloning data there are none to start from).
+
 Left-right flip augmentation (half of the windows by default): the images are mirrored horizontally
 and the teacher's probabilities remapped with ``FLIP_ACTIONS`` (turning left becomes turning right,
 ``p'[a] = p[FLIP_ACTIONS[a]]``; the map is an involution, so flipping twice is the identity).
@@ -26,7 +33,7 @@ from typing import Any
 import numpy as np
 import torch as th
 
-from sb3_avt.distill.buffer import WindowBatch
+from sb3_avt.distill.buffer import EpisodeBuffer, WindowBatch
 from sb3_avt.envs.constants import FLIP_ACTIONS
 from sb3_avt.policies.visual import VisualTrackerPolicy
 
@@ -156,3 +163,40 @@ class DaggerLearner:
             "valid_steps": int(batch.mask.sum()),
             "flipped": flipped,
         }
+
+    @th.no_grad()
+    def refresh_states(self, buffer: EpisodeBuffer, episodes_per_call: int = 32) -> int:
+        """Recompute every buffered episode's stored window-start states with the current student.
+
+        Episodes go through in groups of ``episodes_per_call``, one fused call per window index
+        (``episodes_per_call * window`` frames): state ``k + 1`` is the state after window ``k``
+        started from state ``k`` (state 0 is the episode start, zeros). Returns the frames run.
+        """
+        if episodes_per_call < 1:
+            raise ValueError(f"episodes_per_call={episodes_per_call!r} invalid; valid: a positive int")
+        device = self.student.device
+        T = buffer.window
+        frames = 0
+        # Longest first, so a group's episodes drop out of the window loop together.
+        episodes = sorted((e for e in buffer.episodes if e.num_windows > 1), key=lambda e: -e.length)
+        for lo in range(0, len(episodes), episodes_per_call):
+            group = episodes[lo : lo + episodes_per_call]
+            hidden = group[0].states.shape[2]
+            h = th.zeros(1, len(group), hidden, device=device)
+            c = th.zeros_like(h)
+            for k in range(group[0].num_windows - 1):
+                active = [i for i, e in enumerate(group) if e.num_windows > k + 1]  # window k is full
+                images = np.concatenate([group[i].images(k * T, (k + 1) * T) for i in active])
+                starts = th.zeros(len(active) * T, device=device)
+                if k == 0:
+                    starts[::T] = 1.0
+                index = th.as_tensor(active, device=device)
+                _, (h_new, c_new) = self.student.get_distribution(
+                    {"image": th.as_tensor(images, device=device)}, (h[:, index], c[:, index]), starts
+                )
+                h[:, index], c[:, index] = h_new, c_new
+                new = th.stack([h_new[0], c_new[0]], dim=1).cpu().numpy()  # (A, 2, hidden)
+                for j, i in enumerate(active):
+                    group[i].states[k + 1] = new[j]
+                frames += len(images)
+        return frames

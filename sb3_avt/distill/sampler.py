@@ -9,7 +9,9 @@ pool at every episode start (the replayed multi-agent curriculum). At every step
 2. the student reads the image with its recurrent state (also reset at episode starts); at window
    boundaries (every ``window`` steps) the state going into the step is recorded;
 3. the executed action is the teacher's sampled action with probability beta, else the student's
-   sampled action (the SPEC: beta 0, the student acts);
+   sampled action (the SPEC: beta 0, the student acts); at beta exactly 1 (behaviour cloning) the
+   student's forward pass is skipped altogether and its stored states are zeros (the learner's
+   state refresh recomputes them);
 4. the frame is compressed and the step recorded; when the episode ends it is returned whole.
 
 All sampling uses the sampler's ``np.random.Generator``, so a sampler run twice with the same seed
@@ -144,19 +146,29 @@ class DaggerSampler:
         teacher_probs, self._teacher_states = self._probs(
             self.teacher, {k: obs[k] for k in STATE_KEYS}, self._teacher_states
         )
-        boundary = [len(r) % self.window == 0 for r in self._recorders]
-        if any(boundary):
-            h, c = self._student_states
-            keep = th.as_tensor(~self._starts, dtype=h.dtype, device=h.device).view(1, n, 1)
-            entering = th.stack([(keep * h)[0], (keep * c)[0]], dim=1).cpu().numpy()  # (n, 2, hidden)
-        student_probs, self._student_states = self._probs(
-            self.student, {"image": obs["image"]}, self._student_states
-        )
-        student_actions = sample_categorical(student_probs, self.rng)
-        teacher_actions = sample_categorical(teacher_probs, self.rng)
         beta = float(self.beta(self.beta_step))
-        from_teacher = self.rng.random(n) < beta
-        actions = np.where(from_teacher, teacher_actions, student_actions)
+        teacher_actions = sample_categorical(teacher_probs, self.rng)
+        boundary = [len(r) % self.window == 0 for r in self._recorders]
+        if beta >= 1.0:
+            # Behaviour cloning: the teacher drives every game, so the student's forward pass is
+            # skipped (its state stays as it was, zeros from the episode start); the stored states
+            # are then zeros, which the learner's state refresh replaces (``learner.refresh_every``).
+            if any(boundary):
+                h, _ = self._student_states
+                entering = np.zeros((n, 2, h.shape[-1]), dtype=np.float32)
+            student_actions = teacher_actions
+            actions = teacher_actions
+        else:
+            if any(boundary):
+                h, c = self._student_states
+                keep = th.as_tensor(~self._starts, dtype=h.dtype, device=h.device).view(1, n, 1)
+                entering = th.stack([(keep * h)[0], (keep * c)[0]], dim=1).cpu().numpy()  # (n, 2, hidden)
+            student_probs, self._student_states = self._probs(
+                self.student, {"image": obs["image"]}, self._student_states
+            )
+            student_actions = sample_categorical(student_probs, self.rng)
+            from_teacher = self.rng.random(n) < beta
+            actions = np.where(from_teacher, teacher_actions, student_actions)
         for g, rec in enumerate(self._recorders):
             rec.frames.append(compress_frame(obs["image"][g], self.compress_level))
             rec.probs.append(teacher_probs[g].astype(np.float32))

@@ -55,8 +55,11 @@ from torch import nn
 
 from sb3_avt.policies.fast_recurrent import FastRecurrentActorCriticPolicy
 
-#: Channels and side of the CNN map the recurrent head is built for.
+#: Channels of the CNN map, and its side at the paper's 120 x 120 image.
 MAP_CHANNELS, MAP_SIDE = 128, 10
+#: The smallest CNN map side the recurrent head is built for (a 3 x 3 ConvLSTM kernel still sees
+#: neighbours there).
+MIN_MAP_SIDE = 3
 
 
 def cnn_output_side(side: int) -> int:
@@ -66,8 +69,10 @@ def cnn_output_side(side: int) -> int:
     return side - 2  # C3x3 S1
 
 
-#: Image sides that give the 10 x 10 map (120 is the paper's).
-VALID_IMAGE_SIZES: tuple[int, ...] = tuple(s for s in range(1, 512) if cnn_output_side(s) == MAP_SIDE)
+#: Image sides the network takes (square images; 120, the paper's, gives the 10 x 10 map). The
+#: recurrent head adapts to the map side: its ConvLSTM is padded to keep the side and the LayerNorm
+#: and LSTM are sized ``feature_channels * side ** 2``.
+VALID_IMAGE_SIZES: tuple[int, ...] = tuple(s for s in range(1, 513) if cnn_output_side(s) >= MIN_MAP_SIDE)
 
 
 def _image_space(observation_space: spaces.Space, image_key: str) -> spaces.Box:
@@ -105,28 +110,33 @@ class TrackerCNN(BaseFeaturesExtractor):
         )
         if channels != 3:
             raise ValueError(f"the tracker needs an RGB image (3 channels), got shape {image_space.shape}")
-        if height not in VALID_IMAGE_SIZES or width not in VALID_IMAGE_SIZES:
+        if height != width or height not in VALID_IMAGE_SIZES:
             raise ValueError(
                 f"image size {height}x{width} gives a {cnn_output_side(height)}x{cnn_output_side(width)} "
-                f"CNN map; the recurrent head needs {MAP_SIDE}x{MAP_SIDE}, i.e. height and width in "
-                f"{VALID_IMAGE_SIZES[0]}..{VALID_IMAGE_SIZES[-1]} (the paper uses 120: image_size=120)"
+                f"CNN map; the recurrent head needs a square map of side >= {MIN_MAP_SIDE}, i.e. square "
+                f"images of side {VALID_IMAGE_SIZES[0]}..{VALID_IMAGE_SIZES[-1]} (the paper uses 120)"
             )
-        super().__init__(observation_space, features_dim=MAP_CHANNELS * MAP_SIDE * MAP_SIDE)
+        #: Side of the CNN map (10 at the paper's 120 x 120).
+        self.map_side = cnn_output_side(height)
+        super().__init__(observation_space, features_dim=MAP_CHANNELS * self.map_side**2)
         self.image_key = image_key if isinstance(observation_space, spaces.Dict) else None
+        # Pooling before the activation: LeakyReLU is increasing, so max-pool then LeakyReLU equals
+        # LeakyReLU then max-pool exactly, on a quarter of the elements (the parameters keep their
+        # indices 0, 3 and 6 in the state_dict).
         self.cnn = nn.Sequential(
             nn.Conv2d(3, 32, 5, stride=2),
-            nn.LeakyReLU(),
             nn.MaxPool2d(2, 2),
+            nn.LeakyReLU(),
             nn.Conv2d(32, 64, 5, stride=1, groups=2),
-            nn.LeakyReLU(),
             nn.MaxPool2d(2, 2),
+            nn.LeakyReLU(),
             nn.Conv2d(64, MAP_CHANNELS, 3, stride=1),
             nn.LeakyReLU(),
             nn.Flatten(),
         )
 
     def forward(self, observations: th.Tensor | dict[str, th.Tensor]) -> th.Tensor:
-        """Map ``(B, 3, H, W)`` (or ``(B, H, W, 3)``) images, already scaled by SB3, to ``(B, 12800)``."""
+        """Map ``(B, 3, H, W)`` (or ``(B, H, W, 3)``) images, already scaled by SB3, to ``(B, 128 * side ** 2)``."""
         images = observations[self.image_key] if self.image_key is not None else observations
         if not self.channels_first:
             images = images.permute(0, 3, 1, 2)
@@ -134,21 +144,25 @@ class TrackerCNN(BaseFeaturesExtractor):
 
 
 class RecurrentAttentionCore(nn.Module):
-    """ConvLSTM attention + C1x1-16 + LayerNorm + LSTM(256), with the ``nn.LSTM`` interface.
+    """ConvLSTM attention + C1x1 + LayerNorm + LSTM, with the ``nn.LSTM`` interface.
 
-    ``forward(maps, (h, c))`` takes the flattened CNN maps sequence-first, ``(T, N, 12800)``, and
-    the packed states ``(1, N, hidden_size)``; it returns the LSTM output ``(T, N, lstm_hidden_size)``
-    and the packed final states. ``h = [h_lstm, flat(h_convlstm)]``, ``c`` likewise, so
-    ``hidden_size = lstm_hidden_size + 12800`` (just ``lstm_hidden_size`` without attention).
-    The ConvLSTM's input convolution runs once over all ``T * N`` maps; only its hidden-state
-    convolution is stepped in time.
+    ``forward(maps, (h, c))`` takes the flattened CNN maps sequence-first, ``(T, N, 128 * S * S)``
+    (``S`` the map side), and the packed states ``(1, N, hidden_size)``; it returns the LSTM output
+    ``(T, N, lstm_hidden_size)`` and the packed final states. ``h = [h_lstm, flat(h_convlstm)]``,
+    ``c`` likewise, so ``hidden_size = lstm_hidden_size + conv_lstm_channels * S * S`` (just
+    ``lstm_hidden_size`` without attention). The ConvLSTM's input convolution runs once over all
+    ``T * N`` maps; only its hidden-state convolution is stepped in time.
 
     Args:
         lstm_hidden_size: units of the final LSTM (the paper: 256).
         attention: keep the recurrent attention branch (False: the ablation).
-        attention_channels: channels of the attention conv (ref: 16, each repeated to 128 / 16).
+        attention_channels: channels of the attention conv, each repeated to gate
+            ``128 / attention_channels`` CNN channels (ref: 16).
         feature_channels: channels of the C1x1 before the LayerNorm (ref: 16).
-        kernel_size: the ConvLSTM kernel (ref: 5).
+        kernel_size: the ConvLSTM kernel, odd (ref: 5).
+        conv_lstm_channels: hidden channels of the ConvLSTM (ref: 128, the CNN map's); the
+            ConvLSTM reads the 128-channel map whatever its own width.
+        map_side: side of the CNN map (10 at the paper's 120 x 120 image).
     """
 
     num_layers = 1
@@ -160,8 +174,21 @@ class RecurrentAttentionCore(nn.Module):
         attention_channels: int = 16,
         feature_channels: int = 16,
         kernel_size: int = 5,
+        conv_lstm_channels: int = MAP_CHANNELS,
+        map_side: int = MAP_SIDE,
     ) -> None:
         super().__init__()
+        sizes = {
+            "lstm_hidden_size": lstm_hidden_size,
+            "attention_channels": attention_channels,
+            "feature_channels": feature_channels,
+            "kernel_size": kernel_size,
+            "conv_lstm_channels": conv_lstm_channels,
+            "map_side": map_side,
+        }
+        bad = {k: v for k, v in sizes.items() if isinstance(v, bool) or not isinstance(v, int) or v < 1}
+        if bad:
+            raise ValueError(f"recurrent core sizes must be positive ints, got {bad}")
         if MAP_CHANNELS % attention_channels or kernel_size % 2 == 0:
             raise ValueError(
                 f"attention_channels must divide {MAP_CHANNELS} and kernel_size be odd, "
@@ -169,20 +196,22 @@ class RecurrentAttentionCore(nn.Module):
             )
         self.attention = attention
         self.lstm_hidden_size = lstm_hidden_size
-        self.input_size = MAP_CHANNELS * MAP_SIDE * MAP_SIDE
-        self.conv_state_size = self.input_size if attention else 0
+        self.map_side = map_side
+        self.conv_lstm_channels = conv_lstm_channels
+        self.input_size = MAP_CHANNELS * map_side * map_side
+        self.conv_state_size = conv_lstm_channels * map_side * map_side if attention else 0
         self.hidden_size = lstm_hidden_size + self.conv_state_size
         if attention:
             padding = kernel_size // 2
-            self.conv_lstm_input = nn.Conv2d(MAP_CHANNELS, 4 * MAP_CHANNELS, kernel_size, padding=padding)
+            self.conv_lstm_input = nn.Conv2d(MAP_CHANNELS, 4 * conv_lstm_channels, kernel_size, padding=padding)
             self.conv_lstm_hidden = nn.Conv2d(
-                MAP_CHANNELS, 4 * MAP_CHANNELS, kernel_size, padding=padding, bias=False
+                conv_lstm_channels, 4 * conv_lstm_channels, kernel_size, padding=padding, bias=False
             )
-            self.attention_conv = nn.Conv2d(MAP_CHANNELS, attention_channels, 1)
+            self.attention_conv = nn.Conv2d(conv_lstm_channels, attention_channels, 1)
             self.repeats = MAP_CHANNELS // attention_channels
         self.feature_conv = nn.Conv2d(MAP_CHANNELS, feature_channels, 1)
-        self.norm = nn.LayerNorm(feature_channels * MAP_SIDE * MAP_SIDE)
-        self.lstm = nn.LSTM(feature_channels * MAP_SIDE * MAP_SIDE, lstm_hidden_size)
+        self.norm = nn.LayerNorm(feature_channels * map_side * map_side)
+        self.lstm = nn.LSTM(feature_channels * map_side * map_side, lstm_hidden_size)
 
     def forward(
         self, maps: th.Tensor, states: tuple[th.Tensor, th.Tensor]
@@ -194,7 +223,8 @@ class RecurrentAttentionCore(nn.Module):
             h[..., : self.lstm_hidden_size].contiguous(),
             c[..., : self.lstm_hidden_size].contiguous(),
         )
-        x = maps.reshape(n_steps * n_seq, MAP_CHANNELS, MAP_SIDE, MAP_SIDE)
+        side = self.map_side
+        x = maps.reshape(n_steps * n_seq, MAP_CHANNELS, side, side)
         conv_states: list[th.Tensor] = []
         if self.attention:
             x, conv_states = self._attend(x, n_steps, n_seq, h, c)
@@ -208,11 +238,12 @@ class RecurrentAttentionCore(nn.Module):
     def _attend(
         self, x: th.Tensor, n_steps: int, n_seq: int, h: th.Tensor, c: th.Tensor
     ) -> tuple[th.Tensor, list[th.Tensor]]:
-        """ConvLSTM over the maps ``x`` ``(T * N, 128, 10, 10)``; returns ``x * attention`` and (h, c)."""
-        shape = (n_seq, MAP_CHANNELS, MAP_SIDE, MAP_SIDE)
+        """ConvLSTM over the maps ``x`` ``(T * N, 128, S, S)``; returns ``x * attention`` and (h, c)."""
+        side, width = self.map_side, self.conv_lstm_channels
+        shape = (n_seq, width, side, side)
         h_conv = h[0, :, self.lstm_hidden_size :].reshape(shape)
         c_conv = c[0, :, self.lstm_hidden_size :].reshape(shape)
-        input_gates = self.conv_lstm_input(x).reshape(n_steps, n_seq, 4 * MAP_CHANNELS, MAP_SIDE, MAP_SIDE)
+        input_gates = self.conv_lstm_input(x).reshape(n_steps, n_seq, 4 * width, side, side)
         hidden_maps = []
         for t in range(n_steps):
             gate_i, gate_f, gate_o, gate_g = (input_gates[t] + self.conv_lstm_hidden(h_conv)).chunk(4, dim=1)
@@ -220,7 +251,7 @@ class RecurrentAttentionCore(nn.Module):
             h_conv = th.sigmoid(gate_o) * th.tanh(c_conv)
             hidden_maps.append(h_conv)
         hidden = th.stack(hidden_maps).reshape(n_steps * n_seq, *shape[1:])
-        # Attention channel k gates CNN channels 8k..8k+7 (ref: repeat_interleave).
+        # Attention channel k gates CNN channels k * repeats .. (k + 1) * repeats - 1 (ref: repeat_interleave).
         attention = nn.functional.hardsigmoid(self.attention_conv(hidden)).repeat_interleave(
             self.repeats, dim=1
         )
@@ -244,6 +275,10 @@ class VisualTrackerPolicy(FastRecurrentActorCriticPolicy):
         detach_critic: stop the value loss at the core, as sb3_contrib's ``shared_lstm`` does
             (default False: the value loss trains the shared encoder too).
         lstm_hidden_size: units of the final LSTM (the paper: 256).
+        conv_lstm_channels: hidden channels of the ConvLSTM (the paper: 128).
+        conv_lstm_kernel: the ConvLSTM's kernel size, odd (the paper: 5).
+        attention_channels: channels of the attention conv, dividing 128 (the paper: 16).
+        feature_channels: channels of the C1x1 before the LayerNorm (the paper: 16).
         net_arch: hidden layers of the heads; ``None`` means none (actor FC(7), critic FC(1)).
         features_extractor_class: the ConvNet (a :class:`TrackerCNN`).
         features_extractor_kwargs: e.g. ``{"image_key": "image"}`` for ``Dict`` spaces.
@@ -264,6 +299,10 @@ class VisualTrackerPolicy(FastRecurrentActorCriticPolicy):
         attention: bool = True,
         detach_critic: bool = False,
         lstm_hidden_size: int = 256,
+        conv_lstm_channels: int = MAP_CHANNELS,
+        conv_lstm_kernel: int = 5,
+        attention_channels: int = 16,
+        feature_channels: int = 16,
         net_arch: list[int] | dict[str, list[int]] | None = None,
         features_extractor_class: type[BaseFeaturesExtractor] = TrackerCNN,
         features_extractor_kwargs: dict[str, Any] | None = None,
@@ -295,8 +334,22 @@ class VisualTrackerPolicy(FastRecurrentActorCriticPolicy):
         )
         self.attention = attention
         self.detach_critic = detach_critic
+        self.core_kwargs = {
+            "conv_lstm_channels": conv_lstm_channels,
+            "conv_lstm_kernel": conv_lstm_kernel,
+            "attention_channels": attention_channels,
+            "feature_channels": feature_channels,
+        }
         # Replaces the parent's nn.LSTM(12800, 256), so the optimizer is rebuilt over the new parameters.
-        self.lstm_actor = RecurrentAttentionCore(lstm_hidden_size, attention=attention)
+        self.lstm_actor = RecurrentAttentionCore(
+            lstm_hidden_size,
+            attention=attention,
+            attention_channels=attention_channels,
+            feature_channels=feature_channels,
+            kernel_size=conv_lstm_kernel,
+            conv_lstm_channels=conv_lstm_channels,
+            map_side=self.features_extractor.map_side,
+        )
         self.lstm_hidden_state_shape = (1, 1, self.lstm_actor.hidden_size)
         self.optimizer = self.optimizer_class(self.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs)
 
@@ -306,6 +359,7 @@ class VisualTrackerPolicy(FastRecurrentActorCriticPolicy):
             attention=self.attention,
             detach_critic=self.detach_critic,
             lstm_hidden_size=self.lstm_output_dim,
+            **self.core_kwargs,
             normalize_images=self.normalize_images,
             share_features_extractor=True,
         )

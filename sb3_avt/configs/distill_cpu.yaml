@@ -1,0 +1,64 @@
+# Distillation on a 2-core CPU machine in under 2.5 hours (here about 100 minutes): a lighter student
+# and a learner set up for a CPU. What differs from the paper preset, and why (issue 12):
+# - student: ConvLSTM 32 channels with a 3x3 kernel (paper: 128, 5x5); the rest of the topology is
+#   the paper's. 2.2M parameters instead of 5.3M, and the ConvLSTM no longer dominates the cost.
+# - learner: Adam lr 1e-3 with eps 1e-8 (SB3's 1e-5 caps the ConvLSTM's steps at about 1 % of the
+#   learning rate: its gradient elements are about 1e-7); batches of 32 windows of 8 steps; the
+#   buffer's stored window-start states recomputed by the current student every 250 updates.
+# - behaviour cloning first: the teacher drives for the first 20K steps (beta 1, no student forward
+#   pass in the samplers), then beta falls linearly to 0 over 20K steps and the student drives
+#   (DAgger) against the pool's target-distractor teams (2 distractors, augmented room) to the end.
+# - ratio: 0.03 updates per collected step (min = max, so there is no post-collection tail); the
+#   learner (one core, about 1.9 s an update) sets the pace and one sampler process with four games
+#   (the other core) is throttled to it.
+seed: 0
+zoo: zoo/meta
+teacher_step: null
+run_dir: runs/distill_cpu
+total_steps: 84000
+checkpoint_every: 5000
+eval_every: 0
+eval_setting: nav-2
+eval_episodes: 20
+log_every: 10
+threads: 1
+wandb: offline
+game:
+  scene: simple_room
+  num_distractors: 2
+  image_size: 120
+  augment: true
+  max_steps: 500
+  renderer: auto
+  scripted: []  # [target, distractor]: the "w/o multi-agent curriculum" ablation
+student:
+  attention: true
+  lstm_hidden_size: 256
+  conv_lstm_channels: 32
+  conv_lstm_kernel: 3
+  attention_channels: 16
+  feature_channels: 16
+sampler:
+  num_samplers: 1
+  games_per_sampler: 4
+  strategy: uniform
+  device: cpu
+  publish_every: 20
+  queue_size: 4
+  threads: 1
+  beta: {kind: linear, start: 1.0, end: 0.0, steps: 20000, hold: 20000}
+learner:
+  learning_rate: 0.001
+  adam_eps: 1.0e-8
+  batch_size: 32
+  window: 8
+  buffer_episodes: 80
+  learning_starts: 8
+  min_updates_per_step: 0.03
+  max_updates_per_step: 0.03
+  flip_prob: 0.5
+  flip_burn_in: 0
+  max_grad_norm: 10.0
+  device: cpu
+  compress_level: 1
+  refresh_every: 250
