@@ -139,6 +139,9 @@ def test_beta_schedules():
     exponential = ExponentialBeta(1.0, 0.5, 10, end=0.1)
     assert exponential(0) == 1.0 and exponential(10) == pytest.approx(0.5) and exponential(1000) == 0.1
     assert make_beta("linear", 1.0, 0.0, 100)(25) == 0.75
+    held = make_beta("linear", 1.0, 0.0, 100, hold=50)  # behaviour cloning, then the ramp
+    assert [held(s) for s in (0, 49, 50, 75, 150, 10**6)] == [1.0, 1.0, 1.0, 0.75, 0.0, 0.0]
+    assert make_beta("constant", 0.2, hold=0) == ConstantBeta(0.2)
     with pytest.raises(ValueError, match="probability"):
         ConstantBeta(1.5)
     with pytest.raises(ValueError, match="unknown beta kind"):

@@ -15,7 +15,9 @@ from sb3_contrib import RecurrentPPO
 
 from sb3_avt.distill.__main__ import main
 from sb3_avt.distill.beta import ConstantBeta
+from sb3_avt.distill.buffer import EpisodeBuffer
 from sb3_avt.distill.config import DistillConfig
+from sb3_avt.distill.learner import DaggerLearner
 from sb3_avt.distill.models import make_student_policy, state_dict_to_numpy, teacher_entry
 from sb3_avt.distill.sampler import make_sampler
 from sb3_avt.distill.trainer import DaggerTrainer, make_evaluator
@@ -137,8 +139,8 @@ def test_sampler_processes(tmp_path, pool):
 
 def test_bad_input_is_refused_before_sampling(tmp_path, pool, capsys, meta_model):
     with pytest.raises(SystemExit):
-        main(tiny(tmp_path, pool, **{"game.image_size": 100}))
-    assert "115..122" in capsys.readouterr().err
+        main(tiny(tmp_path, pool, **{"game.image_size": 50}))
+    assert "59..512" in capsys.readouterr().err
     empty = Zoo.create(tmp_path / "empty")
     empty.add("tracker", meta_model("tracker", 0), 0, optimizer=False)
     config = DistillConfig.from_preset("quick", [f"zoo={empty.root}", f"run_dir={tmp_path / 'r1'}"])
@@ -160,7 +162,18 @@ def test_bad_input_is_refused_before_sampling(tmp_path, pool, capsys, meta_model
         DaggerTrainer(
             DistillConfig.from_preset("quick", [f"zoo={tmp_path / 'missing'}", f"run_dir={tmp_path / 'r4'}"])
         )
-    for bad in ("learner.window=0", "sampler.beta.kind=cosine", "learner.flip_prob=2", "eval_setting=meta-9"):
+    for bad in (
+        "learner.window=0",
+        "sampler.beta.kind=cosine",
+        "learner.flip_prob=2",
+        "eval_setting=meta-9",
+        "learner.adam_eps=0",
+        "learner.refresh_every=-1",
+        "sampler.beta.hold=-5",
+        "student.conv_lstm_kernel=4",
+        "student.attention_channels=12",
+        "student.conv_lstm_channels=0",
+    ):
         with pytest.raises(ValueError):
             DistillConfig.from_preset("quick", [bad])
     assert not (tmp_path / "r1").exists() and not (tmp_path / "r2").exists()  # nothing written
@@ -238,3 +251,41 @@ def test_scripted_opponents_ablation_needs_only_the_teacher(tmp_path, meta_model
     assert "no 'target' snapshot" in capsys.readouterr().err
     with pytest.raises(ValueError, match="scripted roles"):
         DistillConfig.from_preset("quick", ["game.scripted=[tracker]"])
+
+
+def test_behaviour_cloning_skips_the_student_and_the_refresh_gives_the_states_it_would_have_had(pool):
+    """At beta 1 the teacher drives and the student never runs (zero states); the learner's refresh
+    then writes the states a step-by-step run of the current student has at every window start."""
+    config = DistillConfig.from_preset(
+        "cpu",
+        ["game.max_steps=20", "learner.window=6", "game.renderer=tiny", "sampler.games_per_sampler=2"]
+        + ["student.conv_lstm_channels=4", "student.lstm_hidden_size=16", "sampler.beta.hold=1000"],
+    )
+    th.manual_seed(0)
+    student = make_student_policy(config)
+    sampler = make_sampler(config, pool, teacher_entry(pool), student, seed=5)
+    assert sampler.beta(999) == 1.0 and sampler.beta(1000) == 1.0 and sampler.beta(30_000) == 0.0
+    calls = []
+    student.features_extractor.register_forward_pre_hook(lambda *_: calls.append(1))
+    episodes = sampler.collect(min_episodes=2)
+    sampler.close()
+    assert not calls  # no student forward pass while the teacher drives
+    for episode in episodes:
+        assert np.array_equal(episode.actions, episode.student_actions) and not episode.states.any()
+    buffer = EpisodeBuffer(10, 6)
+    for episode in episodes:
+        buffer.add(episode)
+    frames = DaggerLearner(student).refresh_states(buffer, episodes_per_call=1)
+    assert frames == sum(6 * (e.num_windows - 1) for e in episodes)
+    episode = max(episodes, key=lambda e: e.length)
+    assert episode.num_windows > 1
+    images = episode.images()
+    state = (th.zeros(1, 1, student.lstm_actor.hidden_size),) * 2
+    with th.no_grad():
+        for t in range(episode.length):
+            if t % 6 == 0:
+                stored = episode.states[t // 6].astype(np.float32)
+                np.testing.assert_allclose(stored[0], state[0][0, 0], atol=2e-3, rtol=2e-3)
+                np.testing.assert_allclose(stored[1], state[1][0, 0], atol=2e-3, rtol=2e-3)
+            obs, _ = student.obs_to_tensor({"image": images[t : t + 1]})
+            _, state = student.get_distribution(obs, state, th.tensor([float(t == 0)]))

@@ -252,22 +252,56 @@ def test_save_load_round_trip(trained: RecurrentPPO, tmp_path: Path) -> None:
         state, start = want_state, np.zeros(1, dtype=bool)
 
 
-@pytest.mark.parametrize("shape", [(3, 96, 96), (3, 120, 128), (64, 64, 3), (4, 120, 120)])
+@pytest.mark.parametrize("shape", [(3, 56, 56), (3, 120, 128), (48, 48, 3), (4, 120, 120)])
 def test_bad_image_size_is_refused(shape: tuple[int, int, int]) -> None:
     with pytest.raises(ValueError, match=r"image|channels") as err:
         VisualTrackerPolicy(spaces.Box(0, 255, shape, np.uint8), ACTIONS, lambda _: 1e-4)
     if shape[0] == 3 or shape[-1] == 3:
         side = [s for s in shape if s != 3]
-        assert f"{side[0]}x{side[1]}" in str(err.value) and "115..122" in str(err.value)
+        assert f"{side[0]}x{side[1]}" in str(err.value) and "59..512" in str(err.value)
 
 
 def test_bad_env_image_size_and_options_are_refused() -> None:
-    assert 120 in VALID_IMAGE_SIZES and 84 not in VALID_IMAGE_SIZES
-    with pytest.raises(ValueError, match="64x64"):
+    assert 120 in VALID_IMAGE_SIZES and 84 in VALID_IMAGE_SIZES and 58 not in VALID_IMAGE_SIZES
+    with pytest.raises(ValueError, match="48x48"):
         RecurrentPPO(
-            VisualTrackerPolicy, DummyVecEnv([lambda: tracker_env(image_size=64)]), n_steps=8, device="cpu"
+            VisualTrackerPolicy, DummyVecEnv([lambda: tracker_env(image_size=48)]), n_steps=8, device="cpu"
         )
+    with pytest.raises(ValueError, match="kernel_size be odd"):
+        make_policy(conv_lstm_kernel=4)
+    with pytest.raises(ValueError, match="attention_channels must divide 128"):
+        make_policy(attention_channels=12)
     with pytest.raises(ValueError, match="no 'pixels' key"):
         TrackerCNN(spaces.Dict({"image": IMAGE_CHW}), image_key="pixels")
     with pytest.raises(ValueError, match="shared_lstm"):
         make_policy(shared_lstm=False, enable_critic_lstm=True)
+
+
+@pytest.mark.parametrize("side", [64, 84, 120])
+def test_the_head_adapts_to_the_image_side_and_the_convlstm_width(side: int) -> None:
+    """Smaller images give a smaller map; the ConvLSTM's width and kernel set the state size."""
+    th.manual_seed(0)
+    space = spaces.Box(0, 255, (3, side, side), np.uint8)
+    policy = VisualTrackerPolicy(
+        space, ACTIONS, lambda _: 1e-3, conv_lstm_channels=8, conv_lstm_kernel=3, lstm_hidden_size=32
+    )
+    map_side = policy.features_extractor.map_side
+    assert map_side == {64: 3, 84: 6, 120: 10}[side]
+    assert policy.lstm_actor.hidden_size == 32 + 8 * map_side**2
+    obs = th.randint(0, 256, (N_SEQ * T, 3, side, side)).float()
+    starts = th.zeros(N_SEQ * T)
+    starts[::T] = 1.0
+    zeros = th.zeros(1, N_SEQ, policy.lstm_actor.hidden_size)
+    dist, (h, _) = policy.get_distribution(obs, (zeros, zeros), starts)
+    assert dist.distribution.probs.shape == (N_SEQ * T, 7) and h.shape == zeros.shape
+    got = dist.log_prob(th.zeros(N_SEQ * T, dtype=th.long)).reshape(N_SEQ, T)  # (SB3's dist is reused)
+    # the fused sequence call equals stepping, at this shape too
+    steps = obs.reshape(N_SEQ, T, 3, side, side)
+    want, _, want_state = step_by_step(
+        policy, steps, th.zeros(N_SEQ, T, dtype=th.long), starts.reshape(N_SEQ, T), (zeros, zeros)
+    )
+    th.testing.assert_close(got, want, atol=1e-5, rtol=1e-4)
+    th.testing.assert_close(h, want_state[0], atol=1e-5, rtol=1e-4)
+    # the shape survives SB3's constructor round trip (what the zoo stores)
+    kwargs = policy._get_constructor_parameters()
+    assert (kwargs["conv_lstm_channels"], kwargs["conv_lstm_kernel"]) == (8, 3)

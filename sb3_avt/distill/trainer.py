@@ -199,7 +199,9 @@ class DaggerTrainer:
         if refresh and updates % refresh == 0:
             started = time.perf_counter()
             frames = self.learner.refresh_states(self.buffer)
-            self._emit({"train/refresh_s": time.perf_counter() - started, "train/refresh_frames": float(frames)})
+            self._emit(
+                {"train/refresh_s": time.perf_counter() - started, "train/refresh_frames": float(frames)}
+            )
         if source is not None and updates % self.config.sampler.publish_every == 0:
             params = state_dict_to_numpy(self.student) if isinstance(source, SamplerProcesses) else None
             source.publish(params, self.steps)

@@ -203,7 +203,9 @@ class RecurrentAttentionCore(nn.Module):
         self.hidden_size = lstm_hidden_size + self.conv_state_size
         if attention:
             padding = kernel_size // 2
-            self.conv_lstm_input = nn.Conv2d(MAP_CHANNELS, 4 * conv_lstm_channels, kernel_size, padding=padding)
+            self.conv_lstm_input = nn.Conv2d(
+                MAP_CHANNELS, 4 * conv_lstm_channels, kernel_size, padding=padding
+            )
             self.conv_lstm_hidden = nn.Conv2d(
                 conv_lstm_channels, 4 * conv_lstm_channels, kernel_size, padding=padding, bias=False
             )

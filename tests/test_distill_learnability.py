@@ -1,0 +1,134 @@
+"""The learnability guard: the student must fit a fixed teacher-labelled problem well below the
+action-frequency KL within a bounded number of updates, with the ``cpu`` preset's learner settings.
+
+The problem is made here, not loaded: episodes of first-person-like frames (a textured backdrop,
+the target as a red bar and a look-alike blue bar drifting across the view) labelled by a teacher
+that turns towards the red bar (left / forward / right by where it stands), with entropy like the
+meta tracker's. A student that only learns the action frequencies (the plateau the CPU pilot sat
+on, issue 12) stays at the "marginal" KL; one that reads where the target is gets far below it.
+If a change breaks learning (the data path, the loss, the flip, the optimizer), this test fails.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch as th
+
+from sb3_avt.distill.buffer import Episode, EpisodeBuffer, compress_frame
+from sb3_avt.distill.config import DistillConfig
+from sb3_avt.distill.learner import DaggerLearner, kl_teacher_student
+from sb3_avt.distill.models import make_student
+from sb3_avt.envs.constants import ACTION_NAMES, NUM_ACTIONS
+
+th.set_num_threads(1)
+
+SIDE, LENGTH, WINDOW = 64, 48, 8
+FORWARD, LEFT, RIGHT = (ACTION_NAMES.index(a) for a in ("forward", "left", "right"))
+TINY = [
+    f"game.image_size={SIDE}",
+    "student.conv_lstm_channels=8",
+    "student.conv_lstm_kernel=3",
+    "student.lstm_hidden_size=32",
+    "learner.device=cpu",
+]
+
+
+def teacher_probs(x: float) -> np.ndarray:
+    """The teacher's label for a target at horizontal position ``x`` in [0, 1] (0.5: centred)."""
+    probs = np.full(NUM_ACTIONS, 0.02)
+    main = LEFT if x < 0.4 else RIGHT if x > 0.6 else FORWARD
+    probs[main] = 0.75
+    probs[FORWARD] += 0.1
+    return (probs / probs.sum()).astype(np.float32)
+
+
+def bar(frame: np.ndarray, x: float, colour: tuple[int, int, int]) -> None:
+    centre = int(x * (SIDE - 1))
+    frame[SIDE // 4 : 3 * SIDE // 4, max(centre - 3, 0) : centre + 4] = colour
+
+
+def make_episode(rng: np.random.Generator, hidden: int) -> Episode:
+    backdrop = rng.integers(40, 140, (SIDE, SIDE, 3), dtype=np.uint8)
+    target, decoy = rng.uniform(0.1, 0.9, 2)
+    frames, probs = [], []
+    for _ in range(LENGTH):
+        target = float(np.clip(target + rng.normal(0, 0.08), 0.0, 1.0))
+        decoy = float(np.clip(decoy + rng.normal(0, 0.08), 0.0, 1.0))
+        frame = backdrop.copy()
+        bar(frame, decoy, (40, 60, 220))
+        bar(frame, target, (220, 40, 40))
+        frames.append(compress_frame(frame))
+        probs.append(teacher_probs(target))
+    teacher = np.stack(probs)
+    actions = teacher.argmax(axis=1).astype(np.int8)
+    starts = np.zeros(LENGTH, bool)
+    starts[0] = True
+    return Episode(
+        frames=frames,
+        frame_shape=(SIDE, SIDE, 3),
+        teacher_probs=teacher,
+        actions=actions,
+        student_actions=actions.copy(),
+        episode_starts=starts,
+        states=np.zeros((-(-LENGTH // WINDOW), 2, hidden), np.float16),
+        window=WINDOW,
+    )
+
+
+def marginal_kl(buffer: EpisodeBuffer) -> float:
+    """KL(teacher || the teacher's mean action distribution): the action-frequency plateau."""
+    probs = np.concatenate([e.teacher_probs for e in buffer.episodes]).astype(np.float64)
+    marginal = probs.mean(axis=0)
+    return float(np.mean(np.sum(probs * (np.log(probs) - np.log(marginal)), axis=1)))
+
+
+def held_out_kl(learner: DaggerLearner, buffer: EpisodeBuffer) -> float:
+    """The student's KL over every window of ``buffer``, run from each episode's start."""
+    total, steps = 0.0, 0
+    for i, episode in enumerate(buffer.episodes):
+        n = episode.num_windows
+        batch = buffer.windows(np.full(n, i), np.arange(n))
+        with th.no_grad():
+            h = c = th.zeros(1, 1, batch.states[0].shape[1])
+            for k in range(n):  # window by window, carrying the state (a whole-episode rollout)
+                images = th.as_tensor(batch.images[k])
+                starts = th.as_tensor(batch.episode_starts[k])
+                dist, (h, c) = learner.student.get_distribution({"image": images}, (h, c), starts)
+                mask = th.as_tensor(batch.mask[k])
+                probs = th.as_tensor(batch.teacher_probs[k])
+                total += float(kl_teacher_student(probs, dist.distribution.logits, mask)) * int(mask.sum())
+                steps += int(mask.sum())
+    return total / steps
+
+
+def test_the_student_fits_a_fixed_teacher_problem_far_below_the_action_frequency_kl():
+    config = DistillConfig.from_preset("cpu", TINY)
+    model = make_student(config, "cpu", seed=0)
+    student = model.policy
+    assert student.optimizer.defaults["eps"] == pytest.approx(1e-8)
+    assert student.optimizer.param_groups[0]["lr"] == pytest.approx(1e-3)
+    hidden = student.lstm_actor.hidden_size
+    train, held_out = EpisodeBuffer(64, WINDOW), EpisodeBuffer(64, WINDOW)
+    rng = np.random.default_rng(0)
+    for _ in range(24):
+        train.add(make_episode(rng, hidden))
+    for _ in range(8):
+        held_out.add(make_episode(rng, hidden))
+    plateau = marginal_kl(held_out)
+    learner = DaggerLearner(
+        student, flip_prob=config.learner.flip_prob, max_grad_norm=config.learner.max_grad_norm
+    )
+    before = held_out_kl(learner, held_out)
+    assert before > 0.9 * plateau  # an untrained student knows nothing
+    draw = np.random.default_rng(1)
+    for update in range(1, 301):
+        learner.update(train.sample(16, draw), draw)
+        if update % 50 == 0:
+            learner.refresh_states(train)
+            kl = held_out_kl(learner, held_out)
+            if kl < 0.35 * plateau:
+                break
+    assert kl < 0.35 * plateau, (
+        f"held-out KL {kl:.3f} after {update} updates; action-frequency KL {plateau:.3f}"
+    )
