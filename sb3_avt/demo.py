@@ -1,9 +1,13 @@
-"""Demo episode: the privileged follower tracks the target in the augmented training room.
+"""Demo episode: the learned visual student tracks the target in the augmented training room.
 
-    python -m sb3_avt.demo --out outputs/demo [--setting nav-2] [--seed 0] [--steps 500]
+    python -m sb3_avt.demo --out outputs/demo [--distractors 2] [--seed 0] [--steps 500]
+    python -m sb3_avt.demo --tracker follower       # the hand-written privileged follower
 
-Writes ``first_person.mp4`` (the tracker's 120x120 camera, upscaled), ``top_down.png`` (the room,
-the paths and the tracker's view cone) and ``metrics.json``, and prints the metrics line.
+``--tracker auto`` (the default) plays the distilled student shipped in ``--zoo`` (default
+``zoo/meta``) from its first-person camera alone, and the privileged follower (which reads the
+grounded state) only where the pool holds no student. Writes ``first_person.mp4`` (the tracker's
+camera, upscaled), ``top_down.png`` (the room, the paths and the tracker's view cone) and
+``metrics.json``, and prints the metrics line.
 """
 
 from __future__ import annotations
@@ -15,15 +19,51 @@ from pathlib import Path
 import imageio.v2 as imageio
 import numpy as np
 
+from sb3_avt.common.actors import Actor, SB3Actor
 from sb3_avt.common.config_io import write_file_atomic
 from sb3_avt.envs import parallel_env
 from sb3_avt.envs.topdown import plot_episode
 from sb3_avt.evaluation.follower import PrivilegedFollower
 from sb3_avt.evaluation.metrics import EpisodeAccumulator
+from sb3_avt.evaluation.trackers import observation_of, student_entry
+from sb3_avt.selfplay.zoo import Zoo, ZooError
+
+TRACKERS = ("auto", "student", "follower")
 
 
-def run_demo(out: Path, distractors: int = 2, seed: int = 0, steps: int = 500, image_size: int = 120) -> dict:
-    """Run one Nav episode with the follower and write the video, the plot and the metrics."""
+def demo_tracker(kind: str, zoo: str | Path, image_size: int) -> tuple[str, Actor, int]:
+    """The demo's tracker: ``(its name, the actor, the image side it reads)``.
+
+    ``auto``: the pool's distilled student if it holds one, else the follower; ``student``: the
+    student or a ``ZooError``; ``follower``: the privileged follower at ``image_size``.
+    """
+    if kind not in TRACKERS:
+        raise ValueError(f"unknown demo tracker {kind!r}; valid: {list(TRACKERS)}")
+    if kind != "follower":
+        try:
+            pool = Zoo.open(zoo)
+            entry = student_entry(pool, ())
+        except ZooError:
+            if kind == "student":
+                raise
+        else:
+            policy = pool.load_policy(entry)
+            _, side = observation_of(policy.observation_space)
+            return f"student ({pool.root.as_posix()}/{entry.file})", SB3Actor(policy), side
+    return "privileged follower", PrivilegedFollower(), image_size
+
+
+def run_demo(
+    out: Path,
+    distractors: int = 2,
+    seed: int = 0,
+    steps: int = 500,
+    image_size: int = 120,
+    tracker: str = "auto",
+    zoo: str | Path = "zoo/meta",
+) -> dict:
+    """Run one Nav episode with ``tracker`` (see :func:`demo_tracker`); write the video, plot, metrics."""
+    name, actor, image_size = demo_tracker(tracker, zoo, image_size)
     out.mkdir(parents=True, exist_ok=True)
     env = parallel_env(
         scene="simple_room",
@@ -34,10 +74,9 @@ def run_demo(out: Path, distractors: int = 2, seed: int = 0, steps: int = 500, i
         max_steps=steps,
         scripted=("target", "distractor"),
     )
-    follower = PrivilegedFollower()
     try:
         obs, _ = env.reset(seed=seed)
-        follower.reset(["tracker"])
+        actor.reset(["tracker"])
         names = (
             list(env.possible_agents[:1])
             + ["target"]
@@ -47,7 +86,7 @@ def run_demo(out: Path, distractors: int = 2, seed: int = 0, steps: int = 500, i
         trajectory = [env.world_poses()]
         acc = EpisodeAccumulator(max_steps=steps, seed=seed)
         while env.agents:
-            action = follower.act({"tracker": obs["tracker"]})
+            action = actor.act({"tracker": obs["tracker"]})
             obs, rewards, _, _, infos = env.step(action)
             acc.add(rewards["tracker"], infos["tracker"])
             frames.append(obs["tracker"]["image"])
@@ -57,6 +96,7 @@ def run_demo(out: Path, distractors: int = 2, seed: int = 0, steps: int = 500, i
         env.close()
     record = acc.record()
     metrics = {
+        "tracker": name,
         "setting": f"nav-{distractors}",
         "scene": "simple_room (augmented)",
         "seed": seed,
@@ -76,7 +116,7 @@ def run_demo(out: Path, distractors: int = 2, seed: int = 0, steps: int = 500, i
         scene,
         np.stack(trajectory),
         names,
-        title=f"Nav-{distractors}, seed {seed}: "
+        title=f"{name.split(' (')[0]}, Nav-{distractors}, seed {seed}: "
         f"AR {metrics['AR']}, EL {metrics['EL']}, {'success' if record.success else record.failure}",
     )
     write_file_atomic(out / "top_down.png", lambda p: fig.savefig(p, dpi=110, format="png"))
@@ -94,11 +134,29 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--distractors", type=int, default=2, help="scripted distractors (0..4)")
     parser.add_argument("--seed", type=int, default=0, help="episode seed")
     parser.add_argument("--steps", type=int, default=500, help="episode length limit")
-    parser.add_argument("--image-size", type=int, default=120, help="camera image side")
+    parser.add_argument(
+        "--image-size",
+        type=int,
+        default=120,
+        help="camera image side (the follower's; a student reads its own)",
+    )
+    parser.add_argument(
+        "--tracker", choices=TRACKERS, default="auto", help="auto: the pool's student, else the follower"
+    )
+    parser.add_argument("--zoo", default="zoo/meta", help="the pool holding the student (default: zoo/meta)")
     args = parser.parse_args(argv)
-    metrics = run_demo(args.out, args.distractors, args.seed, args.steps, args.image_size)
+    if not 0 <= args.distractors <= 4 or args.steps < 1:
+        parser.error(
+            f"--distractors {args.distractors} (valid: 0..4) or --steps {args.steps} (valid: >= 1) invalid"
+        )
+    try:
+        metrics = run_demo(
+            args.out, args.distractors, args.seed, args.steps, args.image_size, args.tracker, args.zoo
+        )
+    except (ValueError, ZooError) as e:
+        parser.error(str(e))
     print(
-        f"demo {metrics['setting']} seed {metrics['seed']}: AR {metrics['AR']:.1f}  EL {metrics['EL']}  "
+        f"demo {metrics['tracker']}, {metrics['setting']} seed {metrics['seed']}: AR {metrics['AR']:.1f}  EL {metrics['EL']}  "
         f"SR {metrics['SR']:.0f}  failure {metrics['failure']}  distractors-in-view/step "
         f"{metrics['distractors_in_view']:.2f}  -> {args.out}/first_person.mp4, top_down.png, metrics.json"
     )
