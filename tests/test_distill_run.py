@@ -5,7 +5,11 @@ from __future__ import annotations
 import json
 import multiprocessing
 import os
+import subprocess
+import sys
+import time
 import zipfile
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -289,3 +293,46 @@ def test_behaviour_cloning_skips_the_student_and_the_refresh_gives_the_states_it
                 np.testing.assert_allclose(stored[1], state[1][0, 0], atol=2e-3, rtol=2e-3)
             obs, _ = student.obs_to_tensor({"image": images[t : t + 1]})
             _, state = student.get_distribution(obs, state, th.tensor([float(t == 0)]))
+
+
+def _gone(pid: int) -> bool:
+    status = Path(f"/proc/{pid}/status")
+    try:
+        state = next(line for line in status.read_text().splitlines() if line.startswith("State:"))
+    except (FileNotFoundError, StopIteration):
+        return True
+    return "Z" in state.split()[1]  # exited, waiting to be reaped by whoever adopted it
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="reads /proc")
+def test_samplers_exit_when_the_learner_is_killed(tmp_path, pool):
+    """A learner killed by a signal sets no stop event: its samplers must notice and exit."""
+    overrides = [a for a in tiny(tmp_path, pool, **{"sampler.num_samplers": 1}) if a != "--set"]
+    script = (
+        "import time\n"
+        "from sb3_avt.distill.config import DistillConfig\n"
+        "from sb3_avt.distill.models import make_student_policy, state_dict_to_numpy, teacher_entry\n"
+        "from sb3_avt.distill.workers import SamplerProcesses\n"
+        "from sb3_avt.selfplay.zoo import Zoo\n"
+        f"config = DistillConfig.from_preset('quick', {overrides!r})\n"
+        "step = teacher_entry(Zoo.open(config.zoo)).step\n"
+        "samplers = SamplerProcesses(config, step, state_dict_to_numpy(make_student_policy(config)))\n"
+        "print(samplers.processes[0].pid, flush=True)\n"
+        "while not samplers.get(timeout=1.0):\n"
+        "    pass\n"
+        "print('running', flush=True)\n"
+        "time.sleep(600)\n"
+    )
+    learner = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
+    try:
+        sampler_pid = int(learner.stdout.readline())
+        assert learner.stdout.readline().strip() == "running"  # an episode came through
+        assert not _gone(sampler_pid)
+        learner.kill()
+        learner.wait(timeout=10)
+        deadline = time.monotonic() + 30
+        while not _gone(sampler_pid) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert _gone(sampler_pid), "the sampler process outlived its killed learner"
+    finally:
+        learner.kill()

@@ -14,7 +14,9 @@ receives the config and the teacher's pool step, never live objects, and talks t
 - a *stop event*, checked at every blocking call, so :meth:`SamplerProcesses.close` ends them
   cleanly; processes that do not end in time are terminated (by handle, only these processes).
 
-A sampler that fails sends its traceback through the episode queue; the learner raises it.
+A sampler that fails sends its traceback through the episode queue; the learner raises it. A
+sampler whose learner died without setting the stop event (killed by a signal) notices at its next
+step and exits, instead of running on as an orphan.
 """
 
 from __future__ import annotations
@@ -52,9 +54,15 @@ class SamplerSpec:
     seed: int
 
 
+def _orphaned() -> bool:
+    """True in a sampler process whose learner (its parent) is gone."""
+    parent = mp.parent_process()
+    return parent is not None and not parent.is_alive()
+
+
 def _put(q: Any, item: Any, stop: Any) -> bool:
-    """Blocking put that gives up when ``stop`` is set; True if the item went in."""
-    while not stop.is_set():
+    """Blocking put that gives up when ``stop`` is set or the learner is gone; True if the item went in."""
+    while not stop.is_set() and not _orphaned():
         try:
             q.put(item, timeout=_POLL_S)
             return True
@@ -97,6 +105,8 @@ def sampler_main(spec: SamplerSpec, episodes: Any, params: Any, stop: Any) -> No
         sampler = make_sampler(config, zoo, entry, student, spec.seed, spec.sampler_id, device)
         sampler.beta_step = int(message[0])
         while not stop.is_set():
+            if _orphaned():
+                return  # the learner was killed (no stop event came): do not run on as an orphan
             message = _latest(params)
             if message is not None:
                 sampler.beta_step = int(message[0])
