@@ -22,6 +22,7 @@ executed, the pool's fine-tuned meta tracker labelling every step from the groun
 
 Usage:
     python benchmarks/bench_distill.py [--steps 300] [--updates 3] [--repeats 3] [--quick]
+    python benchmarks/bench_distill.py --preset cpu --set sampler.beta.hold=0 --set sampler.beta.start=0
 """
 
 from __future__ import annotations
@@ -445,7 +446,10 @@ def _hours(seconds: float) -> str:
 
 
 def format_table(
-    samplers: Sequence[SamplerTiming], learners: Sequence[LearnerTiming], memory: BufferMemory
+    samplers: Sequence[SamplerTiming],
+    learners: Sequence[LearnerTiming],
+    memory: BufferMemory,
+    sampler_label: str = "1 sampler, 1 game, student acting, teacher labelling",
 ) -> list[str]:
     """The Markdown table: medians of the repeats (wall clock, every run listed, and CPU time)."""
     lines = [
@@ -459,7 +463,7 @@ def format_table(
         lines.append(f"| {case} | {format(_median(wall), fmt)} | {_runs(wall, fmt)} | {format(cpu, fmt)} |")
 
     row(
-        "sampler: env steps/s (1 sampler, 1 game, student acting, teacher labelling)",
+        f"sampler: env steps/s ({sampler_label})",
         SamplerTiming.steps_per_s,
         samplers,
         ",.1f",
@@ -584,6 +588,14 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--cores", type=int, default=2, help="cores of the projection")
     parser.add_argument("--preset", default="paper", help="distillation preset or YAML path")
     parser.add_argument("--zoo", default=None, help="pool (default: the preset's, zoo/meta)")
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="config override, as for python -m sb3_avt.distill (e.g. sampler.beta.hold=0)",
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=1, help="torch intra-op threads")
     parser.add_argument("--quick", action="store_true", help="a tiny run for a smoke test")
@@ -594,7 +606,9 @@ def main(argv: Sequence[str] | None = None) -> None:
         args.buffer_episodes, args.buffer_steps = 10, 100
         args.batch_size = args.batch_size or 2
     th.set_num_threads(args.threads)
-    config = DistillConfig.from_preset(args.preset, [f"zoo={args.zoo}"] if args.zoo else [])
+    config = DistillConfig.from_preset(
+        args.preset, ([f"zoo={args.zoo}"] if args.zoo else []) + args.overrides
+    )
     lr = config.learner
     batch_size = args.batch_size or lr.batch_size
     zoo = Zoo.open(config.zoo)
@@ -611,13 +625,17 @@ def main(argv: Sequence[str] | None = None) -> None:
     )
 
     print(
-        f"preset={args.preset} zoo={config.zoo} teacher=step {teacher.step} image={config.game.image_size} "
+        f"preset={args.preset} overrides={args.overrides} games={config.sampler.games_per_sampler} "
+        f"beta={config.beta_schedule()(0)} zoo={config.zoo} teacher=step {teacher.step} image={config.game.image_size} "
         f"augment={config.game.augment} distractors={config.game.num_distractors} steps={args.steps} "
         f"warmup={args.warmup} updates={args.updates} batch={batch_size}x{lr.window} repeats={args.repeats} "
         f"threads={th.get_num_threads()} real episodes={len(real)} (<= {args.fill_episode_steps} steps) "
         f"buffer build {memory.build_s:.1f} s"
     )
-    print("\n".join(format_table(samplers, learners, memory)))
+    games, beta = config.sampler.games_per_sampler, config.beta_schedule()(0)
+    acting = "teacher driving, no student forward pass" if beta >= 1 else f"student acting (beta {beta:g})"
+    label = f"1 sampler, {games} game{'s' if games > 1 else ''}, {acting}, teacher labelling"
+    print("\n".join(format_table(samplers, learners, memory, label)))
     sources = {
         False: "the wall-clock costs (as measured on this machine, loaded: each piece includes its waits for a core)",
         True: "the process CPU-time costs (what the pieces cost on free cores)",
