@@ -13,9 +13,9 @@ tracker is frozen. Trackers (``--tracker``, repeatable, all in one plot): ``meta
 fine-tuned meta tracker), ``student`` (the pool's latest distilled visual student), ``follower``
 (the privileged hand-written follower), ``random``, ``csrt`` / ``kcf`` / ``mil`` (the two-stage
 baselines with the gains of ``--gains``, standing in for the paper's DiMP and ATOM), or the path of
-an SB3 ``.zip`` (PPO or RecurrentPPO; SB3's loader unpickles parts of it: only for files you
-trust). Image trackers get the game's rendered camera; the adversaries always learn from the
-grounded state.
+an SB3 ``.zip`` (PPO or RecurrentPPO; read from plain data and tensors only, never unpickled:
+:func:`sb3_avt.selfplay.untrusted.load_untrusted_policy`). Image trackers get the game's rendered
+camera; the adversaries always learn from the grounded state.
 
 Writes to ``--out``: ``adversarial.json`` (config, command, every seed's curve, the binned mean and
 SEM), ``adversarial.png`` (the tracker's reward curve, mean and SEM over seeds, one line per
@@ -53,6 +53,7 @@ from sb3_avt.evaluation.follower import PrivilegedFollower
 from sb3_avt.evaluation.meta import meta_tracker_entry
 from sb3_avt.evaluation.report import write_json
 from sb3_avt.evaluation.trackers import observation_of, student_entry
+from sb3_avt.selfplay.untrusted import load_untrusted_policy, sb3_algorithm
 from sb3_avt.selfplay.zoo import Zoo
 
 TRACKERS = ("meta", "student", "follower", "random", *PASSIVE_TRACKERS)
@@ -86,7 +87,8 @@ def resolve_tracker(name: str, zoo: Zoo, gains: Path = DEFAULT_GAINS) -> FrozenT
     own passive tracker, initialised on the target's true box in the first frame.
 
     Raises:
-        ValueError: for an unknown name or a missing file; ``ZooError`` when the pool lacks it.
+        ValueError: for an unknown name or a missing file; ``ZooError`` when the pool lacks it, or
+            for a ``.zip`` the safe loader refuses.
     """
     if name == "meta":
         entry = meta_tracker_entry(zoo)
@@ -121,12 +123,10 @@ def resolve_tracker(name: str, zoo: Zoo, gains: Path = DEFAULT_GAINS) -> FrozenT
         raise ValueError(f"unknown tracker {name!r}; valid: {', '.join(TRACKERS)} or a path to an SB3 .zip")
     if not path.is_file():
         raise ValueError(f"tracker {name!r}: no such file")
-    from sb3_avt.evaluate import load_model
-
-    model = load_model(path)
-    observation, size = observation_of(model.observation_space)
+    policy = load_untrusted_policy(path, device="cpu")
+    observation, size = observation_of(policy.observation_space)
     return FrozenTracker(
-        path.stem, f"{type(model).__name__} {path}", lambda seed: SB3Actor(model), observation, size
+        path.stem, f"{sb3_algorithm(policy)} {path}", lambda seed: SB3Actor(policy), observation, size
     )
 
 

@@ -10,8 +10,10 @@ Trackers: ``follower`` (the privileged hand-written controller, grounded state),
 pool's tracker with ``--zoo`` (``--pool-tracker meta``, ``student`` or ``latest``; it reads what
 its observation space says, the camera at its own image size for a visual one), or an SB3
 checkpoint given with ``--model`` (PPO or RecurrentPPO; actions are sampled, as the SPEC's
-evaluation does, unless ``--deterministic``). SB3's loader unpickles parts of the file: only load
-checkpoints you made yourself. Episode ``i`` of every setting uses env seed ``seed + i``. Settings
+evaluation does, unless ``--deterministic``). Nothing is unpickled: ``--model`` reads the file's
+policy class, spaces and parameters the way a pool entry is read
+(:func:`sb3_avt.selfplay.untrusted.load_untrusted_policy`), and refuses a file that describes them
+only by a pickle. Episode ``i`` of every setting uses env seed ``seed + i``. Settings
 ``nav-x`` script the target and ``x`` distractors with the navigator; ``meta-x`` settings need
 opponent policies, which this entry point does not load (call
 :func:`sb3_avt.evaluation.runner.evaluate` with ``opponents=``, or use ``sb3_avt.evaluate_meta``).
@@ -22,14 +24,12 @@ opponent policies, which this entry point does not load (call
 from __future__ import annotations
 
 import argparse
-import json
-import zipfile
 from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
 
-from sb3_avt.common.actors import RandomActor
+from sb3_avt.common.actors import RandomActor, SB3Actor
 from sb3_avt.common.cli import command_line
 from sb3_avt.common.config_io import git_revision
 from sb3_avt.envs.config import OBSERVATIONS, RENDERERS
@@ -50,8 +50,6 @@ from sb3_avt.evaluation.videos import add_video_arguments, write_failure_videos
 TRACKERS = ("follower", "random")
 ALGOS = ("auto", "ppo", "recurrent_ppo")
 DEFAULT_SETTINGS = ("nav-0", "nav-1", "nav-2", "nav-3", "nav-4")
-#: Replaces the training schedules stored in a checkpoint, which evaluation never calls.
-SAFE_CUSTOM_OBJECTS = {"learning_rate": 0.0, "lr_schedule": lambda _: 0.0, "clip_range": lambda _: 0.0}
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -67,7 +65,7 @@ def _parser() -> argparse.ArgumentParser:
     who.add_argument(
         "--model",
         type=Path,
-        help="an SB3 .zip of your own (SB3's loader unpickles parts of it: only for files you trust)",
+        help="an SB3 .zip (model.save); read from plain data and tensors only, never unpickled",
     )
     who.add_argument(
         "--zoo",
@@ -82,7 +80,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--ablation", action="append", choices=STUDENT_ABLATIONS, default=[], help="with --zoo")
     p.add_argument(
-        "--algo", choices=ALGOS, default="auto", help="class of --model; auto reads it from the file"
+        "--algo", choices=ALGOS, default="auto", help="class of --model; auto reads it from its policy"
     )
     p.add_argument(
         "--deterministic", action="store_true", help="--model or --zoo takes its most likely action"
@@ -114,29 +112,22 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def checkpoint_algo(path: Path) -> str:
-    """``"recurrent_ppo"`` or ``"ppo"``, read from the policy class recorded in an SB3 checkpoint."""
-    try:
-        with zipfile.ZipFile(path) as z:
-            data = json.loads(z.read("data"))
-    except (OSError, KeyError, zipfile.BadZipFile, json.JSONDecodeError) as e:
-        raise ValueError(f"{path}: not an SB3 checkpoint ({e})") from None
-    policy = data.get("policy_class", {})
-    described = json.dumps(policy).lower() if isinstance(policy, dict) else str(policy).lower()
-    return "recurrent_ppo" if "recurrent" in described or "lstm" in described else "ppo"
+def load_model(path: Path, algo: str = "auto") -> tuple[Any, str]:
+    """The policy of the SB3 ``.zip`` at ``path`` on the CPU, never unpickled, and its algorithm's name.
 
-
-def load_model(path: Path, algo: str = "auto") -> Any:
-    """An SB3 PPO or RecurrentPPO model from ``path``, on the CPU, without its training schedules."""
+    Raises:
+        ValueError: a missing file, a ``ZooError`` for a file the safe loader refuses, or an ``algo``
+            that does not fit the policy (a recurrent policy is RecurrentPPO's).
+    """
     if not path.is_file():
         raise ValueError(f"--model {path}: no such file")
-    if algo == "auto":
-        algo = checkpoint_algo(path)
-    from sb3_contrib import RecurrentPPO
-    from stable_baselines3 import PPO
+    from sb3_avt.selfplay.untrusted import load_untrusted_policy, sb3_algorithm
 
-    algorithm = RecurrentPPO if algo == "recurrent_ppo" else PPO
-    return algorithm.load(path, device="cpu", custom_objects=SAFE_CUSTOM_OBJECTS)
+    policy = load_untrusted_policy(path, device="cpu")
+    name = sb3_algorithm(policy)
+    if algo != "auto" and {"ppo": "PPO", "recurrent_ppo": "RecurrentPPO"}[algo] != name:
+        raise ValueError(f"--algo {algo}: {path} holds a {type(policy).__name__}, a {name} policy")
+    return policy, name
 
 
 class BuiltTracker(NamedTuple):
@@ -154,7 +145,6 @@ def build_tracker(args: argparse.Namespace) -> BuiltTracker:
     if args.zoo is not None:
         import torch
 
-        from sb3_avt.common.actors import SB3Actor
         from sb3_avt.selfplay.zoo import Zoo
 
         torch.set_num_threads(args.threads)
@@ -168,10 +158,9 @@ def build_tracker(args: argparse.Namespace) -> BuiltTracker:
         import torch
 
         torch.set_num_threads(args.threads)
-        model = load_model(args.model, args.algo)
-        return BuiltTracker(
-            model, f"{type(model).__name__} {args.model}", *observation_of(model.observation_space)
-        )
+        policy, algorithm = load_model(args.model, args.algo)
+        actor = SB3Actor(policy, deterministic=args.deterministic)
+        return BuiltTracker(actor, f"{algorithm} {args.model}", *observation_of(policy.observation_space))
     if args.tracker == "follower":
         return BuiltTracker(PrivilegedFollower(), "privileged follower", "state", 120)
     return BuiltTracker(RandomActor(np.random.default_rng(args.seed)), "random", "state", 120)

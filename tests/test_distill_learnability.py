@@ -1,8 +1,9 @@
 """The learnability guard: the student must fit a fixed teacher-labelled problem well below the
 action-frequency KL within a bounded number of updates, with the ``cpu`` preset's learner settings.
 
-The problem is made here, not loaded: episodes of first-person-like frames (a textured backdrop,
-the target as a red bar and a look-alike blue bar drifting across the view) labelled by a teacher
+The problem is made here, not loaded: episodes of first-person-like frames (a backdrop of one
+random colour per episode with pixel noise, the target as a red bar and a look-alike blue bar
+drifting across the view) labelled by a teacher
 that turns towards the red bar (left / forward / right by where it stands), with entropy like the
 meta tracker's. A student that only learns the action frequencies (the plateau the CPU pilot sat
 on, issue 12) stays at the "marginal" KL; one that reads where the target is gets far below it.
@@ -45,11 +46,12 @@ def teacher_probs(x: float) -> np.ndarray:
 
 def bar(frame: np.ndarray, x: float, colour: tuple[int, int, int]) -> None:
     centre = int(x * (SIDE - 1))
-    frame[SIDE // 4 : 3 * SIDE // 4, max(centre - 3, 0) : centre + 4] = colour
+    frame[SIDE // 4 : 3 * SIDE // 4, max(centre - 5, 0) : centre + 6] = colour
 
 
 def make_episode(rng: np.random.Generator, hidden: int) -> Episode:
-    backdrop = rng.integers(40, 140, (SIDE, SIDE, 3), dtype=np.uint8)
+    noise = rng.integers(-10, 10, (SIDE, SIDE, 3))
+    backdrop = np.clip(rng.integers(60, 120, 3) + noise, 0, 255).astype(np.uint8)
     target, decoy = rng.uniform(0.1, 0.9, 2)
     frames, probs = [], []
     for _ in range(LENGTH):

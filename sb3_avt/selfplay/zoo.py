@@ -14,6 +14,10 @@ that lists nothing missing; what it leaves behind are unlisted files, which ever
 :meth:`Zoo.clean` deletes. File names carry the first 12 hex digits of their sha256, so replacing an
 entry never overwrites a listed file.
 
+A pool reads, writes and deletes only inside its own folder: every path goes through
+:func:`pool_path`, which refuses absolute paths, ``..`` and folders that resolve (symlinks followed)
+outside it, so a tampered manifest or a symlinked role folder cannot make it touch other files.
+
 Loading never unpickles (STYLE 6): the model is rebuilt from the manifest's class import paths,
 hyper-parameters and spaces, and only the archive's ``*.pth`` tensors are read, with
 ``torch.load(weights_only=True)``. Classes are imported only from an allow-list: algorithms
@@ -39,7 +43,10 @@ import inspect
 import io
 import json
 import os
+import pickle
+import re
 import uuid
+import warnings
 import zipfile
 from collections import OrderedDict
 from collections.abc import Iterator, Mapping
@@ -121,6 +128,33 @@ class Entry:
         return cls(**{n: d[n] for n in names})
 
 
+def pool_path(root: Path, rel: str | os.PathLike, folder: bool = False) -> Path:
+    """``root / rel``, checked to stay inside the pool folder ``root``: every pool path goes through here.
+
+    Args:
+        root: the pool folder.
+        rel: a path relative to it (a manifest entry's ``file``, a role folder, a temporary file).
+        folder: ``rel`` names a folder the pool writes into, so the folder itself must resolve inside
+            ``root``; otherwise its parent must (the entry itself may be a symlink: deleting it
+            removes the link, never what it points to).
+
+    Raises:
+        ZooError: ``rel`` is empty, absolute or has ``..``, or a symlink leads it out of ``root``.
+    """
+    if not isinstance(rel, str | os.PathLike):
+        raise ZooError(f"pool {root}: a file path must be a string, got {rel!r}")
+    rel = Path(rel)
+    if not rel.parts or rel.is_absolute() or ".." in rel.parts:
+        raise ZooError(f"pool {root}: {str(rel)!r} is outside the pool folder (absolute or with '..')")
+    path = root / rel
+    real, real_root = (path if folder else path.parent).resolve(), root.resolve()
+    if real != real_root and real_root not in real.parents:
+        raise ZooError(
+            f"pool {root}: {str(rel)!r} leads outside the pool folder, through a symlink to {real}"
+        )
+    return path
+
+
 def _sha256(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
@@ -140,10 +174,10 @@ def _write_manifest(root: Path, header: Mapping[str, Any], entries: list[Entry])
     text = json.dumps(
         {**header, "entries": [dataclasses.asdict(e) for e in entries]}, indent=1, allow_nan=False
     )
-    tmp = root / f"{_TMP_PREFIX}{uuid.uuid4().hex}.json"
+    tmp = pool_path(root, f"{_TMP_PREFIX}{uuid.uuid4().hex}.json")
     try:
         _fsync(tmp, text.encode())
-        os.replace(tmp, root / MANIFEST)
+        os.replace(tmp, pool_path(root, MANIFEST))
     finally:
         tmp.unlink(missing_ok=True)
 
@@ -151,7 +185,12 @@ def _write_manifest(root: Path, header: Mapping[str, Any], entries: list[Entry])
 @contextlib.contextmanager
 def _lock(root: Path) -> Iterator[None]:
     """Serialise writers of one pool across processes (POSIX ``flock`` on ``root/.lock``)."""
-    with open(root / ".lock", "a") as f:
+    flags = os.O_WRONLY | os.O_CREAT | os.O_APPEND | getattr(os, "O_NOFOLLOW", 0)  # never a symlink's target
+    try:
+        fd = os.open(pool_path(root, ".lock"), flags, 0o644)
+    except OSError as e:
+        raise ZooError(f"cannot lock pool {root}: {e}") from e
+    with os.fdopen(fd, "a") as f:
         if fcntl is not None:
             fcntl.flock(f, fcntl.LOCK_EX)
         try:
@@ -365,7 +404,7 @@ class Zoo:
                 raise ZooError(
                     f"the model's {side} space {getattr(model, f'{side}_space')} does not survive JSON"
                 )
-        folder = self.root / role
+        folder = pool_path(self.root, role, folder=True)
         folder.mkdir(exist_ok=True)
         with _lock(self.root):
             self._stamp = None
@@ -375,13 +414,13 @@ class Zoo:
                 return old
             if old is not None and if_exists == "error":
                 raise ZooError(f"pool {self.root} already lists {role!r} at step {step} ({old.file})")
-            tmp = folder / f"{_TMP_PREFIX}{uuid.uuid4().hex}.zip"
+            tmp = pool_path(self.root, f"{role}/{_TMP_PREFIX}{uuid.uuid4().hex}.zip")
             final: Path | None = None
             try:
                 _save(model, tmp, optimizer)
                 _fsync(tmp)
                 sha = _sha256(tmp.read_bytes())
-                final = folder / f"{role}-{step:010d}-{sha[:12]}.zip"
+                final = pool_path(self.root, f"{role}/{role}-{step:010d}-{sha[:12]}.zip")
                 os.replace(tmp, final)
                 entry = Entry(
                     file=final.relative_to(self.root).as_posix(),
@@ -397,29 +436,50 @@ class Zoo:
                     final.unlink(missing_ok=True)
                 raise
             if old is not None and old.file != entry.file:
-                (self.root / old.file).unlink(missing_ok=True)
+                self._delete(old)
             self._refresh()
         return entry
 
     def remove(self, role: str, step: int) -> None:
-        """Unlist the entry of ``role`` at ``step`` and delete its file."""
+        """Unlist the entry of ``role`` at ``step`` and delete its file.
+
+        An entry whose file is outside the pool folder (see :func:`pool_path`) is unlisted with a
+        warning and its file left alone.
+        """
         with _lock(self.root):
             self._stamp = None
             entry = self.get(role, step)
             self._write_manifest([e for e in self._entries if e.key != entry.key])
-            (self.root / entry.file).unlink(missing_ok=True)
+            self._delete(entry)
             self._refresh()
 
+    def _delete(self, entry: Entry) -> None:
+        """Delete an unlisted entry's file, unless it is outside the pool folder (then warn)."""
+        try:
+            path = self.path_of(entry)
+        except ZooError as e:
+            warnings.warn(f"{e}: unlisted, its file left alone", UserWarning, stacklevel=3)
+            return
+        path.unlink(missing_ok=True)
+
     def clean(self) -> list[Path]:
-        """Delete files no entry lists (temp files and leftovers of interrupted adds); returns them."""
+        """Delete files no entry lists (temp files and leftovers of interrupted adds); returns them.
+
+        A role folder that is a symlink out of the pool folder is skipped with a warning.
+        """
         with _lock(self.root):
             self._stamp = None
             listed = {self.root / e.file for e in self.entries()}
             orphans = [p for p in self.root.glob(f"{_TMP_PREFIX}*") if p.is_file()]
             for role in ROLES:
-                orphans += [p for p in (self.root / role).glob("*") if p.is_file() and p not in listed]
+                try:
+                    folder = pool_path(self.root, role, folder=True)
+                except ZooError as e:
+                    warnings.warn(f"{e}: clean() skips it", UserWarning, stacklevel=2)
+                    continue
+                orphans += [p for p in folder.glob("*") if p.is_file() and p not in listed]
             for p in orphans:
-                p.unlink(missing_ok=True)
+                pool_path(self.root, p.relative_to(self.root)).unlink(missing_ok=True)
         return orphans
 
     def verify(self, raise_errors: bool = True) -> list[str]:
@@ -440,11 +500,13 @@ class Zoo:
 
     # ------------------------------------------------------------------ loading
     def path_of(self, entry: Entry) -> Path:
-        """Absolute path of an entry's file; refuses paths that leave the pool folder."""
-        rel = Path(entry.file)
-        if rel.is_absolute() or ".." in rel.parts:
-            raise ZooError(f"{self.manifest_path}: entry file {entry.file!r} is outside the pool folder")
-        return self.root / rel
+        """Path of an entry's file; refuses paths that leave the pool folder (:func:`pool_path`)."""
+        try:
+            return pool_path(self.root, entry.file)
+        except ZooError as e:
+            raise ZooError(
+                f"{e}; {self.manifest_path} lists it as {entry.role!r} at step {entry.step}"
+            ) from None
 
     def _read(self, entry: Entry) -> bytes:
         path = self.path_of(entry)
@@ -579,22 +641,8 @@ class Zoo:
         _resolve(entry.algorithm, "algorithm", str(path))
         policy_cls, kwargs = self._policy_spec(entry)
         obs, act = self._spaces(entry, None, None)
-        if "use_sde" in inspect.signature(policy_cls).parameters and "use_sde" not in kwargs:
-            kwargs["use_sde"] = bool(entry.algorithm_kwargs.get("use_sde", False))
-        try:
-            policy = policy_cls(obs, act, lambda _: 0.0, **kwargs)
-        except TypeError as e:
-            raise ZooError(f"checkpoint {path}: cannot rebuild {entry.policy} from the manifest: {e}") from e
-        with _archive(data, path) as archive:
-            state = _load_tensors(archive, "policy.pth", path, "cpu")
-        try:
-            policy.load_state_dict(state, strict=True)
-        except RuntimeError as e:
-            raise ZooError(f"checkpoint {path}: policy.pth does not fit {entry.policy}: {e}") from e
-        policy = policy.to(device)
-        # Eval mode only: requires_grad_(False) would switch torch's CPU RNN kernels and move outputs
-        # by ~1e-8, so a frozen opponent would no longer act bit for bit as the saved learner did.
-        policy.set_training_mode(False)
+        use_sde = bool(entry.algorithm_kwargs.get("use_sde", False))
+        policy = rebuild_policy(data, path, policy_cls, kwargs, obs, act, use_sde, device, "the manifest")
         if self.cache_size:
             self._cache[key] = policy
             while len(self._cache) > self.cache_size:
@@ -620,6 +668,45 @@ def _save(model: BaseAlgorithm, path: Path, optimizer: bool) -> None:
         del model._get_torch_save_params
 
 
+def rebuild_policy(
+    data: bytes,
+    path: Path,
+    policy_cls: type[BasePolicy],
+    kwargs: Mapping[str, Any],
+    observation_space: spaces.Space,
+    action_space: spaces.Space,
+    use_sde: bool,
+    device: th.device | str,
+    described_in: str,
+) -> BasePolicy:
+    """An inference policy (eval mode) of ``policy_cls`` with the ``policy.pth`` of the SB3 archive ``data``.
+
+    Only the tensors are read (``weights_only``); the class, its arguments and the spaces come from
+    the caller, who has taken them from an allow-listed description (``described_in``, for messages).
+    """
+    kwargs = dict(kwargs)
+    if "use_sde" in inspect.signature(policy_cls).parameters and "use_sde" not in kwargs:
+        kwargs["use_sde"] = use_sde
+    name = f"{policy_cls.__module__}.{policy_cls.__qualname__}"
+    try:
+        policy = policy_cls(observation_space, action_space, lambda _: 0.0, **kwargs)
+    except TypeError as e:
+        raise ZooError(f"checkpoint {path}: cannot rebuild {name} from {described_in}: {e}") from e
+    with _archive(data, path) as archive:
+        state = _load_tensors(archive, "policy.pth", path, "cpu")
+    try:
+        policy.load_state_dict(state, strict=True)
+    except (RuntimeError, TypeError, AttributeError) as e:  # torch lists the mismatches over lines
+        raise ZooError(
+            f"checkpoint {path}: policy.pth does not fit {name}: {' '.join(str(e).split())}"
+        ) from e
+    policy = policy.to(device)
+    # Eval mode only: requires_grad_(False) would switch torch's CPU RNN kernels and move outputs
+    # by ~1e-8, so a frozen opponent would no longer act bit for bit as the saved learner did.
+    policy.set_training_mode(False)
+    return policy
+
+
 def _archive(data: bytes, path: Path) -> zipfile.ZipFile:
     try:
         return zipfile.ZipFile(io.BytesIO(data))
@@ -632,8 +719,16 @@ def _load_tensors(archive: zipfile.ZipFile, name: str, path: Path, device: Any) 
         return th.load(io.BytesIO(archive.read(name)), map_location=device, weights_only=True)
     except KeyError:
         raise ZooError(f"checkpoint {path} has no {name}; is it an SB3 model.save archive?") from None
-    except Exception as e:  # weights_only refuses anything but tensors and plain containers
-        raise ZooError(f"checkpoint {path}: {name} cannot be read as plain tensors: {e}") from e
+    except pickle.UnpicklingError as e:  # weights_only met a pickled object: refused, and so stays
+        found = re.search(r"Unsupported global: GLOBAL ([\w.]+)", str(e))
+        what = f"a pickled {found.group(1)}" if found else "pickled objects"
+        raise ZooError(
+            f"checkpoint {path}: {name} holds {what} besides tensors and is not loaded (pickles are never "
+            "run); re-save the model with SB3 from Python you trust"
+        ) from None
+    except Exception as e:  # anything else weights_only refuses, or a damaged file
+        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        raise ZooError(f"checkpoint {path}: {name} cannot be read as plain tensors: {first}") from None
 
 
 def _check_role(role: str) -> None:
