@@ -1,6 +1,7 @@
 """The visual tracker's network (SPEC section 5) as an SB3 recurrent actor-critic policy.
 
-Network (``120 x 120 x 3`` image in, LeakyReLU after each conv, no padding in the ConvNet)::
+Network at the paper's sizes (``120 x 120 x 3`` image in, LeakyReLU after each conv, no padding in
+the ConvNet)::
 
     image (3, 120, 120) -> C5x5-32 S2 (58) -> MP2 (29) -> C5x5-64 S1 groups=2 (25) -> MP2 (12)
           -> C3x3-128 S1 (10): the CNN map x_t (128, 10, 10)                    [TrackerCNN]
@@ -11,8 +12,16 @@ Network (``120 x 120 x 3`` image in, LeakyReLU after each conv, no padding in th
 
 With ``attention=False`` (the "w/o recurrent attention" ablation) the ConvLSTM and the attention
 conv are dropped and x_t goes straight to the C1x1-16. The paddings are those of the reference code
-(``perception.Tiny``): the ConvNet uses none, which is what takes 120 to 10; any input side from
-115 to 122 gives the same 10 x 10 map (:data:`VALID_IMAGE_SIZES`), others are refused.
+(``perception.Tiny``): the ConvNet uses none, which is what takes 120 to 10 (115 to 122 all give
+10 x 10).
+
+Sizes: the ConvLSTM's width (``conv_lstm_channels``, 128 above) and kernel (``conv_lstm_kernel``,
+5), the attention and feature channels (16, 16) and the LSTM (256) are constructor arguments, the
+paper's values the defaults (the ``cpu`` distillation preset uses a 32-channel 3x3 ConvLSTM). The
+head adapts to the image: a square image of side ``s`` in :data:`VALID_IMAGE_SIZES` (59..512) gives
+a CNN map of side ``S = cnn_output_side(s)`` >= 3, the ConvLSTM is padded to keep that side, and the
+LayerNorm and LSTM take ``feature_channels * S * S`` features. The figures below are for the paper's
+sizes.
 
 How the ConvLSTM state rides in SB3's recurrent state: sb3_contrib's ``RecurrentPPO`` and its
 rollout buffer know only ``policy.lstm_actor`` and its ``(h, c)`` of shape ``(num_layers, n_envs,
