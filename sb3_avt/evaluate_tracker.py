@@ -72,6 +72,13 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--tables", nargs="+", choices=sorted(PAPER_TABLES), help="paper tables whose columns to run"
     )
+    p.add_argument(
+        "--columns",
+        nargs="+",
+        metavar="SCENE:SETTING",
+        help="only these columns of the tables (e.g. simple_room:nav-3 urban:nav-4), to split a "
+        "method's columns between processes writing different --out folders",
+    )
     p.add_argument("--method", help="the method key the rows are filed under (default: from the entry)")
     p.add_argument("--episodes", type=int, default=100, help="episodes per setting (default: 100)")
     p.add_argument("--seed", type=int, default=0)
@@ -89,6 +96,19 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def pick_columns(columns: list[tuple[str, str]], wanted: list[str]) -> list[tuple[str, str]]:
+    """The ``(scene, setting)`` columns named ``scene:setting`` in ``wanted``, in the tables' order.
+
+    Raises:
+        ValueError: a name that is not one of ``columns``.
+    """
+    valid = [f"{scene}:{setting}" for scene, setting in columns]
+    bad = [w for w in wanted if w not in valid]
+    if bad:
+        raise ValueError(f"--columns {bad[0]!r} is not a column of these tables; valid: {valid}")
+    return [c for c, name in zip(columns, valid, strict=True) if name in wanted]
+
+
 def main(argv: list[str] | None = None) -> dict:
     """Parse, pick and load the tracker, evaluate its columns, print the tables; returns the rows."""
     parser = _parser()
@@ -104,6 +124,8 @@ def main(argv: list[str] | None = None) -> dict:
         key = args.method or entry_method(entry)
         tables = args.tables or list(method(key).expected) or ["simple_room"]
         columns = table_columns(tables)
+        if args.columns:
+            columns = pick_columns(columns, args.columns)
         opponents = Zoo.open(args.opponents) if args.opponents else zoo
         check_opponents(opponents, columns)
         policy = zoo.load_policy(entry)

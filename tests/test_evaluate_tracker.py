@@ -9,7 +9,7 @@ import torch as th
 
 from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.models import make_student
-from sb3_avt.evaluate_tracker import main
+from sb3_avt.evaluate_tracker import main, pick_columns
 from sb3_avt.evaluation.results_report import collect_results
 from sb3_avt.evaluation.tables import results_path, table_columns
 from sb3_avt.evaluation.trackers import entry_method, observation_of, student_entry, tracker_entry
@@ -65,6 +65,14 @@ def test_visual_rl_methods_keep_their_key(pool, meta_model, tmp_path):
     assert entry_method(other) == "no_teacher_student"
     assert results_path(tmp_path, "sarl+", "urban").name == "sarl_plus_urban.json"
     assert results_path(tmp_path, "Ours, pilot (50K)", "parking").name == "ours_pilot_50k_parking.json"
+
+
+def test_columns_can_be_picked_by_name():
+    columns = table_columns(["simple_room", "transfer"])
+    assert pick_columns(columns, ["urban:nav-4", "simple_room:nav-3"]) == [
+        ("simple_room", "nav-3"),
+        ("urban", "nav-4"),
+    ]
 
 
 def test_columns_follow_the_paper_tables():
@@ -149,6 +157,9 @@ def test_bad_input_is_refused_before_evaluating(pool, tmp_path, meta_model, caps
     assert not (tmp_path / "o").exists()
     with pytest.raises(SystemExit):
         main([*args, "--zoo", str(tmp_path / "missing")])
+    with pytest.raises(SystemExit):
+        main([*args, "--tables", "transfer", "--columns", "simple_room:nav-3"])
+    assert "--columns 'simple_room:nav-3' is not a column" in capsys.readouterr().err
 
 
 def test_evaluate_plays_a_pools_student_one_episode_at_a_time(pool, tmp_path, capsys):
