@@ -37,7 +37,7 @@ import numpy as np
 from sb3_avt.baselines.box_controller import load_gains
 from sb3_avt.baselines.two_stage import PASSIVE_TRACKERS, TwoStageTrackers
 from sb3_avt.common.actors import Actor, RandomActor, SB3Actor
-from sb3_avt.common.cli import add_config_arguments, command_line
+from sb3_avt.common.cli import add_config_arguments, command_line, load_config
 from sb3_avt.common.config_io import git_revision, to_dict, write_atomic
 from sb3_avt.evaluation.adversarial import (
     AdversarialConfig,
@@ -350,8 +350,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     if args.seeds is not None:
         overrides.append(f"seeds={json.dumps(args.seeds)}")
     names = args.trackers or ["meta"]
+    config = load_config(parser, AdversarialConfig.from_preset, args.preset, overrides)
     try:
-        config = AdversarialConfig.from_preset(args.preset, overrides)
         zoo = Zoo.open(args.zoo)
         trackers = {}
         for name in names:

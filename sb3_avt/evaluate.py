@@ -30,10 +30,10 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from sb3_avt.common.actors import RandomActor, SB3Actor
-from sb3_avt.common.cli import command_line
+from sb3_avt.common.cli import command_line, int_in, positive_int
 from sb3_avt.common.config_io import git_revision
-from sb3_avt.envs.config import OBSERVATIONS, RENDERERS
-from sb3_avt.envs.constants import MAX_STEPS, VISIBILITY_RULES
+from sb3_avt.envs.config import MAX_IMAGE_SIZE, OBSERVATIONS, RENDERERS, EnvConfig
+from sb3_avt.envs.constants import MAX_STEPS, MIN_IMAGE_SIZE, VISIBILITY_RULES
 from sb3_avt.envs.scenes import SCENES
 from sb3_avt.evaluation.follower import PrivilegedFollower
 from sb3_avt.evaluation.report import print_table, save_results
@@ -88,15 +88,19 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--settings", nargs="+", default=list(DEFAULT_SETTINGS), help="e.g. nav-0 nav-2 (default: nav-0..4)"
     )
-    p.add_argument("--episodes", type=int, default=100, help="episodes per setting (default: 100)")
+    p.add_argument("--episodes", type=positive_int, default=100, help="episodes per setting (default: 100)")
     p.add_argument("--seed", type=int, default=0, help="episode i uses env seed seed + i (default: 0)")
     p.add_argument("--scene", choices=sorted(SCENES), default="simple_room")
     p.add_argument(
         "--observation", choices=OBSERVATIONS, help="tracker input (default: state, or the model's)"
     )
-    p.add_argument("--image-size", type=int, help="image side (default: the model's, else 120, the paper's)")
+    p.add_argument(
+        "--image-size",
+        type=int_in(MIN_IMAGE_SIZE, MAX_IMAGE_SIZE),
+        help="image side (default: the model's, else 120, the paper's)",
+    )
     p.add_argument("--augment", action="store_true", help="randomise textures and light per episode")
-    p.add_argument("--max-steps", type=int, default=MAX_STEPS)
+    p.add_argument("--max-steps", type=positive_int, default=MAX_STEPS)
     p.add_argument("--renderer", choices=RENDERERS, default="auto")
     p.add_argument(
         "--visibility",
@@ -105,7 +109,7 @@ def _parser() -> argparse.ArgumentParser:
         help="what 'in view' means: rays (default, as trained), pixels (what the image shows) or "
         "cone (the SPEC's: cone and range, occlusion ignored)",
     )
-    p.add_argument("--threads", type=int, default=1, help="torch threads for --model")
+    p.add_argument("--threads", type=positive_int, default=1, help="torch threads for --model")
     p.add_argument("--out", type=Path, help="write the results as JSON here")
     add_video_arguments(p)
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
@@ -180,8 +184,6 @@ def main(argv: list[str] | None = None) -> dict[str, EvaluationResult]:
             f"settings {meta} need opponent policies, which this entry point does not load; use "
             "sb3_avt.evaluation.runner.evaluate(..., opponents=...) or python -m sb3_avt.evaluate_meta"
         )
-    if args.episodes < 1:
-        parser.error(f"--episodes {args.episodes}: valid: a positive int")
     try:
         tracker, name, needed, size, method = build_tracker(args)
     except ValueError as e:
@@ -198,6 +200,10 @@ def main(argv: list[str] | None = None) -> dict[str, EvaluationResult]:
         "renderer": args.renderer,
         "visibility": args.visibility,
     }
+    try:
+        EnvConfig(**env_kwargs)  # e.g. a model's image size the env cannot render: refused before any episode
+    except ValueError as e:
+        parser.error(str(e))
     metadata = {
         "command": command_line("sb3_avt.evaluate", argv),
         "git_revision": git_revision(),

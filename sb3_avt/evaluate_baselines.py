@@ -313,8 +313,9 @@ def main(argv: list[str] | None = None) -> dict[str, EvaluationResult]:
         return {}
     if args.tracker is None:
         parser.error("--tracker is required unless --report")
-    if args.episodes < 1 or args.max_steps < 1:
-        parser.error("--episodes and --max-steps: valid: positive ints")
+    for flag, value in (("--episodes", args.episodes), ("--max-steps", args.max_steps)):
+        if value < 1:
+            parser.error(f"{flag} {value}: valid: a positive int")
     try:
         _runs(args.suite, args.settings)
         load_gains(args.gains, args.tracker)

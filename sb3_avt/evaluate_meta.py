@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 import torch as th
 
-from sb3_avt.common.cli import command_line
+from sb3_avt.common.cli import command_line, positive_int
 from sb3_avt.common.config_io import write_atomic
 from sb3_avt.envs.constants import VISIBILITY_RULES
 from sb3_avt.evaluation.follower import PrivilegedFollower
@@ -100,18 +100,22 @@ def write_report(out: Path, zoo_path: str) -> str:
 
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+        prog="python -m sb3_avt.evaluate_meta",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--zoo", default="zoo/meta", help="the pool written by train_meta / finetune_tracker")
     parser.add_argument("--out", type=Path, default=Path("results/meta"), help="output folder")
     parser.add_argument(
         "--parts", nargs="+", choices=PARTS, default=list(PARTS), help="what to do (default: all)"
     )
-    parser.add_argument("--episodes", type=int, default=100, help="episodes per setting")
+    parser.add_argument("--episodes", type=positive_int, default=100, help="episodes per setting")
     parser.add_argument(
-        "--curriculum-episodes", type=int, default=50, help="episodes per snapshot and tracker"
+        "--curriculum-episodes", type=positive_int, default=50, help="episodes per snapshot and tracker"
     )
-    parser.add_argument("--curriculum-points", type=int, default=9, help="pool snapshots in the curriculum")
+    parser.add_argument(
+        "--curriculum-points", type=positive_int, default=9, help="pool snapshots in the curriculum"
+    )
     parser.add_argument(
         "--curriculum-trackers",
         nargs="+",
@@ -126,18 +130,21 @@ def main(argv: list[str] | None = None) -> dict:
         default="rays",
         help="the table's 'in view' rule: rays (default, as trained) or pixels (what the image shows)",
     )
-    parser.add_argument("--threads", type=int, default=1, help="torch threads")
+    parser.add_argument("--threads", type=positive_int, default=1, help="torch threads")
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
     th.set_num_threads(args.threads)
     command = command_line("sb3_avt.evaluate_meta", argv)
-    zoo = Zoo.open(args.zoo)
     progress = not args.no_progress
     result: dict[str, Any] = {}
     needs_meta = "table" in args.parts or ("curriculum" in args.parts and "meta" in args.curriculum_trackers)
-    if needs_meta:
-        entry = meta_tracker_entry(zoo)
-        tracker = sb3_tracker(zoo, entry)
+    try:
+        zoo = Zoo.open(args.zoo)
+        if needs_meta:
+            entry = meta_tracker_entry(zoo)
+            tracker = sb3_tracker(zoo, entry)
+    except ValueError as e:  # ZooError is a ValueError: no pool, no meta tracker
+        parser.error(str(e))
     if "table" in args.parts:
         table = meta_tracker_table(
             tracker, zoo, args.episodes, seed=args.seed, progress=progress, visibility=args.visibility

@@ -34,7 +34,7 @@ from pathlib import Path
 import torch as th
 
 from sb3_avt.common.actors import SB3Actor
-from sb3_avt.common.cli import command_line
+from sb3_avt.common.cli import command_line, positive_int
 from sb3_avt.common.config_io import git_revision
 from sb3_avt.envs.constants import MAX_STEPS, VISIBILITY_RULES
 from sb3_avt.evaluation.paper import PAPER_TABLES, method
@@ -91,7 +91,7 @@ def _parser() -> argparse.ArgumentParser:
         "--redo", action="store_true", help="evaluate again the settings the output files already hold"
     )
     p.add_argument("--out", type=Path, default=Path("results/student"), help="output folder")
-    p.add_argument("--threads", type=int, default=1, help="torch threads")
+    p.add_argument("--threads", type=positive_int, default=1, help="torch threads")
     p.add_argument("--no-progress", action="store_true")
     return p
 

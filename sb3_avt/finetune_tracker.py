@@ -15,7 +15,9 @@ from sb3_avt.selfplay.trainer import TrackerFinetuner
 
 
 def main(argv: list[str] | None = None):
-    config, entry = run_stage(__doc__, "sb3_avt-finetune", TrackerFinetuner, argv)
+    config, entry = run_stage(
+        __doc__, "sb3_avt-finetune", TrackerFinetuner, argv, module="sb3_avt.finetune_tracker"
+    )
     print(f"meta tracker: {config.zoo}/{entry.file} (step {entry.step})")
     return entry
 

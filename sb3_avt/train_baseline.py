@@ -20,7 +20,7 @@ from __future__ import annotations
 import argparse
 
 from sb3_avt.baselines.visual_rl import METHODS, VisualRLConfig, VisualRLTrainer
-from sb3_avt.common.cli import add_config_arguments, run_and_close, start_wandb
+from sb3_avt.common.cli import add_config_arguments, load_config, resume_command, run_and_close, start_wandb
 from sb3_avt.common.config_io import to_dict
 from sb3_avt.selfplay.zoo import Entry
 
@@ -28,7 +28,9 @@ from sb3_avt.selfplay.zoo import Entry
 def main(argv: list[str] | None = None) -> Entry:
     """Parse, build the trainer, run it with wandb around it; returns the output pool's tracker entry."""
     parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+        prog="python -m sb3_avt.train_baseline",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument(
         "--method", choices=list(METHODS), help="the baseline to train (default: the preset's method)"
@@ -36,10 +38,14 @@ def main(argv: list[str] | None = None) -> Entry:
     add_config_arguments(parser)
     args = parser.parse_args(argv)
     overrides = list(args.overrides) + ([f"method={args.method}"] if args.method else [])
-    config = VisualRLConfig.from_preset(args.preset, overrides)
+    config = load_config(parser, VisualRLConfig.from_preset, args.preset, overrides)
+    try:
+        trainer = VisualRLTrainer(config, resume=args.resume, progress=not args.no_progress)
+    except ValueError as e:  # no pool for no_teacher, --resume without a run, a run without --resume
+        parser.error(str(e))
     log, run = start_wandb(config.wandb, "sb3_avt-baselines", str(config.run_path), to_dict(config))
-    trainer = VisualRLTrainer(config, resume=args.resume, progress=not args.no_progress, log=log)
-    entry = run_and_close(trainer, run)
+    trainer.log = log
+    entry = run_and_close(trainer, run, resume_command("sb3_avt.train_baseline", argv))
     print(
         f"{config.method}: {trainer.state['interactions']} tracker interactions "
         f"({trainer.state['game_steps']} game steps); tracker: {config.output_pool}/{entry.file}"

@@ -17,7 +17,7 @@ from sb3_avt.selfplay.trainer import AlternatingSelfPlay
 
 
 def main(argv: list[str] | None = None) -> dict:
-    config, state = run_stage(__doc__, "sb3_avt-meta", AlternatingSelfPlay, argv)
+    config, state = run_stage(__doc__, "sb3_avt-meta", AlternatingSelfPlay, argv, module="sb3_avt.train_meta")
     print(
         f"self-play done: {state['interactions']} interactions, {state['phase']} phases; pool: {config.zoo}"
     )

@@ -19,6 +19,7 @@ from sb3_avt.envs import SingleAgentEnv, parallel_env
         {"scene": "parking", "scripted": ("target",)},
     ],
 )
+@pytest.mark.filterwarnings("ignore:reset options \\['options'\\] unknown")  # the API test's own probe
 def test_parallel_api(kwargs):
     env = parallel_env(**kwargs)
     try:

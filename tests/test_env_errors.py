@@ -8,7 +8,7 @@ import numpy as np
 import pybullet as pb
 import pytest
 
-from sb3_avt.envs import parallel_env
+from sb3_avt.envs import EnvClosedError, SingleAgentEnv, parallel_env
 
 
 def _open_clients() -> int:
@@ -29,6 +29,7 @@ def _open_clients() -> int:
         ({"observation": "depth"}, r"unknown observation 'depth'.*state.*image.*both"),
         ({"max_steps": 0}, r"max_steps=0 invalid"),
         ({"scripted": ("tracker",)}, r"scripted roles \['tracker'\] unknown.*target.*distractor"),
+        ({"scripted": "target"}, r"scripted='target' invalid; valid: a tuple of roles.*\('target',\)"),
         ({"renderer": "vulkan"}, r"unknown renderer 'vulkan'"),
     ],
 )
@@ -39,12 +40,39 @@ def test_bad_config_is_rejected_before_any_client_opens(kwargs, message):
     assert _open_clients() == before
 
 
-@pytest.mark.parametrize("action", [7, -1, 2.5, "left", None, [1, 2]])
+NOT_ACTIONS = [
+    7,
+    -1,
+    2.5,
+    3.0,
+    np.float32(2),
+    "left",
+    "2",
+    None,
+    True,
+    np.bool_(False),
+    [1, 2],
+    np.array([3]),
+]
+
+
+@pytest.mark.parametrize("action", NOT_ACTIONS, ids=repr)
 def test_action_outside_discrete7_is_rejected(action):
     env = parallel_env(num_distractors=0, scripted=("target",))
     env.reset(seed=0)
-    with pytest.raises(ValueError, match=r"action of 'tracker' must be an int in Discrete\(7\)"):
+    with pytest.raises(ValueError, match=r"action of 'tracker' must be an int in Discrete\(7\)") as info:
         env.step({"tracker": action})
+    assert repr(action) in str(info.value) and type(action).__name__ in str(info.value)
+    env.close()
+
+
+@pytest.mark.parametrize("action", NOT_ACTIONS, ids=repr)
+def test_single_agent_env_takes_integers_only(action):
+    env = SingleAgentEnv(parallel_env(num_distractors=0, scripted=("target",)))
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"action of 'tracker' must be an int in Discrete\(7\)"):
+        env.step(action)
+    env.step(np.int64(2))  # the refused action left the episode as it was
     env.close()
 
 
@@ -52,7 +80,22 @@ def test_numpy_integer_actions_are_accepted():
     env = parallel_env(num_distractors=0, scripted=("target",))
     env.reset(seed=0)
     env.step({"tracker": np.int64(3)})
-    env.step({"tracker": np.array(2)})
+    env.step({"tracker": np.uint8(3)})
+    env.step({"tracker": np.array(2)})  # 0-d, what SB3's predict returns for one observation
+    env.close()
+    single = SingleAgentEnv(parallel_env(num_distractors=0, scripted=("target",)))
+    single.reset(seed=0)
+    for action in (3, np.int32(1), np.array(2)):
+        single.step(action)
+    single.close()
+
+
+@pytest.mark.parametrize("actions", [None, 3, [0], "tracker"], ids=repr)
+def test_actions_that_are_not_a_dict(actions):
+    env = parallel_env(num_distractors=0, scripted=("target",))
+    env.reset(seed=0)
+    with pytest.raises(TypeError, match=r"actions must be a dict of agent -> int action.*live agents"):
+        env.step(actions)
     env.close()
 
 
@@ -72,7 +115,58 @@ def test_reset_option_outside_range():
         env.reset(seed=0, options={"num_distractors": 3})
     env.reset(seed=0, options={"num_distractors": 2})
     assert env.num_distractors == 2
+    env.reset(seed=0, options={"num_distractors": np.int64(1)})
+    assert env.num_distractors == 1
     env.close()
+
+
+@pytest.mark.parametrize(
+    ("options", "error", "message"),
+    [
+        ({"num_distractors": 1.5}, ValueError, r"num_distractors'\]=1.5 invalid; valid: an int in 0\.\.2"),
+        ({"num_distractors": "1"}, ValueError, r"num_distractors'\]='1' invalid"),
+        ({"num_distractors": True}, ValueError, r"num_distractors'\]=True invalid"),
+        ("num_distractors=1", TypeError, r"options must be a dict or None, got str"),
+    ],
+)
+def test_bad_reset_options(options, error, message):
+    env = parallel_env(num_distractors=(0, 2))
+    with pytest.raises(error, match=message):
+        env.reset(seed=0, options=options)
+    env.reset(seed=0, options={})  # SB3's vec envs pass an empty dict
+    env.close()
+
+
+def test_unknown_reset_options_are_named_in_a_warning():
+    env = parallel_env(num_distractors=(0, 2))
+    with pytest.warns(
+        UserWarning, match=r"reset options \['bogus'\] unknown, ignored; valid: \['num_distractors'\]"
+    ):
+        env.reset(seed=0, options={"bogus": 1, "num_distractors": 2})
+    assert env.num_distractors == 2
+    env.close()
+
+
+def test_a_closed_env_says_so():
+    env = parallel_env(num_distractors=0, scripted=("target",), render_mode="rgb_array")
+    env.reset(seed=0)
+    env.close()
+    assert env.closed
+    for call, name in (
+        (lambda: env.reset(seed=0), "reset"),
+        (lambda: env.step({"tracker": 0}), "step"),
+        (env.render, "tracker_view"),
+        (env.target_box, "target_box"),
+    ):
+        with pytest.raises(EnvClosedError, match=rf"{name}\(\) called on a closed env"):
+            call()
+    single = SingleAgentEnv(parallel_env(num_distractors=0, scripted=("target",)))
+    single.reset(seed=0)
+    single.close()
+    with pytest.raises(RuntimeError, match=r"step\(\) called on a closed env"):
+        single.step(0)
+    with pytest.raises(RuntimeError, match=r"reset\(\) called on a closed env"):
+        single.reset(seed=0)
 
 
 def test_close_releases_the_client_and_is_idempotent():
@@ -99,6 +193,8 @@ def test_many_resets_and_closes_do_not_grow_memory():
     rss0 = _rss_kib()
     for s in range(1000):
         env.reset(seed=s)
+    gc.collect()
+    resets = _rss_kib() - rss0  # measured before the close: the first new clients may take fresh heap
     env.close()
     for _ in range(20):
         parallel_env(num_distractors=(0, 4), observation="image", image_size=32).close()
@@ -112,5 +208,5 @@ def test_many_resets_and_closes_do_not_grow_memory():
     gc.collect()
     rss2 = _rss_kib()
     assert _open_clients() == before
-    assert rss1 - rss0 < 8 * 1024, f"1000 resets grew RSS by {rss1 - rss0} KiB"
+    assert resets < 8 * 1024, f"1000 resets grew RSS by {resets} KiB"
     assert rss2 - rss1 < 8 * 1024, f"200 create/close cycles grew RSS by {rss2 - rss1} KiB"

@@ -184,8 +184,8 @@ def test_presets_and_bad_input(capsys: pytest.CaptureFixture) -> None:
     assert VisualRLConfig(method="sarl", attention=True).use_attention
     with pytest.raises(ValueError, match=r"method='a3c' unknown; valid: \['sarl', 'sarl\+'"):
         VisualRLConfig(method="a3c")
-    with pytest.raises(ValueError, match="image_size=64.*115..122"):
-        VisualRLConfig.from_preset("quick", ["image_size=64"])
+    with pytest.raises(ValueError, match="image_size=48.*59..512"):
+        VisualRLConfig.from_preset("quick", ["image_size=48"])
     with pytest.raises(ValueError, match="interactions=0 invalid"):
         VisualRLConfig(interactions=0)
     with pytest.raises(ValueError, match="unknown key"):

@@ -260,12 +260,22 @@ class VisualRLTrainer:
         self.log = log
         th.set_num_threads(config.threads)
         fresh = {"interactions": 0, "target_interactions": 0, "game_steps": 0, "phase": 0, "phase_done": 0}
-        self.state = open_run_state(self.run_dir, resume, fresh, f"{config.method} training")
+        self.state = open_run_state(
+            self.run_dir,
+            resume,
+            fresh,
+            f"{config.method} training",
+            config=config,
+            budget_keys=("interactions",),
+            ignored=("wandb",),
+        )
         self.checkpoints = Zoo.create(self.run_dir / "checkpoint")
         set_random_seed(config.seed + self.state["game_steps"])
         self.roles: tuple[str, ...] = ("tracker", "target") if config.adversarial else ("tracker",)
         self.normalizers = restore_normalizers({r: self._ppo(r).gamma for r in self.roles}, self.state)
         self.pool = Zoo.open(config.zoo) if config.method == "no_teacher" else None
+        if self.pool is not None:
+            self.pool.verify()  # a bad entry fails here, not when a game draws it mid-run
         game = config.env_config()
         self.envs: dict[str, SelfPlayVecEnv] = {}
         self.models: dict[str, BaseAlgorithm] = {}
@@ -294,7 +304,9 @@ class VisualRLTrainer:
     def _model(self, role: str, resume: bool) -> BaseAlgorithm:
         device = "cpu" if role == "target" else self.config.device
         if resume:
-            return resume_model(self.checkpoints, role, self.envs[role], self.run_dir, device=device)
+            return resume_model(
+                self.checkpoints, role, self.envs[role], self.run_dir, self.state, device=device
+            )
         common = dict(
             tensorboard_log=str(self.run_dir / "tb"),
             seed=self.config.seed + (0 if role == "tracker" else 1),
@@ -328,6 +340,10 @@ class VisualRLTrainer:
     def _checkpoint(self) -> None:
         self.state["normalizers"] = {r: n.state_dict() for r, n in self.normalizers.items()}
         save_run_checkpoint(self.checkpoints, self.models, self.state["game_steps"], self.state, self.run_dir)
+
+    def checkpoint(self) -> None:
+        """Save the models and the run state now, so ``resume=True`` continues from here (Ctrl-C)."""
+        self._checkpoint()
 
     def _counter(self, role: str) -> Callable[[int], None]:
         key = "interactions" if role == "tracker" else "target_interactions"

@@ -1,13 +1,28 @@
-"""Shared pieces of the stage entry points: preset and override arguments, wandb set-up, the command line."""
+"""Shared pieces of the stage entry points: preset and override arguments, checked numbers, wandb
+set-up, the run with its Ctrl-C checkpoint, and the command line.
+
+Every entry point turns a bad value into one ``parser.error`` line (exit status 2) before any work
+starts: :func:`load_config` for a preset with ``--set`` overrides, :func:`positive_int` and
+:func:`int_in` as argparse types for plain numbers.
+"""
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import shlex
+import signal
 import sys
-from collections.abc import Callable, Sequence
-from typing import Any
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any, NoReturn, TypeVar
+
+import yaml
+
+T = TypeVar("T")
+
+#: Exit status of a run stopped by Ctrl-C (128 + SIGINT, what a shell reports).
+INTERRUPTED = 130
 
 
 def add_config_arguments(
@@ -34,6 +49,64 @@ def add_config_arguments(
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
+def positive_int(text: str) -> int:
+    """An argparse ``type``: an int ``>= 1`` (``--threads``, ``--episodes``, ``--max-steps``)."""
+    return int_in(1, None)(text)
+
+
+def int_in(low: int, high: int | None = None) -> Callable[[str], int]:
+    """An argparse ``type``: an int in ``low..high`` (``high=None``: no upper bound)."""
+    if high is not None:
+        valid = f"an int in {low}..{high}"
+    else:
+        valid = "a positive int" if low == 1 else f"an int >= {low}"
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} invalid; valid: {valid}") from None
+        if value < low or (high is not None and value > high):
+            raise argparse.ArgumentTypeError(f"{text!r} invalid; valid: {valid}")
+        return value
+
+    return parse
+
+
+def _one_line(error: BaseException) -> str:
+    """An exception's message on one line (YAML's span several)."""
+    return " ".join(str(error).split())
+
+
+def load_config(
+    parser: argparse.ArgumentParser,
+    from_preset: Callable[[str, list[str]], T],
+    preset: str,
+    overrides: Sequence[str],
+) -> T:
+    """``from_preset(preset, overrides)``, or ``parser.error`` (exit 2) naming the bad value.
+
+    Catches what a user's preset or ``--set`` can cause: a value that is not YAML, an unknown key,
+    a value of the wrong type or out of range (``ValueError``, ``TypeError``, ``yaml.YAMLError``).
+    """
+    for item in overrides:
+        key, sep, raw = item.partition("=")
+        if not sep:
+            continue  # the config's own message says what an override looks like
+        try:
+            yaml.safe_load(raw)
+        except yaml.YAMLError as e:
+            problem = getattr(e, "problem", None) or _one_line(e)
+            parser.error(
+                f"--set {item}: {raw!r} is not a YAML value ({problem}); valid: e.g. {key}=3, "
+                f"{key}=0.5, {key}=true, {key}=text, {key}='[a, b]'"
+            )
+    try:
+        return from_preset(preset, list(overrides))
+    except (ValueError, TypeError, yaml.YAMLError) as e:
+        parser.error(_one_line(e))
+
+
 def start_wandb(
     mode: str, project: str, run_dir: str, config: dict[str, Any]
 ) -> tuple[Callable[[dict], None] | None, Any]:
@@ -50,29 +123,87 @@ def start_wandb(
     return run.log, run
 
 
-def run_stage(doc: str, project: str, make: Callable[..., Any], argv: list[str] | None = None) -> Any:
-    """Parse a stage's arguments, build its runner with ``make(config, resume=, progress=, log=)``,
-    run it with wandb around it, and close it whatever happens; returns what ``run()`` returned."""
+def run_stage(
+    doc: str,
+    project: str,
+    make: Callable[..., Any],
+    argv: list[str] | None = None,
+    *,
+    module: str,
+) -> Any:
+    """Parse a stage's arguments, build its runner with ``make(config, resume=, progress=)``, run
+    it with wandb around it, and close it whatever happens; returns the config and what ``run()``
+    returned.
+
+    A bad config or a ``ValueError`` of ``make`` (no pool, ``--resume`` without a run) is one
+    ``parser.error`` line; Ctrl-C checkpoints and prints the command that resumes
+    (:func:`run_and_close`). ``module``: the entry point, for that command.
+    """
     from sb3_avt.common.config_io import to_dict
     from sb3_avt.selfplay.config import MetaConfig
 
-    parser = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog=f"python -m {module}", description=doc, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     add_config_arguments(parser)
     args = parser.parse_args(argv)
-    config = MetaConfig.from_preset(args.preset, args.overrides)
+    config = load_config(parser, MetaConfig.from_preset, args.preset, args.overrides)
+    try:
+        runner = make(config, resume=args.resume, progress=not args.no_progress)
+    except ValueError as e:  # ZooError is a ValueError
+        parser.error(_one_line(e))
     log, run = start_wandb(config.wandb, project, config.run_dir, to_dict(config))
-    runner = make(config, resume=args.resume, progress=not args.no_progress, log=log)
-    return config, run_and_close(runner, run)
+    runner.log = log
+    return config, run_and_close(runner, run, resume_command(module, argv))
 
 
-def run_and_close(runner: Any, run: Any = None) -> Any:
-    """``runner.run()``, then close the runner and finish the wandb ``run`` whatever happens."""
+def run_and_close(runner: Any, run: Any = None, resume_with: str | None = None) -> Any:
+    """``runner.run()``, then close the runner and finish the wandb ``run`` whatever happens.
+
+    On Ctrl-C (``KeyboardInterrupt``) it first saves the runner's checkpoint, then prints one line
+    with ``resume_with`` (the command that continues the run, see :func:`resume_command`) on stderr and
+    exits with status 130, without a traceback. The checkpoint is the runner's ``checkpoint()``
+    method (every trainer has one).
+    """
     try:
         return runner.run()
+    except KeyboardInterrupt:
+        _exit_interrupted(runner, resume_with)
     finally:
         runner.close()
         if run is not None:
             run.finish()
+
+
+@contextlib.contextmanager
+def _sigint_ignored() -> Iterator[None]:
+    """A second Ctrl-C does not break the checkpoint being written (main thread only)."""
+    try:
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread: signals are not ours to change
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _exit_interrupted(runner: Any, resume_with: str | None) -> NoReturn:
+    save = getattr(runner, "checkpoint", None)
+    where = getattr(runner, "run_dir", None)
+    if save is None:
+        saved = "no checkpoint to save"
+    else:
+        try:
+            with _sigint_ignored():
+                save()
+            saved = f"checkpoint saved in {where}" if where is not None else "checkpoint saved"
+        except Exception as e:  # the run's earlier checkpoint stays; say why this one is missing
+            saved = f"the checkpoint failed ({type(e).__name__}: {_one_line(e)}); the previous one is kept"
+    tail = f"; resume with: {resume_with}" if resume_with else ""
+    print(f"interrupted: {saved}{tail}", file=sys.stderr, flush=True)
+    raise SystemExit(INTERRUPTED)
 
 
 def command_line(module: str, argv: Sequence[str] | None = None) -> str:
@@ -82,3 +213,9 @@ def command_line(module: str, argv: Sequence[str] | None = None) -> str:
     """
     args = list(sys.argv[1:] if argv is None else argv)
     return " ".join(["python", "-m", module, *(shlex.quote(a) for a in args)])
+
+
+def resume_command(module: str, argv: Sequence[str] | None = None) -> str:
+    """:func:`command_line` with ``--resume`` added (once), the command that continues the run."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    return command_line(module, args if "--resume" in args else [*args, "--resume"])

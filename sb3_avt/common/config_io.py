@@ -188,3 +188,86 @@ def save_run_info(run_dir: Path, config: Any, seed: int, argv: Sequence[str] | N
         "seed": seed,
     }
     write_atomic(run_dir / "run.json", json.dumps(info, indent=2) + "\n")
+
+
+def resume_config(
+    run_dir: Path,
+    config: Any,
+    budget_keys: Sequence[str] = (),
+    ignored: Sequence[str] = (),
+    argv: Sequence[str] | None = None,
+) -> dict[str, tuple[Any, Any]]:
+    """Check a resumed run's ``config`` against its saved ``config.yaml``; record the resume.
+
+    A resume continues the run that was configured: any changed key is refused, except the budget
+    keys in ``budget_keys`` (dotted, e.g. ``"selfplay.total_interactions"``), which may grow, and the
+    keys or sections in ``ignored``, which this stage does not use. Accepted budget changes are
+    written to ``config.yaml``; every resume is appended to ``run.json``'s ``"resumes"`` (command,
+    git revision and the budget changes). Returns the budget changes, ``{key: (old, new)}``.
+
+    Raises:
+        ValueError: in one line, listing every refused change as ``key old -> new``, or when the
+            saved config is missing or unreadable.
+    """
+    path = Path(run_dir) / "config.yaml"
+    try:
+        saved = yaml.safe_load(path.read_text())
+    except FileNotFoundError:
+        raise ValueError(
+            f"--resume: {path} is missing, so the resumed config cannot be checked; start a new run_dir"
+        ) from None
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as e:
+        raise ValueError(f"--resume: {path} is unreadable ({' '.join(str(e).split())})") from None
+    if not isinstance(saved, dict):
+        raise ValueError(f"--resume: {path} must hold a mapping, got {type(saved).__name__}")
+    new = to_dict(config)
+    changed = {k: v for k, v in _changes(saved, new).items() if not _under(k, ignored)}
+    budget = {
+        k: (old, value) for k, (old, value) in changed.items() if k in budget_keys and _grows(old, value)
+    }
+    refused = {k: v for k, v in changed.items() if k not in budget}
+    if refused:
+        listed = ", ".join(f"{k} {old!r} -> {value!r}" for k, (old, value) in refused.items())
+        allowed = f"only {list(budget_keys)} may grow" if budget_keys else "no key may change"
+        raise ValueError(
+            f"--resume: the config differs from the run's {path}: {listed}; a resumed run keeps its "
+            f"config ({allowed}): undo the change or start a new run_dir"
+        )
+    if budget:
+        write_atomic(path, yaml.safe_dump(new, sort_keys=False))
+    info_path = Path(run_dir) / "run.json"
+    try:
+        info = json.loads(info_path.read_text())
+    except (OSError, ValueError):
+        info = {}
+    info = info if isinstance(info, dict) else {}
+    resumes = info.get("resumes") if isinstance(info.get("resumes"), list) else []
+    info["resumes"] = [
+        *resumes,
+        {
+            "command": " ".join(argv if argv is not None else sys.orig_argv),
+            "git_revision": git_revision(),
+            "budget": {k: list(v) for k, v in budget.items()},
+        },
+    ]
+    write_atomic(info_path, json.dumps(info, indent=2) + "\n")
+    return budget
+
+
+def _changes(old: Any, new: Any, prefix: str = "") -> dict[str, tuple[Any, Any]]:
+    """Dotted keys whose values differ between two nested dicts (``None`` stands for a missing key)."""
+    if not (isinstance(old, dict) and isinstance(new, dict)):
+        return {} if old == new else {prefix: (old, new)}
+    out: dict[str, tuple[Any, Any]] = {}
+    for key in [*old, *(k for k in new if k not in old)]:
+        out.update(_changes(old.get(key), new.get(key), f"{prefix}.{key}" if prefix else str(key)))
+    return out
+
+
+def _under(key: str, sections: Sequence[str]) -> bool:
+    return any(key == s or key.startswith(f"{s}.") for s in sections)
+
+
+def _grows(old: Any, new: Any) -> bool:
+    numbers = all(isinstance(v, int | float) and not isinstance(v, bool) for v in (old, new))
+    return numbers and new > old

@@ -20,7 +20,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from sb3_avt.common.cli import add_config_arguments, run_and_close, start_wandb
+from sb3_avt.common.cli import add_config_arguments, load_config, resume_command, run_and_close, start_wandb
 from sb3_avt.common.config_io import to_dict
 from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.trainer import DaggerTrainer, make_evaluator
@@ -36,15 +36,15 @@ def main(argv: list[str] | None = None) -> Entry:
     )
     add_config_arguments(parser)
     args = parser.parse_args(argv)
+    config = load_config(parser, DistillConfig.from_preset, args.preset, args.overrides)
     try:
-        config = DistillConfig.from_preset(args.preset, args.overrides)
         evaluate = make_evaluator(config) if config.eval_every else None
         trainer = DaggerTrainer(config, resume=args.resume, progress=not args.no_progress, evaluate=evaluate)
     except (ValueError, ZooError) as e:
         parser.error(str(e))
     log, run = start_wandb(config.wandb, "sb3_avt-distill", config.run_dir, to_dict(config))
     trainer.log = log
-    entry = run_and_close(trainer, run)
+    entry = run_and_close(trainer, run, resume_command("sb3_avt.distill", argv))
     print(
         f"student: {config.zoo}/{entry.file} (step {entry.step}, {trainer.steps} steps, {trainer.learner.updates} updates)"
     )

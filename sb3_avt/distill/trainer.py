@@ -40,7 +40,7 @@ from torch.utils.tensorboard import SummaryWriter
 from tqdm.auto import tqdm
 
 from sb3_avt.common.config_io import save_run_info, to_dict
-from sb3_avt.common.run_state import open_run_state, save_run_checkpoint
+from sb3_avt.common.run_state import checkpoint_entry, open_run_state, save_run_checkpoint
 from sb3_avt.distill.buffer import Episode, EpisodeBuffer
 from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.learner import DaggerLearner
@@ -124,17 +124,28 @@ class DaggerTrainer:
         self.run_dir = Path(config.run_dir)
         # Inputs first: nothing is sampled, written or spawned before they pass.
         self.pool = Zoo.open(config.zoo)
+        self.pool.verify()  # a bad entry fails here, not when a game draws it mid-run
         self.teacher = teacher_entry(self.pool, config.teacher_step)
         load_teacher(self.pool, self.teacher)
         check_pool(self.pool, config)
         self.device = resolve_device(config.learner.device)
         fresh = {"steps": 0, "updates": 0, "episodes": 0, "teacher_step": self.teacher.step}
-        self.state = open_run_state(self.run_dir, resume, fresh, "distillation")
+        self.state = open_run_state(
+            self.run_dir,
+            resume,
+            fresh,
+            "distillation",
+            config=config,
+            budget_keys=("total_steps",),
+            ignored=("wandb",),
+        )
         self.checkpoints = Zoo.create(self.run_dir / "checkpoint")
         lr = config.learner
         if resume:
             self.model = self.checkpoints.load(
-                self.checkpoints.latest("tracker"), device=self.device, learning_rate=lr.learning_rate
+                checkpoint_entry(self.checkpoints, self.state, "tracker"),
+                device=self.device,
+                learning_rate=lr.learning_rate,
             )
             set_learning_rate(self.model.policy, lr.learning_rate)
         else:
@@ -161,6 +172,10 @@ class DaggerTrainer:
         self.state["updates"] = self.learner.updates
         self.model.num_timesteps = self.steps
         save_run_checkpoint(self.checkpoints, {"tracker": self.model}, self.steps, self.state, self.run_dir)
+
+    def checkpoint(self) -> None:
+        """Save the student, its optimizer and the counters now, so ``resume=True`` continues from here."""
+        self._checkpoint()
 
     def _emit(self, figures: dict[str, float]) -> None:
         for key, value in figures.items():

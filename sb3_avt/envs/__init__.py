@@ -10,7 +10,7 @@ from sb3_avt.envs.navigator import Navigator
 from sb3_avt.envs.observations import state_space, with_tracker_action
 from sb3_avt.envs.scenes import SCENES, get_scene
 from sb3_avt.envs.single_agent import SingleAgentEnv, role_of
-from sb3_avt.envs.tracking_env import TARGET, TRACKER, TrackingParallelEnv, distractor_name
+from sb3_avt.envs.tracking_env import TARGET, TRACKER, EnvClosedError, TrackingParallelEnv, distractor_name
 
 
 def parallel_env(render_mode: str | None = None, **kwargs: Any) -> TrackingParallelEnv:
@@ -33,6 +33,7 @@ __all__ = [
     "SingleAgentEnv",
     "TARGET",
     "TRACKER",
+    "EnvClosedError",
     "EnvConfig",
     "Navigator",
     "TrackingParallelEnv",

@@ -48,6 +48,11 @@ class EnvConfig:
     visibility: str = "rays"
 
     def __post_init__(self) -> None:
+        if isinstance(self.scripted, str | bytes):  # tuple("target") would be its letters
+            raise ValueError(
+                f"scripted={self.scripted!r} invalid; valid: a tuple of roles from {list(SCRIPTABLE_ROLES)}, "
+                f"e.g. ({self.scripted!r},)"
+            )
         object.__setattr__(self, "scripted", tuple(self.scripted))
         if isinstance(self.num_distractors, list):
             object.__setattr__(self, "num_distractors", tuple(self.num_distractors))

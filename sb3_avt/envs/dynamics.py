@@ -17,17 +17,31 @@ from sb3_avt.envs.constants import (
 )
 
 
+def integer_value(value: object) -> int | None:
+    """``value`` as an int if it is an integer, else ``None``.
+
+    Integers are Python ints and numpy integer scalars, and 0-d numpy integer arrays (what SB3's
+    ``predict`` returns for one observation). Not integers: bools, floats (even ``3.0``), strings,
+    arrays with a shape (``array([3])``), ``None``.
+    """
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value[()]
+    if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer):
+        return None
+    return int(value)
+
+
 def check_action(agent: str, action: object) -> int:
-    """The action as an int in ``0..6``, or a ``ValueError`` naming the agent and the bad value."""
-    try:
-        a = int(np.asarray(action).item())
-    except (TypeError, ValueError):
+    """The action as an int in ``0..6``, or a ``ValueError`` naming the agent and the bad value.
+
+    Only integers are actions (see :func:`integer_value`): ``2.5``, ``"2"``, ``True`` or
+    ``array([3])`` are refused rather than truncated or unwrapped.
+    """
+    a = integer_value(action)
+    if a is None or not 0 <= a < NUM_ACTIONS:
         raise ValueError(
-            f"action of {agent!r} must be an int in Discrete({NUM_ACTIONS}), got {action!r}"
-        ) from None
-    if a != np.asarray(action).item() or not 0 <= a < NUM_ACTIONS:
-        raise ValueError(
-            f"action of {agent!r} must be an int in Discrete({NUM_ACTIONS}) (0..{NUM_ACTIONS - 1}), got {action!r}"
+            f"action of {agent!r} must be an int in Discrete({NUM_ACTIONS}) (0..{NUM_ACTIONS - 1}; a Python "
+            f"or numpy integer), got {action!r} of type {type(action).__name__}"
         )
     return a
 

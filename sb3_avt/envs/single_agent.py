@@ -15,8 +15,9 @@ from typing import TYPE_CHECKING, Any
 import gymnasium as gym
 import numpy as np
 
+from sb3_avt.envs.dynamics import check_action
 from sb3_avt.envs.observations import with_tracker_action
-from sb3_avt.envs.tracking_env import TARGET, TRACKER, TrackingParallelEnv
+from sb3_avt.envs.tracking_env import TARGET, TRACKER, EnvClosedError, TrackingParallelEnv
 
 if TYPE_CHECKING:
     from sb3_avt.common.actors import Actor
@@ -81,7 +82,12 @@ class SingleAgentEnv(gym.Env):
                     obs[a] = with_tracker_action(obs[a], self._pending_tracker)
         return obs
 
+    def _check_open(self, method: str) -> None:
+        if self.env.closed:
+            raise EnvClosedError.calling(method)
+
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[Any, dict]:
+        self._check_open("reset")
         super().reset(seed=seed)
         obs, infos = self.env.reset(seed=seed, options=options)
         by_role: dict[str, list[str]] = {}
@@ -99,7 +105,9 @@ class SingleAgentEnv(gym.Env):
         return info
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict]:
-        actions: dict[str, int] = {self.agent: int(np.asarray(action).item())}
+        self._check_open("step")
+        # Checked before any opponent acts: a refused action leaves the actors' memories as they were.
+        actions: dict[str, int] = {self.agent: check_action(self.agent, action)}
         by_role: dict[str, dict[str, Any]] = {}
         for a in self._others():
             if a == TRACKER and self._pending_tracker is not None:

@@ -7,7 +7,9 @@ Agents
 
 Actions
     ``Discrete(7)`` for every agent: forward 2 m/s, backward, forward + left (1 m/s, 20 deg/s),
-    forward + right, turn left 45 deg/s, turn right, no-op. Commands pass the smoothing filter
+    forward + right, turn left 45 deg/s, turn right, no-op; a dict with one int (Python or numpy
+    integer) per live agent, where ``2.5``, ``"2"``, ``True`` or ``array([3])`` raise
+    ``ValueError``. Commands pass the smoothing filter
     ``v_t = 0.6 v_{t-1} + 0.4 v_cmd`` and a per-episode speed scale (linear x U(0.8, 1.2), angular
     x U(0.7, 1.2)). Control runs at 10 Hz.
 
@@ -32,7 +34,9 @@ Info
     ``num_distractors``, ``step``; every agent's info carries ``collision``.
 
 Arguments
-    See :class:`sb3_avt.envs.config.EnvConfig`.
+    See :class:`sb3_avt.envs.config.EnvConfig`. ``reset(options={"num_distractors": k})`` fixes the
+    episode's count within the configured range; other option keys are ignored with a warning.
+    After ``close()``, ``reset`` and ``step`` raise :class:`EnvClosedError`.
 
 Version history
     v0: first release.
@@ -41,10 +45,13 @@ Version history
 from __future__ import annotations
 
 import functools
+import warnings
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 from gymnasium import spaces
+from gymnasium.error import ClosedEnvironmentError
 from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
 
@@ -56,7 +63,14 @@ from sb3_avt.envs.constants import (
     NUM_ACTIONS,
     RHO_STAR,
 )
-from sb3_avt.envs.dynamics import check_action, command_of, draw_speed_scales, integrate, smooth
+from sb3_avt.envs.dynamics import (
+    check_action,
+    command_of,
+    draw_speed_scales,
+    integer_value,
+    integrate,
+    smooth,
+)
 from sb3_avt.envs.geometry import game_rewards, relative_polar, tracking_distance
 from sb3_avt.envs.navigator import Navigator
 from sb3_avt.envs.observations import both_space, image_space, make_state, pose_rows, state_space
@@ -64,6 +78,19 @@ from sb3_avt.envs.scenes import get_scene
 from sb3_avt.envs.world import World
 
 TRACKER, TARGET = "tracker", "target"
+#: The keys ``reset(options=...)`` understands.
+RESET_OPTIONS = ("num_distractors",)
+
+
+class EnvClosedError(ClosedEnvironmentError, RuntimeError):
+    """``reset``, ``step`` or a render of an env after its ``close()``."""
+
+    @classmethod
+    def calling(cls, method: str) -> EnvClosedError:
+        """The error of calling ``method`` on a closed env."""
+        return cls(
+            f"{method}() called on a closed env: close() released its PyBullet client; build a new env"
+        )
 
 
 def distractor_name(j: int) -> str:
@@ -78,6 +105,7 @@ class TrackingParallelEnv(ParallelEnv):
     def __init__(
         self, config: EnvConfig | None = None, render_mode: str | None = None, **kwargs: Any
     ) -> None:
+        self._closed = False
         if config is None:
             config = EnvConfig(**kwargs)
         elif kwargs:
@@ -125,18 +153,51 @@ class TrackingParallelEnv(ParallelEnv):
         if agent not in self.possible_agents:
             raise ValueError(f"unknown agent {agent!r}; valid: {self.possible_agents}")
 
+    @property
+    def closed(self) -> bool:
+        """Whether ``close()`` has released the PyBullet client (the env cannot be used again)."""
+        return self._closed
+
+    def _check_open(self, method: str) -> None:
+        if self._closed:
+            raise EnvClosedError.calling(method)
+
     # -- episode ------------------------------------------------------------------------------------
+    def _reset_count(self, options: Mapping[str, Any] | None) -> int | None:
+        """The distractor count ``options`` asks for (``None``: draw it), checked before anything changes."""
+        if options is None:
+            return None
+        if not isinstance(options, Mapping):
+            raise TypeError(f"options must be a dict or None, got {type(options).__name__}")
+        unknown = [k for k in options if k not in RESET_OPTIONS]
+        # A warning, not an error: PettingZoo's parallel_api_test resets with options={"options": 1}.
+        if unknown:
+            warnings.warn(
+                f"reset options {unknown} unknown, ignored; valid: {list(RESET_OPTIONS)}", stacklevel=3
+            )
+        if "num_distractors" not in options:
+            return None
+        value = options["num_distractors"]
+        n = integer_value(value)
+        if n is None:
+            raise ValueError(
+                f"options['num_distractors']={value!r} invalid; valid: an int in {self._low}..{self._high}"
+            )
+        if not self._low <= n <= self._high:
+            raise ValueError(
+                f"options['num_distractors']={n} outside this env's range {self._low}..{self._high}"
+            )
+        return n
+
     def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
+        self._check_open("reset")
+        asked = self._reset_count(options)
         if seed is not None:
             self.np_random, _ = seeding.np_random(seed)
         rng = self.np_random
-        n = int(rng.integers(self._low, self._high + 1))
-        if options and "num_distractors" in options:
-            n = int(options["num_distractors"])
-            if not self._low <= n <= self._high:
-                raise ValueError(
-                    f"options['num_distractors']={n} outside this env's range {self._low}..{self._high}"
-                )
+        n = int(rng.integers(self._low, self._high + 1))  # drawn even when asked: the same stream follows
+        if asked is not None:
+            n = asked
         self.num_distractors = n
         self._active = 2 + n
         self.agents = [a for a in self._names[: self._active] if a in self.possible_agents]
@@ -182,6 +243,12 @@ class TrackingParallelEnv(ParallelEnv):
         raise RuntimeError(f"scene {scene.name!r}: could not place the target in the tracker's view")
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
+        self._check_open("step")
+        if not isinstance(actions, Mapping):
+            raise TypeError(
+                f"actions must be a dict of agent -> int action, got {type(actions).__name__}; "
+                f"live agents: {self.agents}"
+            )
         if not self.agents:
             raise RuntimeError("step() called on a finished episode; call reset() first")
         missing = [a for a in self.agents if a not in actions]
@@ -277,6 +344,7 @@ class TrackingParallelEnv(ParallelEnv):
 
     def tracker_view(self) -> np.ndarray:
         """The tracker's current first-person image (rendered at most once per step)."""
+        self._check_open("tracker_view")
         if self._image is None:
             self._image = self.world.render(self.poses[0])
         return self._image
@@ -287,6 +355,7 @@ class TrackingParallelEnv(ParallelEnv):
         Privileged (read from the renderer's segmentation mask, one extra render): for initialising
         passive trackers at the first frame. ``None`` when no pixel of the target is in view.
         """
+        self._check_open("target_box")
         _, mask = self.world.render(self.poses[0], segmentation=True)
         ys, xs = np.nonzero(mask == self.world.players[1])
         if len(xs) == 0:
@@ -304,6 +373,7 @@ class TrackingParallelEnv(ParallelEnv):
 
         For scripted scenarios and tests; velocities are kept, the lost counter is not touched.
         """
+        self._check_open("set_world_poses")
         poses = np.asarray(poses, dtype=np.float64)
         if poses.shape != (self._active, 3):
             raise ValueError(f"poses must have shape ({self._active}, 3) for this episode, got {poses.shape}")
@@ -321,8 +391,10 @@ class TrackingParallelEnv(ParallelEnv):
         return self._visible.copy()
 
     def close(self) -> None:
+        """Release the PyBullet client (idempotent); the env cannot be reset or stepped after it."""
         if getattr(self, "world", None) is not None:
             self.world.close()
+        self._closed = True
 
     def __del__(self) -> None:
         self.close()

@@ -30,6 +30,7 @@ import cv2
 import imageio.v2 as imageio
 import numpy as np
 
+from sb3_avt.common.cli import int_in
 from sb3_avt.common.config_io import write_file_atomic
 from sb3_avt.envs.constants import FOV_DEG, PLAYER_RADIUS, VIEW_RANGE
 from sb3_avt.envs.scenes import SceneSpec
@@ -52,17 +53,10 @@ def add_video_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--videos-per-kind",
-        type=_non_negative,
+        type=int_in(0),
         default=2,
         help="lost and mislead episodes per setting (default: 2)",
     )
-
-
-def _non_negative(text: str) -> int:
-    value = int(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{value}: valid: an int >= 0")
-    return value
 
 
 def pick_failures(records: list[EpisodeRecord], per_kind: int) -> list[EpisodeRecord]:

@@ -26,7 +26,7 @@ from tqdm.auto import tqdm
 
 from sb3_avt.common.actors import SB3Actor
 from sb3_avt.common.config_io import save_run_info, to_dict
-from sb3_avt.common.run_state import open_run_state, resume_model, save_run_checkpoint
+from sb3_avt.common.run_state import checkpoint_entry, open_run_state, resume_model, save_run_checkpoint
 from sb3_avt.envs.single_agent import ROLES
 from sb3_avt.policies.meta import meta_policy_kwargs
 from sb3_avt.selfplay.algorithm import SelfPlayPPO
@@ -88,9 +88,16 @@ class AlternatingSelfPlay:
         self.log = log
         th.set_num_threads(config.threads)
         self.state = open_run_state(
-            self.run_dir, resume, {"interactions": 0, "phase": 0, "phase_done": 0}, "self-play"
+            self.run_dir,
+            resume,
+            {"interactions": 0, "phase": 0, "phase_done": 0},
+            "self-play",
+            config=config,
+            budget_keys=("selfplay.total_interactions",),
+            ignored=("wandb", "finetune"),  # fine-tuning keeps its own config in run_dir/finetune
         )
         self.pool = Zoo.create(config.zoo)
+        self.pool.verify()  # a bad entry fails here, not when the tracker draws it mid-run
         self.checkpoints = Zoo.create(self.run_dir / "checkpoint")
         set_random_seed(config.seed + self.state["interactions"])
         self.normalizers = restore_normalizers({r: config.ppo(r).gamma for r in ROLES}, self.state)
@@ -124,7 +131,7 @@ class AlternatingSelfPlay:
     def _model(self, role: str, resume: bool) -> SelfPlayPPO:
         ppo = self.config.ppo(role)
         if resume:
-            return resume_model(self.checkpoints, role, self.envs[role], self.run_dir)
+            return resume_model(self.checkpoints, role, self.envs[role], self.run_dir, self.state)
         return SelfPlayPPO(
             "MultiInputLstmPolicy",
             self.envs[role],
@@ -154,6 +161,10 @@ class AlternatingSelfPlay:
     # -- checkpoints ----------------------------------------------------------------------------
     def _stats(self) -> dict[str, float]:
         return recent_stats(self.envs.values())
+
+    def checkpoint(self) -> None:
+        """Save the models and the run state now, so ``resume=True`` continues from here (Ctrl-C)."""
+        self._checkpoint()
 
     def _checkpoint(self) -> None:
         """Save the three models and the run state (see :func:`~sb3_avt.common.run_state.save_run_checkpoint`)."""
@@ -246,8 +257,17 @@ class TrackerFinetuner:
         self.log = log
         th.set_num_threads(config.threads)
         self.run_dir = Path(config.run_dir) / "finetune"
-        self.state = open_run_state(self.run_dir, resume, {}, "fine-tuning")
+        self.state = open_run_state(
+            self.run_dir,
+            resume,
+            {},
+            "fine-tuning",
+            config=config,
+            budget_keys=("finetune.interactions",),
+            ignored=("wandb", "selfplay.total_interactions"),  # self-play's budget, not fine-tuning's
+        )
         self.pool = Zoo.open(config.zoo)
+        self.pool.verify()
         if not self.pool.entries("target") or not self.pool.entries("tracker"):
             raise ZooError(f"pool {config.zoo} has no tracker or no target snapshot: run train_meta first")
         self.checkpoints = Zoo.create(self.run_dir / "checkpoint")
@@ -263,7 +283,7 @@ class TrackerFinetuner:
             scripted_games=ft.navigator_games,
         )
         if resume:
-            source, entry = self.checkpoints, self.checkpoints.latest("tracker")
+            source, entry = self.checkpoints, checkpoint_entry(self.checkpoints, self.state, "tracker")
         else:
             source = self.pool
             entry = max(
@@ -277,6 +297,10 @@ class TrackerFinetuner:
         if "normalizer" in self.state:
             self.env.normalizer.load_state_dict(self.state["normalizer"])
         self._every = max(1, config.selfplay.snapshot_every)
+
+    def checkpoint(self) -> None:
+        """Save the models and the run state now, so ``resume=True`` continues from here (Ctrl-C)."""
+        self._checkpoint()
 
     def _checkpoint(self) -> None:
         self.state["normalizer"] = self.env.normalizer.state_dict()

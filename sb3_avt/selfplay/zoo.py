@@ -72,9 +72,13 @@ from sb3_avt.selfplay.zoo_format import (  # noqa: F401 - re-exported
     _jsonable,
     _resolve,
     _versions,
+    check_entry,
+    check_manifest,
+    check_policy_size,
     class_path,
     decode_kwargs,
     encode_kwargs,
+    policy_bytes,
     register_algorithm,
     register_class,
     space_from_json,
@@ -119,13 +123,9 @@ class Entry:
 
     @classmethod
     def from_json(cls, d: Mapping[str, Any], where: str) -> Entry:
-        names = [f.name for f in dataclasses.fields(cls)]
-        missing = [n for n in names if n not in d]
-        if missing:
-            raise ZooError(f"{where}: entry {dict(d).get('file', '?')} lacks fields {missing}")
-        if d["role"] not in ROLES or isinstance(d["step"], bool) or not isinstance(d["step"], int):
-            raise ZooError(f"{where}: entry {d['file']!r} has a bad role {d['role']!r} or step {d['step']!r}")
-        return cls(**{n: d[n] for n in names})
+        """The entry of a manifest's JSON object ``d``, checked (:func:`check_entry`); ``where`` names it."""
+        check_entry(d, where)
+        return cls(**{f.name: d[f.name] for f in dataclasses.fields(cls)})
 
 
 def pool_path(root: Path, rel: str | os.PathLike, folder: bool = False) -> Path:
@@ -182,6 +182,18 @@ def _write_manifest(root: Path, header: Mapping[str, Any], entries: list[Entry])
         tmp.unlink(missing_ok=True)
 
 
+def _refuse_unlisted_checkpoints(root: Path) -> None:
+    """Refuse to start a pool in a folder whose role folders hold files: its manifest was lost, and an
+    empty one would silently unlist (and :meth:`Zoo.clean` would then delete) every checkpoint."""
+    found = [p for role in ROLES if (root / role).is_dir() for p in (root / role).iterdir() if p.is_file()]
+    if found:
+        raise ZooError(
+            f"{root} has no {MANIFEST} but holds {len(found)} checkpoint files (e.g. "
+            f"{found[0].relative_to(root)}): its manifest is missing; restore it, or move the files away "
+            "to start a new pool there"
+        )
+
+
 @contextlib.contextmanager
 def _lock(root: Path) -> Iterator[None]:
     """Serialise writers of one pool across processes (POSIX ``flock`` on ``root/.lock``)."""
@@ -232,6 +244,7 @@ class Zoo:
             if not exist_ok:
                 raise ZooError(f"a pool already exists at {root}")
             return cls(root, cache_size)
+        _refuse_unlisted_checkpoints(root)
         root.mkdir(parents=True, exist_ok=True)
         header = {
             "format": FORMAT,
@@ -261,17 +274,11 @@ class Zoo:
             return
         try:
             data = json.loads(self.manifest_path.read_text())
-        except (OSError, json.JSONDecodeError) as e:
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as e:
             raise ZooError(f"manifest {self.manifest_path} is unreadable: {e}") from e
-        if data.get("format") != FORMAT or data.get("format_version", 0) > FORMAT_VERSION:
-            raise ZooError(
-                f"{self.manifest_path} is not a {FORMAT} manifest of version <= {FORMAT_VERSION} "
-                f"(format={data.get('format')!r}, version={data.get('format_version')!r})"
-            )
-        where = str(self.manifest_path)
-        self._entries = sorted(
-            (Entry.from_json(e, where) for e in data.get("entries", [])), key=lambda e: e.step
-        )
+        names = [f.name for f in dataclasses.fields(Entry)]
+        entries = check_manifest(data, str(self.manifest_path), FORMAT, FORMAT_VERSION)
+        self._entries = sorted((Entry(**{n: e[n] for n in names}) for e in entries), key=lambda e: e.step)
         self._header = {k: v for k, v in data.items() if k != "entries"}
         self._stamp = stamp
 
@@ -483,20 +490,50 @@ class Zoo:
         return orphans
 
     def verify(self, raise_errors: bool = True) -> list[str]:
-        """Check every listed file exists and matches its hash; returns the problems found.
+        """Check the whole pool before it is used; returns the problems found, one line per bad entry.
+
+        Every listed file must be inside the pool folder, exist, be a file and match its hash; its
+        classes must be allow-listed, its description must rebuild (counted on torch's meta device,
+        nothing allocated) a policy of about the size its ``policy.pth`` holds. Training and
+        evaluation call this first, so one bad entry deep in a pool cannot stop a run midway.
 
         Raises:
-            ZooError: listing every problem, when there are some and ``raise_errors``.
+            ZooError: in one line listing every problem, when there are some and ``raise_errors``.
         """
         problems = []
         for entry in self.entries():
             try:
-                self._read(entry)
+                data = self._read(entry)
+                path = self.path_of(entry)
+                _resolve(entry.algorithm, "algorithm", str(path))
+                policy_cls, kwargs = self._policy_spec(entry)
+                obs, act = self._spaces(entry, None, None)
+                self._check_size(entry, data, policy_cls, kwargs, obs, act)
             except ZooError as e:
                 problems.append(str(e))
         if problems and raise_errors:
-            raise ZooError(f"pool {self.root} has {len(problems)} bad entries:\n" + "\n".join(problems))
+            raise ZooError(f"pool {self.root} has {len(problems)} bad entries: " + "; ".join(problems))
         return problems
+
+    def _check_size(
+        self,
+        entry: Entry,
+        data: bytes,
+        policy_cls: type[BasePolicy],
+        kwargs: Mapping[str, Any],
+        obs: spaces.Space,
+        act: spaces.Space,
+    ) -> None:
+        """Refuse an entry whose description builds a policy far larger than its ``policy.pth``."""
+        path = self.path_of(entry)
+        kwargs = _with_sde(policy_cls, kwargs, bool(entry.algorithm_kwargs.get("use_sde", False)))
+        check_policy_size(
+            policy_bytes(policy_cls, obs, act, kwargs),
+            _stored_size(data, path, "policy.pth"),
+            path,
+            policy_cls.__name__,
+            f"the manifest's entry ({entry.role!r} at step {entry.step})",
+        )
 
     # ------------------------------------------------------------------ loading
     def path_of(self, entry: Entry) -> Path:
@@ -514,6 +551,12 @@ class Zoo:
             data = path.read_bytes()
         except FileNotFoundError:
             raise ZooError(f"checkpoint {path} listed in {self.manifest_path} is missing") from None
+        except OSError as e:  # a folder, or unreadable
+            what = "a folder" if path.is_dir() else f"unreadable ({e.strerror or e})"
+            raise ZooError(
+                f"checkpoint {path} listed in {self.manifest_path} as {entry.role!r} at step {entry.step} "
+                f"is {what}; valid: an SB3 .zip file"
+            ) from None
         sha = _sha256(data)
         if sha != entry.sha256:
             raise ZooError(
@@ -576,6 +619,7 @@ class Zoo:
         policy_cls, policy_kwargs = self._policy_spec(entry)
         obs, act = self._spaces(entry, expect_observation_space, expect_action_space)
         kwargs = {**decode_kwargs(entry.algorithm_kwargs, f"{path} algorithm_kwargs"), **overrides}
+        self._check_size(entry, data, policy_cls, policy_kwargs, obs, act)
         try:
             if env is not None:
                 env = algo_cls._wrap_env(env)
@@ -684,10 +728,12 @@ def rebuild_policy(
     Only the tensors are read (``weights_only``); the class, its arguments and the spaces come from
     the caller, who has taken them from an allow-listed description (``described_in``, for messages).
     """
-    kwargs = dict(kwargs)
-    if "use_sde" in inspect.signature(policy_cls).parameters and "use_sde" not in kwargs:
-        kwargs["use_sde"] = use_sde
+    kwargs = _with_sde(policy_cls, kwargs, use_sde)
     name = f"{policy_cls.__module__}.{policy_cls.__qualname__}"
+    stored = _stored_size(data, path, "policy.pth")
+    check_policy_size(
+        policy_bytes(policy_cls, observation_space, action_space, kwargs), stored, path, name, described_in
+    )
     try:
         policy = policy_cls(observation_space, action_space, lambda _: 0.0, **kwargs)
     except TypeError as e:
@@ -705,6 +751,22 @@ def rebuild_policy(
     # by ~1e-8, so a frozen opponent would no longer act bit for bit as the saved learner did.
     policy.set_training_mode(False)
     return policy
+
+
+def _with_sde(policy_cls: type[BasePolicy], kwargs: Mapping[str, Any], use_sde: bool) -> dict[str, Any]:
+    kwargs = dict(kwargs)
+    if "use_sde" in inspect.signature(policy_cls).parameters and "use_sde" not in kwargs:
+        kwargs["use_sde"] = use_sde
+    return kwargs
+
+
+def _stored_size(data: bytes, path: Path, name: str) -> int:
+    """Uncompressed bytes of the archive member ``name``."""
+    with _archive(data, path) as archive:
+        try:
+            return archive.getinfo(name).file_size
+        except KeyError:
+            raise ZooError(f"checkpoint {path} has no {name}; is it an SB3 model.save archive?") from None
 
 
 def _archive(data: bytes, path: Path) -> zipfile.ZipFile:

@@ -13,6 +13,7 @@ import dataclasses
 import importlib
 import inspect
 import math
+import re
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -23,6 +24,8 @@ from gymnasium import spaces
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.policies import BasePolicy
 
+from sb3_avt.envs.single_agent import ROLES
+
 DEFAULT_ALGORITHMS = {
     "stable_baselines3.PPO": "stable_baselines3.ppo.ppo.PPO",
     "stable_baselines3.A2C": "stable_baselines3.a2c.a2c.A2C",
@@ -32,6 +35,13 @@ FIRST_PARTY = "sb3_avt."  # this package's own algorithm subclasses (e.g. FastRe
 TRUSTED_MODULES = ("stable_baselines3.", "sb3_contrib.", "sb3_avt.", "torch.nn.", "torch.optim.")
 # seed is left out: restoring it would reseed the global RNGs at every load (pass seed= to load)
 _NOT_HYPERPARAMETERS = {"self", "policy", "env", "policy_kwargs", "device", "_init_setup_model", "seed"}
+
+#: Most elements a space in a manifest may have (a 3x120x120 image has 43,200).
+MAX_SPACE_ELEMENTS = 2**24
+#: A description may build a policy of at most this many times the bytes its ``policy.pth`` holds
+#: (plus :data:`SIZE_SLACK_BYTES`): far more means the description was edited, not saved with the file.
+SIZE_RATIO = 2
+SIZE_SLACK_BYTES = 2**20
 
 _algorithms: set[str] = set(DEFAULT_ALGORITHMS.values())
 _classes: set[str] = set()
@@ -228,11 +238,32 @@ def space_to_json(space: spaces.Space) -> dict[str, Any]:
 
 
 def space_from_json(d: Mapping[str, Any]) -> spaces.Space:
-    """Inverse of :func:`space_to_json`."""
+    """Inverse of :func:`space_to_json`; refuses (``ZooError``) a malformed or oversized description."""
+    try:
+        space = _space_from_json(d)
+    except ZooError:
+        raise
+    except (KeyError, TypeError, ValueError, AttributeError, OverflowError, RecursionError) as e:
+        raise ZooError(f"bad space description {_short(d)}: {type(e).__name__}: {e}") from None
+    size = _elements(space)
+    if size > MAX_SPACE_ELEMENTS:
+        raise ZooError(f"space {_short(d)} has {size} elements; valid: at most {MAX_SPACE_ELEMENTS}")
+    return space
+
+
+def _space_from_json(d: Any) -> spaces.Space:
+    if not isinstance(d, Mapping):
+        raise ZooError(f"a space description must be a mapping, got {_short(d)}")
     kind = d.get("type")
     if kind == "Box":
         dtype = np.dtype(d["dtype"])
         shape = tuple(d["shape"])
+        if not all(isinstance(n, int) and not isinstance(n, bool) and n >= 0 for n in shape):
+            raise ZooError(f"Box shape {list(shape)} invalid; valid: a list of ints >= 0")
+        if math.prod(shape) > MAX_SPACE_ELEMENTS:  # before broadcast_to allocates it
+            raise ZooError(
+                f"Box shape {list(shape)} has {math.prod(shape)} elements; valid: at most {MAX_SPACE_ELEMENTS}"
+            )
         low, high = (
             np.broadcast_to(np.asarray(_unbound(d[k])), shape).astype(dtype) for k in ("low", "high")
         )
@@ -244,13 +275,25 @@ def space_from_json(d: Mapping[str, Any]) -> spaces.Space:
     if kind == "MultiBinary":
         return spaces.MultiBinary(d["n"])
     if kind == "Dict":
-        return spaces.Dict({k: space_from_json(d["spaces"][k]) for k in d["keys"]})
+        return spaces.Dict({k: _space_from_json(d["spaces"][k]) for k in d["keys"]})
     if kind == "Tuple":
-        return spaces.Tuple([space_from_json(s) for s in d["spaces"]])
+        return spaces.Tuple([_space_from_json(s) for s in d["spaces"]])
     raise ZooError(
         f"unknown space type {kind!r} in the manifest; valid: Box, Discrete, MultiDiscrete, MultiBinary, "
         "Dict, Tuple"
     )
+
+
+def _elements(space: spaces.Space) -> int:
+    if isinstance(space, spaces.Dict | spaces.Tuple):
+        subs = space.spaces.values() if isinstance(space, spaces.Dict) else space.spaces
+        return sum(_elements(s) for s in subs)
+    return int(np.prod(space.shape)) if space.shape else 1
+
+
+def _short(value: Any, limit: int = 80) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def _hyperparameters(model: BaseAlgorithm) -> dict[str, Any]:
@@ -285,3 +328,121 @@ def _versions() -> dict[str, str]:
 
 
 # ----------------------------------------------------------------------------- entries
+#: Each manifest entry's fields and the JSON types they must have (``config`` may be any JSON).
+ENTRY_FIELDS: dict[str, tuple[type, ...]] = {
+    "role": (str,),
+    "step": (int,),
+    "file": (str,),
+    "sha256": (str,),
+    "algorithm": (str,),
+    "policy": (str,),
+    "policy_kwargs": (dict,),
+    "algorithm_kwargs": (dict,),
+    "observation_space": (dict,),
+    "action_space": (dict,),
+    "metrics": (dict,),
+    "config": (object,),
+    "created": (str,),
+    "versions": (dict,),
+}
+_SHA256 = re.compile(r"[0-9a-f]{64}")
+
+
+def check_manifest(data: Any, where: str, fmt: str, version: int) -> list[dict[str, Any]]:
+    """The entries of a manifest ``data`` (parsed JSON), checked field by field.
+
+    Only the description is checked here (types, the role, the step, the hash's form, the spaces
+    and their sizes), not the files: :meth:`~sb3_avt.selfplay.zoo.Zoo.verify` reads those.
+
+    Raises:
+        ZooError: in one line naming the entry (index, role, step, file), the field and what is valid.
+    """
+    if not isinstance(data, dict):
+        raise ZooError(f"{where}: a manifest is a JSON object, got a {type(data).__name__}")
+    got = data.get("format_version", 0)
+    if (
+        data.get("format") != fmt
+        or isinstance(got, bool)
+        or not isinstance(got, int)
+        or not 0 <= got <= version
+    ):
+        raise ZooError(
+            f"{where} is not a {fmt} manifest of version <= {version} "
+            f"(format={data.get('format')!r}, version={got!r}; valid: format {fmt!r}, an int version 0..{version})"
+        )
+    if not isinstance(data.get("name", ""), str):
+        raise ZooError(f"{where}: 'name' must be a string, got {_short(data['name'])}")
+    entries = data.get("entries", [])
+    if not isinstance(entries, list):
+        raise ZooError(f"{where}: 'entries' must be a list of entries, got {_short(entries)}")
+    seen: dict[tuple[Any, Any], int] = {}
+    for i, entry in enumerate(entries):
+        check_entry(entry, f"{where}: entry {i}")
+        key = (entry["role"], entry["step"])
+        if key in seen:
+            raise ZooError(f"{where}: entries {seen[key]} and {i} both list {key[0]!r} at step {key[1]}")
+        seen[key] = i
+    return entries
+
+
+def check_entry(entry: Any, where: str) -> None:
+    """Check one manifest entry's fields (see :func:`check_manifest`); ``where`` names it."""
+    if not isinstance(entry, dict):
+        raise ZooError(f"{where} must be a JSON object, got {_short(entry)}")
+    name = f"{where} ({entry.get('role')!r} at step {entry.get('step')!r}, file {entry.get('file')!r})"
+    missing = [k for k in ENTRY_FIELDS if k not in entry]
+    if missing:
+        raise ZooError(f"{name} lacks fields {missing}; an entry has {list(ENTRY_FIELDS)}")
+    for key, types in ENTRY_FIELDS.items():
+        value = entry[key]
+        if not isinstance(value, types) or (types == (int,) and isinstance(value, bool)):
+            valid = " or ".join("a JSON object" if t is dict else t.__name__ for t in types)
+            raise ZooError(f"{name}: {key} = {_short(value)} is invalid; valid: {valid}")
+    if entry["role"] not in ROLES:
+        raise ZooError(f"{name}: role {entry['role']!r} is invalid; valid: {list(ROLES)}")
+    if entry["step"] < 0:
+        raise ZooError(f"{name}: step {entry['step']} is invalid; valid: an int >= 0")
+    if not entry["file"]:
+        raise ZooError(f"{name}: file is empty; valid: a path inside the pool folder")
+    if not _SHA256.fullmatch(entry["sha256"]):
+        raise ZooError(f"{name}: sha256 {_short(entry['sha256'])} is invalid; valid: 64 lowercase hex digits")
+    for key in ("observation_space", "action_space"):
+        try:
+            space_from_json(entry[key])
+        except ZooError as e:
+            raise ZooError(f"{name}: {key}: {e}") from None
+
+
+def policy_bytes(
+    policy_cls: type[BasePolicy], observation_space: Any, action_space: Any, kwargs: Any
+) -> int | None:
+    """Bytes of the parameters and buffers ``policy_cls(...)`` would hold, counted on torch's meta
+    device, where nothing is allocated; ``None`` when the class cannot be built there."""
+    to = th.nn.Module.to
+    th.nn.Module.to = _stay  # type: ignore[method-assign]  # SB3 moves sub-modules while building
+    try:
+        with th.device("meta"):
+            policy = policy_cls(observation_space, action_space, lambda _: 0.0, **kwargs)
+    except Exception:  # the real build reports it, with the context of its caller
+        return None
+    finally:
+        th.nn.Module.to = to  # type: ignore[method-assign]
+    tensors = [*policy.parameters(), *policy.buffers()]
+    return sum(t.numel() * t.element_size() for t in tensors)
+
+
+def _stay(module: th.nn.Module, *args: Any, **kwargs: Any) -> th.nn.Module:
+    return module
+
+
+def check_policy_size(needed: int | None, stored: int, path: Any, name: str, described_in: str) -> None:
+    """Refuse a description that builds a policy far larger than the ``stored`` bytes of its ``policy.pth``.
+
+    A manifest edited to ``lstm_hidden_size: 10**7`` would otherwise make the rebuild try to
+    allocate terabytes before any tensor is read.
+    """
+    if needed is not None and needed > SIZE_RATIO * stored + SIZE_SLACK_BYTES:
+        raise ZooError(
+            f"checkpoint {path}: {described_in} describes a {name} of {needed / 2**20:,.1f} MiB of parameters, "
+            f"but its policy.pth holds {stored / 2**20:,.1f} MiB; valid: the description it was saved with"
+        )
