@@ -1,4 +1,4 @@
-# Distillation on a 2-core CPU machine in under 2.5 hours (here about 100 minutes): a lighter student
+# Distillation on a 2-core CPU machine in under 2.5 hours (measured: 2 h 6 min): a lighter student
 # and a learner set up for a CPU. What differs from the paper preset, and why (issue 12):
 # - student: ConvLSTM 32 channels with a 3x3 kernel (paper: 128, 5x5); the rest of the topology is
 #   the paper's. 2.2M parameters instead of 5.3M, and the ConvLSTM no longer dominates the cost.
