@@ -1,13 +1,19 @@
-# Distillation on a 2-core CPU machine in under 2.5 hours (measured: 2 h 6 min): a lighter student
-# and a learner set up for a CPU. What differs from the paper preset, and why (issue 12):
+# Distillation on a 2-core CPU machine in well under 2.5 hours: a lighter student, a learner set up
+# for a CPU, and training games that include the scripted navigator. What differs from the paper
+# preset, and why (issue 12):
 # - student: ConvLSTM 32 channels with a 3x3 kernel (paper: 128, 5x5); the rest of the topology is
 #   the paper's. 2.2M parameters instead of 5.3M, and the ConvLSTM no longer dominates the cost.
 # - learner: Adam lr 1e-3 with eps 1e-8 (SB3's 1e-5 caps the ConvLSTM's steps at about 1 % of the
 #   learning rate: its gradient elements are about 1e-7); batches of 32 windows of 8 steps; the
 #   buffer's stored window-start states recomputed by the current student every 250 updates.
-# - behaviour cloning first: the teacher drives for the first 20K steps (beta 1, no student forward
-#   pass in the samplers), then beta falls linearly to 0 over 20K steps and the student drives
-#   (DAgger) against the pool's target-distractor teams (2 distractors, augmented room) to the end.
+# - behaviour cloning first: the teacher drives for the first 15K steps (beta 1, no student forward
+#   pass in the samplers), then beta falls linearly to 0 over 15K steps and the student drives
+#   (DAgger) to the end.
+# - games: of each sampler's four games, one plays the pool's target-distractor teams (the replayed
+#   multi-agent curriculum) and three the scripted navigator's target and look-alikes (Nav-x), with
+#   0 to 4 distractors drawn per episode. The first run of this preset trained on pool teams only
+#   (2 distractors, 84K steps): Meta-2 SR 0.50, but Nav-0..4 SR 0.01-0.03, as the student never saw
+#   a target that wanders the room the way the navigator's does (results/student/README.md).
 # - ratio: 0.03 updates per collected step (min = max, so there is no post-collection tail); the
 #   learner (one core, about 1.9 s an update) sets the pace and one sampler process with four games
 #   (the other core) is throttled to it.
@@ -15,7 +21,7 @@ seed: 0
 zoo: zoo/meta
 teacher_step: null
 run_dir: runs/distill_cpu
-total_steps: 84000
+total_steps: 60000
 checkpoint_every: 5000
 eval_every: 0
 eval_setting: nav-2
@@ -25,7 +31,7 @@ threads: 1
 wandb: offline
 game:
   scene: simple_room
-  num_distractors: 2
+  num_distractors: [0, 4]
   image_size: 120
   augment: true
   max_steps: 500
@@ -41,12 +47,13 @@ student:
 sampler:
   num_samplers: 1
   games_per_sampler: 4
+  navigator_games: 3  # the last three of the four games: Nav-x walkers; the first: pool teams
   strategy: uniform
   device: cpu
   publish_every: 20
   queue_size: 4
   threads: 1
-  beta: {kind: linear, start: 1.0, end: 0.0, steps: 20000, hold: 20000}
+  beta: {kind: linear, start: 1.0, end: 0.0, steps: 15000, hold: 15000}
 learner:
   learning_rate: 0.001
   adam_eps: 1.0e-8

@@ -81,6 +81,9 @@ class SamplerConfig:
     Attributes:
         num_samplers: sampler processes (the SPEC: 4); 0 runs one sampler inside the learner's process.
         games_per_sampler: games each sampler steps side by side (batched student inference).
+        navigator_games: how many of each sampler's games (the last ones) have the target and the
+            distractors driven by the scripted navigator (the Nav-x walkers) instead of a pool team;
+            0 (the paper) to ``games_per_sampler``. The teacher labels every step either way.
         strategy: how target-distractor teams are drawn from the pool each episode.
         device: where the samplers run the student and the teacher (``"cpu"`` or ``"cuda"``).
         publish_every: learner updates between two publications of the student's parameters.
@@ -91,6 +94,7 @@ class SamplerConfig:
 
     num_samplers: int = 4
     games_per_sampler: int = 1
+    navigator_games: int = 0
     strategy: str = "uniform"
     device: str = "cpu"
     publish_every: int = 20
@@ -227,6 +231,11 @@ class DistillConfig:
         _positive(self.learner, "batch_size", "window", "buffer_episodes", where="learner")
         if self.eval_every < 0 or self.sampler.num_samplers < 0 or self.learner.learning_starts < 0:
             raise ValueError("eval_every, sampler.num_samplers and learner.learning_starts must be >= 0")
+        if not 0 <= self.sampler.navigator_games <= self.sampler.games_per_sampler:
+            raise ValueError(
+                f"sampler.navigator_games={self.sampler.navigator_games!r} invalid; valid: 0 to "
+                f"sampler.games_per_sampler={self.sampler.games_per_sampler}"
+            )
         if self.sampler.strategy not in STRATEGIES:
             raise ValueError(f"sampler.strategy={self.sampler.strategy!r} unknown; valid: {list(STRATEGIES)}")
         if self.sampler.device not in ("cpu", "cuda") or self.learner.device not in DEVICES:

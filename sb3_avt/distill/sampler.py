@@ -207,6 +207,7 @@ class DaggerSampler:
             "length": length,
             "beta": float(np.mean(rec.betas)),
             "student_action_share": float(np.mean(np.array(rec.actions) == np.array(rec.student_actions))),
+            "navigator": float(g >= self.env.num_envs - self.env.scripted_games),
         }
         if record is not None:
             info.update(
@@ -259,6 +260,7 @@ def make_sampler(
         PoolOpponents(zoo, config.sampler.strategy),
         num_games=config.sampler.games_per_sampler,
         seed=seed,
+        scripted_games=config.sampler.navigator_games,
     )
     return DaggerSampler(
         env,

@@ -191,6 +191,9 @@ class DaggerTrainer:
         self._recent = (self._recent + [episode.info])[-20:]
         bar.update(episode.length)
         self._emit({f"episode/{k}": float(v) for k, v in episode.info.items() if k not in ("sampler", "pid")})
+        # The same figures per kind of opponents, so that pool and navigator games can be told apart.
+        kind = "episode_navigator" if episode.info.get("navigator") else "episode_pool"
+        self._emit({f"{kind}/{k}": float(episode.info[k]) for k in ("return", "success", "length") if k in episode.info})
         c = self.config
         if self.steps // c.checkpoint_every > before // c.checkpoint_every:
             self._checkpoint()

@@ -128,6 +128,7 @@ class SelfPlayVecEnv(VecEnv):
             raise ValueError("the distractor learner needs num_distractors with a high end of at least 1")
         self.config = config
         self.learner = learner
+        self.scripted_games = scripted_games
         self.opponents = opponents
         self.normalizer = normalizer
         self.games: list[TrackingParallelEnv] = []
