@@ -62,6 +62,11 @@ def _parser() -> argparse.ArgumentParser:
         "--tracker", choices=TRACKER_KINDS, default="student", help="which entry (default: student)"
     )
     p.add_argument(
+        "--step",
+        type=int,
+        help="the tracker entry at this pool step instead of the kind's latest (e.g. one of two students)",
+    )
+    p.add_argument(
         "--ablation",
         action="append",
         choices=STUDENT_ABLATIONS,
@@ -120,7 +125,14 @@ def main(argv: list[str] | None = None) -> dict:
     th.set_num_threads(args.threads)
     try:
         zoo = Zoo.open(args.zoo)
+        zoo.verify()  # a bad entry fails here, before any episode
         entry = tracker_entry(zoo, args.tracker, args.ablation)
+        if args.step is not None:
+            entry = zoo.get("tracker", args.step)
+            if args.tracker == "student" and not entry.metrics.get("student"):
+                raise ValueError(
+                    f"--step {args.step}: the tracker there is not a student; drop --step or pick a student's step"
+                )
         key = args.method or entry_method(entry)
         tables = args.tables or list(method(key).expected) or ["simple_room"]
         columns = table_columns(tables)

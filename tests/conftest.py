@@ -39,6 +39,31 @@ def _meta_model(role: str, seed: int):
     return model
 
 
+def _tiny_meta(tmp_path, total: int, **extra):
+    """A self-play config of a few hundred interactions, its run and pool under ``tmp_path``."""
+    from sb3_avt.selfplay.config import MetaConfig
+
+    overrides = [
+        f"run_dir={tmp_path / 'run'}",
+        f"zoo={tmp_path / 'zoo'}",
+        f"selfplay.total_interactions={total}",
+        "selfplay.phase_interactions=200",
+        "selfplay.snapshot_every=100",
+        "selfplay.num_games=2",
+        "game.num_distractors=[0, 2]",
+        "wandb=disabled",
+    ]
+    for role in ("tracker", "target", "distractor"):
+        overrides += [f"{role}.n_steps=16", f"{role}.batch_size=32", f"{role}.n_epochs=1"]
+    return MetaConfig.from_preset("quick", overrides + [f"{k}={v}" for k, v in extra.items()])
+
+
+@pytest.fixture(scope="session")
+def tiny_meta():
+    """Factory ``tiny_meta(tmp_path, total, **overrides)`` of tiny self-play configs."""
+    return _tiny_meta
+
+
 @pytest.fixture(scope="session")
 def meta_model():
     """Factory ``meta_model(role, seed)`` of untrained meta policies."""

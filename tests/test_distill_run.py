@@ -262,7 +262,13 @@ def test_behaviour_cloning_skips_the_student_and_the_refresh_gives_the_states_it
     then writes the states a step-by-step run of the current student has at every window start."""
     config = DistillConfig.from_preset(
         "cpu",
-        ["game.max_steps=20", "learner.window=6", "game.renderer=tiny", "sampler.games_per_sampler=2"]
+        [
+            "game.max_steps=20",
+            "learner.window=6",
+            "game.renderer=tiny",
+            "sampler.games_per_sampler=2",
+            "sampler.navigator_games=1",
+        ]
         + ["student.conv_lstm_channels=4", "student.lstm_hidden_size=16", "sampler.beta.hold=1000"],
     )
     th.manual_seed(0)
@@ -336,3 +342,29 @@ def test_samplers_exit_when_the_learner_is_killed(tmp_path, pool):
         assert _gone(sampler_pid), "the sampler process outlived its killed learner"
     finally:
         learner.kill()
+
+
+def test_navigator_games_play_the_scripted_walkers_beside_pool_teams(pool):
+    """``sampler.navigator_games``: the last games' target and distractors are the Nav-x walkers
+    (no pool team is drawn for them), the first games' a pool team; episodes say which."""
+    config = DistillConfig.from_preset(
+        "quick",
+        [
+            "game.max_steps=8",
+            "game.renderer=tiny",
+            "sampler.games_per_sampler=3",
+            "sampler.navigator_games=2",
+        ],
+    )
+    sampler = make_sampler(config, pool, teacher_entry(pool), make_student_policy(config), seed=3)
+    drawn = sampler.env.opponents.drawn
+    episodes = sampler.collect(min_episodes=6)
+    sampler.close()
+    assert [len(g.agents) for g in sampler.env.games][1:] == [1, 1]  # walkers are no PettingZoo agents
+    pool_episodes = sum(e.info["navigator"] == 0.0 for e in episodes)
+    assert 1 <= pool_episodes < len(episodes) and {e.info["navigator"] for e in episodes} == {0.0, 1.0}
+    assert len(drawn) == pool_episodes + 1  # a team at every start of game 0 only (the last restart too)
+    with pytest.raises(
+        ValueError, match="sampler.navigator_games=4 invalid; valid: 0 to sampler.games_per_sampler=3"
+    ):
+        DistillConfig.from_preset("quick", ["sampler.games_per_sampler=3", "sampler.navigator_games=4"])

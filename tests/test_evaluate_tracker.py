@@ -160,6 +160,20 @@ def test_bad_input_is_refused_before_evaluating(pool, tmp_path, meta_model, caps
     with pytest.raises(SystemExit):
         main([*args, "--tables", "transfer", "--columns", "simple_room:nav-3"])
     assert "--columns 'simple_room:nav-3' is not a column" in capsys.readouterr().err
+    with pytest.raises(SystemExit):  # --step names an entry, which must be a student for --tracker student
+        main([*args, "--step", "150"])
+    assert "--step 150: the tracker there is not a student" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main([*args, "--step", "151"])
+    assert "no 'tracker' checkpoint at step 151" in capsys.readouterr().err
+
+
+def test_step_picks_one_of_several_students(pool, tmp_path):
+    out = tmp_path / "older"
+    args = ["--zoo", str(pool.root), "--episodes", "1", "--max-steps", "4", "--no-progress"]
+    main([*args, "--step", "160", "--columns", "simple_room:nav-0", "--out", str(out)])
+    data = json.loads((out / "ours_simple_room.json").read_text())
+    assert data["tracker"].endswith(pool.get("tracker", 160).file) and "--step 160" in data["command"]
 
 
 def test_evaluate_plays_a_pools_student_one_episode_at_a_time(pool, tmp_path, capsys):

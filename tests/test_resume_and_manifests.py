@@ -23,7 +23,6 @@ from sb3_avt.common.run_state import (
     resume_model,
     save_run_checkpoint,
 )
-from sb3_avt.selfplay.config import MetaConfig
 from sb3_avt.selfplay.trainer import AlternatingSelfPlay
 from sb3_avt.selfplay.zoo import MANIFEST, Zoo, ZooError
 
@@ -163,21 +162,6 @@ def test_a_tracker_only_run_like_distillation_still_resumes(tmp_path: Path, mode
 
 
 # ----------------------------------------------------------------------------- changed configs
-def _tiny(tmp_path: Path, total: int, **extra) -> MetaConfig:
-    """A self-play run of a few hundred interactions (as in test_selfplay)."""
-    overrides = [
-        f"run_dir={tmp_path / 'run'}",
-        f"zoo={tmp_path / 'zoo'}",
-        f"selfplay.total_interactions={total}",
-        "selfplay.phase_interactions=200",
-        "selfplay.snapshot_every=100",
-        "selfplay.num_games=2",
-        "game.num_distractors=[0, 2]",
-        "wandb=disabled",
-    ]
-    for role in ROLES:
-        overrides += [f"{role}.n_steps=16", f"{role}.batch_size=32", f"{role}.n_epochs=1"]
-    return MetaConfig.from_preset("quick", overrides + [f"{k}={v}" for k, v in extra.items()])
 
 
 @dataclasses.dataclass(frozen=True)
@@ -244,15 +228,17 @@ def test_budget_extensions_are_accepted_and_recorded(tmp_path: Path) -> None:
     _one_line(e)
 
 
-def test_self_play_resume_refuses_a_change_and_records_an_extension(tmp_path: Path) -> None:
-    config = _tiny(tmp_path, total=300)
+def test_self_play_resume_refuses_a_change_and_records_an_extension(tmp_path: Path, tiny_meta) -> None:
+    config = tiny_meta(tmp_path, total=300)
     AlternatingSelfPlay(config, progress=False).close()
     with pytest.raises(ValueError, match=r"tracker.gamma 0.95 -> 0.9") as e:
-        AlternatingSelfPlay(_tiny(tmp_path, total=300, **{"tracker.gamma": 0.9}), resume=True, progress=False)
+        AlternatingSelfPlay(
+            tiny_meta(tmp_path, total=300, **{"tracker.gamma": 0.9}), resume=True, progress=False
+        )
     _one_line(e)
     with pytest.raises(ValueError, match=r"seed 0 -> 3"):
-        AlternatingSelfPlay(_tiny(tmp_path, total=300, seed=3), resume=True, progress=False)
-    longer = _tiny(tmp_path, total=600, **{"finetune.interactions": 7})  # finetune.*: not self-play's
+        AlternatingSelfPlay(tiny_meta(tmp_path, total=300, seed=3), resume=True, progress=False)
+    longer = tiny_meta(tmp_path, total=600, **{"finetune.interactions": 7})  # finetune.*: not self-play's
     AlternatingSelfPlay(longer, resume=True, progress=False).close()
     assert "total_interactions: 600" in (tmp_path / "run" / "config.yaml").read_text()
     info = json.loads((tmp_path / "run" / "run.json").read_text())
@@ -372,10 +358,10 @@ def test_a_pool_that_lost_its_manifest_is_never_overwritten(pool: Zoo) -> None:
         Zoo.open(pool.root)
 
 
-def test_training_refuses_a_bad_pool_before_it_starts(pool: Zoo, tmp_path: Path) -> None:
+def test_training_refuses_a_bad_pool_before_it_starts(pool: Zoo, tmp_path: Path, tiny_meta) -> None:
     bad = pool.root / pool.get("target", 100).file
     bad.write_bytes(bad.read_bytes()[:-10])
-    config = dataclasses.replace(_tiny(tmp_path, total=300), zoo=str(pool.root))
+    config = dataclasses.replace(tiny_meta(tmp_path, total=300), zoo=str(pool.root))
     with pytest.raises(ZooError, match="has 1 bad entries: .* is corrupt") as e:
         AlternatingSelfPlay(config, progress=False)
     _one_line(e)

@@ -199,29 +199,12 @@ def test_pool_of_another_observation_space_is_refused(tmp_path):
         PoolOpponents(zoo, "latest").draw(["target"], np.random.default_rng(0))
 
 
-def _tiny(tmp_path, total: int, **extra) -> MetaConfig:
-    overrides = [
-        f"run_dir={tmp_path / 'run'}",
-        f"zoo={tmp_path / 'zoo'}",
-        f"selfplay.total_interactions={total}",
-        "selfplay.phase_interactions=200",
-        "selfplay.snapshot_every=100",
-        "selfplay.num_games=2",
-        "game.num_distractors=[0, 2]",
-        "wandb=disabled",
-    ]
-    for role in ("tracker", "target", "distractor"):
-        overrides += [f"{role}.n_steps=16", f"{role}.batch_size=32", f"{role}.n_epochs=1"]
-    overrides += [f"{k}={v}" for k, v in extra.items()]
-    return MetaConfig.from_preset("quick", overrides)
-
-
 def _steps(zoo: Zoo, role: str) -> list[int]:
     return [e.step for e in zoo.entries(role)]
 
 
-def test_trainer_snapshots_and_resumes_after_a_kill(tmp_path):
-    config = _tiny(tmp_path, total=800)
+def test_trainer_snapshots_and_resumes_after_a_kill(tmp_path, tiny_meta):
+    config = tiny_meta(tmp_path, total=800)
     trainer = AlternatingSelfPlay(config, progress=False)
     original = trainer._on_interactions
 
@@ -277,11 +260,11 @@ def test_config_errors():
         MetaConfig.from_preset("quick", ["finetune.navigator_games=9"])
 
 
-def test_finetune_and_evaluate_meta_on_a_tiny_pool(tmp_path):
+def test_finetune_and_evaluate_meta_on_a_tiny_pool(tmp_path, tiny_meta):
     from sb3_avt.evaluate_meta import main as evaluate_meta
     from sb3_avt.finetune_tracker import main as finetune
 
-    config = _tiny(tmp_path, total=200)
+    config = tiny_meta(tmp_path, total=200)
     trainer = AlternatingSelfPlay(config, progress=False)
     trainer.run()
     trainer.close()

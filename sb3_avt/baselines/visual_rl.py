@@ -50,7 +50,7 @@ from tqdm.auto import tqdm
 
 from sb3_avt.common.actors import SB3Actor
 from sb3_avt.common.config_io import apply_overrides, build, load_preset, save_run_info, to_dict
-from sb3_avt.common.run_state import open_run_state, resume_model, save_run_checkpoint
+from sb3_avt.common.run_state import open_run_state, resume_model, run_id, save_run_checkpoint
 from sb3_avt.envs.config import EnvConfig
 from sb3_avt.envs.constants import MAX_DISTRACTORS
 from sb3_avt.policies.fast_recurrent import FastRecurrentPPO
@@ -418,12 +418,22 @@ class VisualRLTrainer:
             "game_steps": self.state["game_steps"],
             **self._stats(),
         }
-        step = self.state["interactions"]
+        run = run_id(self.state)
+        roles = ("tracker", "target") if "target" in self.models else ("tracker",)
+        step = out.free_step(roles, self.state["interactions"], run)  # never replace another run's entry
         config = to_dict(self.config)
         if "target" in self.models:
-            out.add("target", self.models["target"], step, metrics=metrics, config=config, optimizer=False)
+            out.add(
+                "target",
+                self.models["target"],
+                step,
+                metrics=metrics,
+                config=config,
+                optimizer=False,
+                run=run,
+            )
         return out.add(
-            "tracker", self.models["tracker"], step, metrics=metrics, config=config, optimizer=False
+            "tracker", self.models["tracker"], step, metrics=metrics, config=config, optimizer=False, run=run
         )
 
     def close(self) -> None:

@@ -4,11 +4,15 @@
 resume loads exactly that set or refuses. A checkpoint write adds every model at the new step, then
 replaces ``state.json``, then drops the other steps, so whatever point a kill interrupts it at, the
 set that ``state.json`` names is on disk (see :func:`save_run_checkpoint`).
+
+A fresh run gets a run id (``state["run_id"]``, e.g. ``meta_quick-3f9c0a1b``), which it writes into
+every pool entry it adds, so that no other run replaces them (see :class:`~sb3_avt.selfplay.zoo.Zoo`).
 """
 
 from __future__ import annotations
 
 import json
+import uuid
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
@@ -21,6 +25,18 @@ if TYPE_CHECKING:
 
 STATE_FILE = "state.json"
 CHECKPOINT_KEY = "checkpoint"  # the set state.json belongs to: {"step": int, "files": {role: {...}}}
+RUN_ID_KEY = "run_id"
+
+
+def new_run_id(run_dir: Path) -> str:
+    """A fresh run's id: the run folder's name and 8 random hex digits (unique across machines)."""
+    return f"{run_dir.name or 'run'}-{uuid.uuid4().hex[:8]}"
+
+
+def run_id(state: dict[str, Any]) -> str:
+    """The run id of a run state (``""`` for a run started before runs had ids)."""
+    value = state.get(RUN_ID_KEY, "")
+    return value if isinstance(value, str) else ""
 
 
 def open_run_state(
@@ -59,7 +75,7 @@ def open_run_state(
             f"{run_dir} already holds a {what} run; pass --resume to continue it or choose another run_dir"
         )
     if not resume:
-        return dict(fresh)
+        return {**fresh, RUN_ID_KEY: new_run_id(run_dir)}
     try:
         state = json.loads(path.read_text())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:

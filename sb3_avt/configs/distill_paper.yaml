@@ -30,6 +30,7 @@ student:
 sampler:
   num_samplers: 4
   games_per_sampler: 1
+  navigator_games: 0  # games (the last ones) of the scripted Nav-x walkers instead of pool teams
   strategy: uniform
   device: cpu
   publish_every: 20

@@ -26,6 +26,7 @@ student:
 sampler:
   num_samplers: 1
   games_per_sampler: 2
+  navigator_games: 0  # games (the last ones) of the scripted Nav-x walkers instead of pool teams
   strategy: uniform
   device: cpu
   publish_every: 5

@@ -5,6 +5,7 @@
 seed: 0
 zoo: zoo/meta
 run_dir: runs/meta
+pool_mode: own  # own: refuse a pool holding other runs' entries; append: share it (see README)
 game:
   scene: simple_room
   num_distractors: [0, 4]

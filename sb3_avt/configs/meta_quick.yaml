@@ -2,6 +2,7 @@
 seed: 0
 zoo: zoo/meta_quick
 run_dir: runs/meta_quick
+pool_mode: own  # own: refuse a pool holding other runs' entries; append: share it (see README)
 game:
   scene: simple_room
   num_distractors: [0, 2]

@@ -40,7 +40,7 @@ from torch.utils.tensorboard import SummaryWriter
 from tqdm.auto import tqdm
 
 from sb3_avt.common.config_io import save_run_info, to_dict
-from sb3_avt.common.run_state import checkpoint_entry, open_run_state, save_run_checkpoint
+from sb3_avt.common.run_state import checkpoint_entry, open_run_state, run_id, save_run_checkpoint
 from sb3_avt.distill.buffer import Episode, EpisodeBuffer
 from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.learner import DaggerLearner
@@ -193,7 +193,13 @@ class DaggerTrainer:
         self._emit({f"episode/{k}": float(v) for k, v in episode.info.items() if k not in ("sampler", "pid")})
         # The same figures per kind of opponents, so that pool and navigator games can be told apart.
         kind = "episode_navigator" if episode.info.get("navigator") else "episode_pool"
-        self._emit({f"{kind}/{k}": float(episode.info[k]) for k in ("return", "success", "length") if k in episode.info})
+        self._emit(
+            {
+                f"{kind}/{k}": float(episode.info[k])
+                for k in ("return", "success", "length")
+                if k in episode.info
+            }
+        )
         c = self.config
         if self.steps // c.checkpoint_every > before // c.checkpoint_every:
             self._checkpoint()
@@ -294,10 +300,8 @@ class DaggerTrainer:
         return self._add_to_pool()
 
     def _add_to_pool(self) -> Entry:
-        step = self.teacher.step + self.steps
-        taken = {e.step: e for e in self.pool.entries("tracker")}
-        while step in taken and not taken[step].metrics.get("student"):
-            step += 1  # never replace a meta tracker or a self-play snapshot
+        # Never replace an entry of another run (a meta tracker, a snapshot, another run's student).
+        step = self.pool.free_step("tracker", self.teacher.step + self.steps, run_id(self.state))
         recent = self._recent
         metrics: dict[str, Any] = {
             "student": True,
@@ -311,7 +315,13 @@ class DaggerTrainer:
             values = [r[key] for r in recent if key in r]
             metrics[f"recent_{key}"] = float(np.mean(values)) if values else None
         return self.pool.add(
-            "tracker", self.model, step, metrics=metrics, config=to_dict(self.config), optimizer=False
+            "tracker",
+            self.model,
+            step,
+            metrics=metrics,
+            config=to_dict(self.config),
+            optimizer=False,
+            run=run_id(self.state),
         )
 
     def close(self) -> None:

@@ -107,13 +107,22 @@ class FinetuneConfig:
         return {"learning_rate": self.learning_rate, **extra}
 
 
+POOL_MODES = ("own", "append")
+
+
 @dataclass(frozen=True)
 class MetaConfig:
-    """Everything the meta stage needs; ``MetaConfig.from_preset("quick")`` or ``"paper"``."""
+    """Everything the meta stage needs; ``MetaConfig.from_preset("quick")`` or ``"paper"``.
+
+    ``pool_mode``: ``"own"`` (the default) refuses a fresh run into a pool that holds another run's
+    entries; ``"append"`` shares it (this run also draws the other runs' snapshots as opponents,
+    and adds its own beside theirs, at the next free step where one is taken).
+    """
 
     seed: int = 0
     zoo: str = "zoo/meta"
     run_dir: str = "runs/meta"
+    pool_mode: str = "own"
     game: GameConfig = field(default_factory=GameConfig)
     selfplay: SelfPlayConfig = field(default_factory=SelfPlayConfig)
     tracker: PPOConfig = field(default_factory=PPOConfig)
@@ -157,6 +166,8 @@ class MetaConfig:
             raise ValueError(f"wandb={self.wandb!r} invalid; valid: 'offline', 'online', 'disabled'")
         if self.threads < 1:
             raise ValueError(f"threads={self.threads!r} invalid; valid: a positive int")
+        if self.pool_mode not in POOL_MODES:
+            raise ValueError(f"pool_mode={self.pool_mode!r} invalid; valid: {list(POOL_MODES)}")
 
     def ppo(self, role: str) -> PPOConfig:
         if role not in ROLES:

@@ -26,7 +26,13 @@ from tqdm.auto import tqdm
 
 from sb3_avt.common.actors import SB3Actor
 from sb3_avt.common.config_io import save_run_info, to_dict
-from sb3_avt.common.run_state import checkpoint_entry, open_run_state, resume_model, save_run_checkpoint
+from sb3_avt.common.run_state import (
+    checkpoint_entry,
+    open_run_state,
+    resume_model,
+    run_id,
+    save_run_checkpoint,
+)
 from sb3_avt.envs.single_agent import ROLES
 from sb3_avt.policies.meta import meta_policy_kwargs
 from sb3_avt.selfplay.algorithm import SelfPlayPPO
@@ -96,8 +102,15 @@ class AlternatingSelfPlay:
             budget_keys=("selfplay.total_interactions",),
             ignored=("wandb", "finetune"),  # fine-tuning keeps its own config in run_dir/finetune
         )
+        self.run_id = run_id(self.state)
         self.pool = Zoo.create(config.zoo)
         self.pool.verify()  # a bad entry fails here, not when the tracker draws it mid-run
+        if not resume:
+            self.pool.claim(
+                self.run_id,
+                share=config.pool_mode == "append",
+                how=f"--set zoo=zoo/<new name>, or --set pool_mode=append to share {config.zoo} with them",
+            )
         self.checkpoints = Zoo.create(self.run_dir / "checkpoint")
         set_random_seed(config.seed + self.state["interactions"])
         self.normalizers = restore_normalizers({r: config.ppo(r).gamma for r in ROLES}, self.state)
@@ -125,6 +138,7 @@ class AlternatingSelfPlay:
                     config=to_dict(config),
                     if_exists="skip",
                     optimizer=False,
+                    run=self.run_id,
                 )
             self._checkpoint()
 
@@ -179,9 +193,11 @@ class AlternatingSelfPlay:
         self.state["interactions"] = before + n
         self.state["phase_done"] += n
         if self.state["interactions"] // every > before // every:
-            step = (self.state["interactions"] // every) * every
-            metrics = self._stats()
-            for role in ("target", "distractor", "tracker"):
+            roles = ("target", "distractor", "tracker")
+            # In a shared pool (pool_mode "append") another run may hold this step: take the next free one.
+            step = self.pool.free_step(roles, (self.state["interactions"] // every) * every, self.run_id)
+            metrics = {**self._stats(), "interactions": self.state["interactions"]}
+            for role in roles:
                 self.pool.add(
                     role,
                     self.models[role],
@@ -189,6 +205,7 @@ class AlternatingSelfPlay:
                     metrics=metrics,
                     config=to_dict(self.config),
                     optimizer=False,
+                    run=self.run_id,
                 )
             self._checkpoint()
             if self.log is not None:
@@ -266,6 +283,7 @@ class TrackerFinetuner:
             budget_keys=("finetune.interactions",),
             ignored=("wandb", "selfplay.total_interactions"),  # self-play's budget, not fine-tuning's
         )
+        self.run_id = run_id(self.state)
         self.pool = Zoo.open(config.zoo)
         self.pool.verify()
         if not self.pool.entries("target") or not self.pool.entries("tracker"):
@@ -287,10 +305,14 @@ class TrackerFinetuner:
         else:
             source = self.pool
             entry = max(
-                (e for e in self.pool.entries("tracker") if not e.metrics.get("meta_tracker")),
+                (
+                    e
+                    for e in self.pool.entries("tracker")
+                    if not e.metrics.get("meta_tracker") and not e.metrics.get("student")
+                ),
                 key=lambda e: e.step,
             )
-            self.state = {"interactions": 0, "start_step": entry.step}
+            self.state.update({"interactions": 0, "start_step": entry.step})
             save_run_info(self.run_dir, config, config.seed)
         self.model = source.load(entry, env=self.env, **ft.overrides())
         self.model.tensorboard_log = str(self.run_dir / "tb")
@@ -351,10 +373,15 @@ class TrackerFinetuner:
         metrics = {
             "meta_tracker": True,
             "finetune_interactions": self.state["interactions"],
+            "start_step": self.state["start_step"],  # the self-play snapshot it was fine-tuned from
             "recent_success": float(np.mean([s["success"] for s in stats])) if stats else None,
         }
-        step = self.state["start_step"] + self.state["interactions"]
-        return self.pool.add("tracker", self.model, step, metrics=metrics, config=to_dict(self.config))
+        step = self.pool.free_step(
+            "tracker", self.state["start_step"] + self.state["interactions"], self.run_id
+        )
+        return self.pool.add(
+            "tracker", self.model, step, metrics=metrics, config=to_dict(self.config), run=self.run_id
+        )
 
     def close(self) -> None:
         self.env.close()

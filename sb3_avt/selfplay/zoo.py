@@ -14,6 +14,11 @@ that lists nothing missing; what it leaves behind are unlisted files, which ever
 :meth:`Zoo.clean` deletes. File names carry the first 12 hex digits of their sha256, so replacing an
 entry never overwrites a listed file.
 
+Entries know the run that wrote them (``Entry.run``, a run id of :mod:`sb3_avt.common.run_state`;
+empty for entries written before runs had ids, or by API calls without a ``run``): a run never
+replaces or removes an entry of another run (:meth:`Zoo.add` and :meth:`Zoo.remove` refuse), and
+:meth:`Zoo.free_step` finds the step at which a run can add without doing so.
+
 A pool reads, writes and deletes only inside its own folder: every path goes through
 :func:`pool_path`, which refuses absolute paths, ``..`` and folders that resolve (symlinks followed)
 outside it, so a tampered manifest or a symlinked role folder cannot make it touch other files.
@@ -116,6 +121,7 @@ class Entry:
     config: Any
     created: str
     versions: dict[str, str]
+    run: str = ""  # the run id of the run that wrote it ("": unknown, e.g. an older pool)
 
     @property
     def key(self) -> tuple[str, int]:
@@ -125,7 +131,7 @@ class Entry:
     def from_json(cls, d: Mapping[str, Any], where: str) -> Entry:
         """The entry of a manifest's JSON object ``d``, checked (:func:`check_entry`); ``where`` names it."""
         check_entry(d, where)
-        return cls(**{f.name: d[f.name] for f in dataclasses.fields(cls)})
+        return cls(**{f.name: d[f.name] for f in dataclasses.fields(cls) if f.name in d})
 
 
 def pool_path(root: Path, rel: str | os.PathLike, folder: bool = False) -> Path:
@@ -278,7 +284,9 @@ class Zoo:
             raise ZooError(f"manifest {self.manifest_path} is unreadable: {e}") from e
         names = [f.name for f in dataclasses.fields(Entry)]
         entries = check_manifest(data, str(self.manifest_path), FORMAT, FORMAT_VERSION)
-        self._entries = sorted((Entry(**{n: e[n] for n in names}) for e in entries), key=lambda e: e.step)
+        self._entries = sorted(
+            (Entry(**{n: e[n] for n in names if n in e}) for e in entries), key=lambda e: e.step
+        )
         self._header = {k: v for k, v in data.items() if k != "entries"}
         self._stamp = stamp
 
@@ -299,6 +307,40 @@ class Zoo:
 
     def __len__(self) -> int:
         return len(self.entries())
+
+    def runs(self) -> dict[str, int]:
+        """Entries per run id (``""``: entries of unknown runs, e.g. written before runs had ids)."""
+        counts: dict[str, int] = {}
+        for e in self.entries():
+            counts[e.run] = counts.get(e.run, 0) + 1
+        return counts
+
+    def claim(self, run: str, share: bool = False, how: str = "") -> None:
+        """Check that a fresh run ``run`` may write into this pool.
+
+        Without ``share`` the pool must hold no entry of another run (a run's snapshots are its
+        opponents: two runs in one pool would train against each other's). ``how`` is appended
+        to the message (e.g. how to choose another pool or to share this one).
+
+        Raises:
+            ValueError: in one line, naming the other runs and their entry counts.
+        """
+        others = {r: n for r, n in self.runs().items() if r != run}
+        if others and not share:
+            listed = ", ".join(f"{_run_name(r)}: {n}" for r, n in sorted(others.items()))
+            raise ValueError(
+                f"pool {self.root} holds entries of other runs ({listed}); a fresh run writes into a "
+                f"pool of its own{': ' + how if how else ''}"
+            )
+
+    def free_step(self, roles: str | tuple[str, ...] | list[str], step: int, run: str) -> int:
+        """The smallest step ``>= step`` at which ``run`` can add every role of ``roles`` without
+        replacing another run's entry (its own entries there may be replaced, e.g. on resume)."""
+        roles = (roles,) if isinstance(roles, str) else tuple(roles)
+        taken = {e.step for e in self.entries() if e.role in roles and e.run != run}
+        while step in taken:
+            step += 1
+        return step
 
     def get(self, role: str, step: int) -> Entry:
         """The entry of ``role`` at ``step``."""
@@ -366,6 +408,7 @@ class Zoo:
         config: Any = None,
         if_exists: str = "replace",
         optimizer: bool = True,
+        run: str | None = None,
     ) -> Entry:
         """Snapshot ``model`` as the ``role`` checkpoint at ``step`` interactions.
 
@@ -380,6 +423,8 @@ class Zoo:
                 old entry and return it) or ``"error"``.
             optimizer: also save the optimizer state; opponent snapshots leave it out (a third of
                 the size), and :meth:`load` then starts a fresh optimizer.
+            run: the id of the run that writes it, kept in the entry; with a ``run``, an entry of
+                another run at ``(role, step)`` is never replaced (``ZooError``; see :meth:`free_step`).
         """
         _check_role(role)
         if isinstance(step, bool) or not isinstance(step, int | np.integer) or step < 0:
@@ -421,6 +466,11 @@ class Zoo:
                 return old
             if old is not None and if_exists == "error":
                 raise ZooError(f"pool {self.root} already lists {role!r} at step {step} ({old.file})")
+            if old is not None and run is not None and old.run != run:
+                raise ZooError(
+                    f"pool {self.root}: {role!r} at step {step} was written by {_run_name(old.run)}, not by "
+                    f"this run ({run}); a run never replaces another run's entry (Zoo.free_step finds a free step)"
+                )
             tmp = pool_path(self.root, f"{role}/{_TMP_PREFIX}{uuid.uuid4().hex}.zip")
             final: Path | None = None
             try:
@@ -433,6 +483,7 @@ class Zoo:
                     file=final.relative_to(self.root).as_posix(),
                     sha256=sha,
                     created=datetime.now(UTC).isoformat(timespec="seconds"),
+                    run=run or "",
                     **fields,
                 )
                 kept = [e for e in self._entries if e.key != entry.key]
@@ -447,15 +498,21 @@ class Zoo:
             self._refresh()
         return entry
 
-    def remove(self, role: str, step: int) -> None:
+    def remove(self, role: str, step: int, run: str | None = None) -> None:
         """Unlist the entry of ``role`` at ``step`` and delete its file.
 
         An entry whose file is outside the pool folder (see :func:`pool_path`) is unlisted with a
-        warning and its file left alone.
+        warning and its file left alone. With a ``run`` id, an entry another run wrote is refused
+        (``ZooError``).
         """
         with _lock(self.root):
             self._stamp = None
             entry = self.get(role, step)
+            if run is not None and entry.run != run:
+                raise ZooError(
+                    f"pool {self.root}: {role!r} at step {step} was written by {_run_name(entry.run)}, not by "
+                    f"this run ({run}); a run never removes another run's entry"
+                )
             self._write_manifest([e for e in self._entries if e.key != entry.key])
             self._delete(entry)
             self._refresh()
@@ -791,6 +848,10 @@ def _load_tensors(archive: zipfile.ZipFile, name: str, path: Path, device: Any) 
     except Exception as e:  # anything else weights_only refuses, or a damaged file
         first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
         raise ZooError(f"checkpoint {path}: {name} cannot be read as plain tensors: {first}") from None
+
+
+def _run_name(run: str) -> str:
+    return f"run {run}" if run else "another run (an entry without a run id)"
 
 
 def _check_role(role: str) -> None:

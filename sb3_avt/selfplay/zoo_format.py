@@ -345,6 +345,8 @@ ENTRY_FIELDS: dict[str, tuple[type, ...]] = {
     "created": (str,),
     "versions": (dict,),
 }
+#: Fields an entry may lack (pools written before they existed), with their types.
+OPTIONAL_ENTRY_FIELDS: dict[str, tuple[type, ...]] = {"run": (str,)}
 _SHA256 = re.compile(r"[0-9a-f]{64}")
 
 
@@ -393,7 +395,8 @@ def check_entry(entry: Any, where: str) -> None:
     missing = [k for k in ENTRY_FIELDS if k not in entry]
     if missing:
         raise ZooError(f"{name} lacks fields {missing}; an entry has {list(ENTRY_FIELDS)}")
-    for key, types in ENTRY_FIELDS.items():
+    present = {**ENTRY_FIELDS, **{k: t for k, t in OPTIONAL_ENTRY_FIELDS.items() if k in entry}}
+    for key, types in present.items():
         value = entry[key]
         if not isinstance(value, types) or (types == (int,) and isinstance(value, bool)):
             valid = " or ".join("a JSON object" if t is dict else t.__name__ for t in types)
