@@ -41,6 +41,8 @@ from typing import Any
 import numpy as np
 import torch as th
 
+from sb3_avt.common.cli import add_config_arguments
+from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.distill.buffer import Episode, EpisodeBuffer
 from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.learner import DaggerLearner
@@ -586,16 +588,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--buffer-episodes", type=int, default=None, help="default: config (500)")
     parser.add_argument("--buffer-steps", type=int, default=500, help="steps per synthetic buffer episode")
     parser.add_argument("--cores", type=int, default=2, help="cores of the projection")
-    parser.add_argument("--preset", default="paper", help="distillation preset or YAML path")
+    add_config_arguments(parser, default_preset="paper", resume=False, progress=False)  # as distill's
     parser.add_argument("--zoo", default=None, help="pool (default: the preset's, zoo/meta)")
-    parser.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="config override, as for python -m sb3_avt.distill (e.g. sampler.beta.hold=0)",
-    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=1, help="torch intra-op threads")
     parser.add_argument("--quick", action="store_true", help="a tiny run for a smoke test")
@@ -605,7 +599,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         args.fill_episodes, args.fill_episode_steps = 2, 25
         args.buffer_episodes, args.buffer_steps = 10, 100
         args.batch_size = args.batch_size or 2
-    th.set_num_threads(args.threads)
+    configure_torch(args.threads)
     config = DistillConfig.from_preset(
         args.preset, ([f"zoo={args.zoo}"] if args.zoo else []) + args.overrides
     )

@@ -18,9 +18,8 @@ from __future__ import annotations
 import argparse
 import time
 
-import torch as th
-
 from sb3_avt.common.actors import SB3Actor
+from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.selfplay.config import MetaConfig
 from sb3_avt.selfplay.normalize import ReturnNormalizer
 from sb3_avt.selfplay.opponents import PoolOpponents
@@ -91,7 +90,7 @@ def main() -> None:
         help="pool opponents without the SnapshotBank (one SB3 call per snapshot), to measure what it saves",
     )
     args = parser.parse_args()
-    th.set_num_threads(1)
+    configure_torch(1)
     zoo = Zoo.open(args.zoo)
     config = MetaConfig.from_preset("paper")
     rates = {

@@ -32,6 +32,7 @@ import numpy as np
 from sb3_avt.common.actors import RandomActor, SB3Actor
 from sb3_avt.common.cli import command_line, int_in, positive_int
 from sb3_avt.common.config_io import git_revision
+from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.envs.config import MAX_IMAGE_SIZE, OBSERVATIONS, RENDERERS, EnvConfig
 from sb3_avt.envs.constants import MAX_STEPS, MIN_IMAGE_SIZE, VISIBILITY_RULES
 from sb3_avt.envs.scenes import SCENES
@@ -147,11 +148,9 @@ class BuiltTracker(NamedTuple):
 def build_tracker(args: argparse.Namespace) -> BuiltTracker:
     """The tracker of the parsed arguments (``ValueError``, e.g. a ``ZooError``, for a bad pool)."""
     if args.zoo is not None:
-        import torch
-
         from sb3_avt.selfplay.zoo import Zoo
 
-        torch.set_num_threads(args.threads)
+        configure_torch(args.threads)
         zoo = Zoo.open(args.zoo)
         entry = tracker_entry(zoo, args.pool_tracker, args.ablation)
         policy = zoo.load_policy(entry)
@@ -159,9 +158,7 @@ def build_tracker(args: argparse.Namespace) -> BuiltTracker:
         observation, size = observation_of(policy.observation_space)
         return BuiltTracker(actor, f"{args.zoo}/{entry.file}", observation, size, entry_method(entry))
     if args.model is not None:
-        import torch
-
-        torch.set_num_threads(args.threads)
+        configure_torch(args.threads)
         policy, algorithm = load_model(args.model, args.algo)
         actor = SB3Actor(policy, deterministic=args.deterministic)
         return BuiltTracker(actor, f"{algorithm} {args.model}", *observation_of(policy.observation_space))

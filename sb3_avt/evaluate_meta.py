@@ -21,10 +21,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import torch as th
 
 from sb3_avt.common.cli import command_line, positive_int
 from sb3_avt.common.config_io import write_atomic
+from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.envs.constants import VISIBILITY_RULES
 from sb3_avt.evaluation.follower import PrivilegedFollower
 from sb3_avt.evaluation.meta import (
@@ -133,7 +133,7 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--threads", type=positive_int, default=1, help="torch threads")
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
-    th.set_num_threads(args.threads)
+    configure_torch(args.threads)
     command = command_line("sb3_avt.evaluate_meta", argv)
     progress = not args.no_progress
     result: dict[str, Any] = {}

@@ -31,11 +31,10 @@ import argparse
 import sys
 from pathlib import Path
 
-import torch as th
-
 from sb3_avt.common.actors import SB3Actor
 from sb3_avt.common.cli import command_line, positive_int
 from sb3_avt.common.config_io import git_revision
+from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.envs.constants import MAX_STEPS, VISIBILITY_RULES
 from sb3_avt.evaluation.paper import PAPER_TABLES, method
 from sb3_avt.evaluation.report import markdown_table
@@ -122,7 +121,7 @@ def main(argv: list[str] | None = None) -> dict:
         parser.error(f"--episodes {args.episodes}: valid: a positive int")
     if args.max_steps < 1:
         parser.error(f"--max-steps {args.max_steps}: valid: a positive int")
-    th.set_num_threads(args.threads)
+    configure_torch(args.threads)
     try:
         zoo = Zoo.open(args.zoo)
         zoo.verify()  # a bad entry fails here, before any episode

@@ -43,7 +43,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import torch as th
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.utils import set_random_seed
 from tqdm.auto import tqdm
@@ -51,6 +50,7 @@ from tqdm.auto import tqdm
 from sb3_avt.common.actors import SB3Actor
 from sb3_avt.common.config_io import apply_overrides, build, load_preset, save_run_info, to_dict
 from sb3_avt.common.run_state import open_run_state, resume_model, run_id, save_run_checkpoint
+from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.envs.config import EnvConfig
 from sb3_avt.envs.constants import MAX_DISTRACTORS
 from sb3_avt.policies.fast_recurrent import FastRecurrentPPO
@@ -258,7 +258,7 @@ class VisualRLTrainer:
         self.run_dir = config.run_path
         self.progress = progress
         self.log = log
-        th.set_num_threads(config.threads)
+        configure_torch(config.threads)
         fresh = {"interactions": 0, "target_interactions": 0, "game_steps": 0, "phase": 0, "phase_done": 0}
         self.state = open_run_state(
             self.run_dir,

@@ -26,9 +26,9 @@ INTERRUPTED = 130
 
 
 def add_config_arguments(
-    parser: argparse.ArgumentParser, default_preset: str = "quick", resume: bool = True
+    parser: argparse.ArgumentParser, default_preset: str = "quick", resume: bool = True, progress: bool = True
 ) -> None:
-    """``--preset``, ``--set KEY=VALUE`` (into ``overrides``), ``--no-progress`` and, if ``resume``, ``--resume``."""
+    """``--preset``, ``--set KEY=VALUE`` (into ``overrides``) and, if asked, ``--resume`` and ``--no-progress``."""
     parser.add_argument(
         "--preset",
         default=default_preset,
@@ -46,7 +46,8 @@ def add_config_arguments(
         parser.add_argument(
             "--resume", action="store_true", help="continue the run in run_dir from its last checkpoint"
         )
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    if progress:
+        parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def positive_int(text: str) -> int:

@@ -6,8 +6,8 @@
 # - learner: Adam lr 1e-3 with eps 1e-8 (SB3's 1e-5 caps the ConvLSTM's steps at about 1 % of the
 #   learning rate: its gradient elements are about 1e-7); batches of 32 windows of 8 steps; the
 #   buffer's stored window-start states recomputed by the current student every 250 updates.
-# - behaviour cloning first: the teacher drives for the first 15K steps (beta 1, no student forward
-#   pass in the samplers), then beta falls linearly to 0 over 15K steps and the student drives
+# - behaviour cloning first: the teacher drives for the first 16K steps (beta 1, no student forward
+#   pass in the samplers), then beta falls linearly to 0 over 16K steps and the student drives
 #   (DAgger) to the end.
 # - games: of each sampler's four games, one plays the pool's target-distractor teams (the replayed
 #   multi-agent curriculum) and three the scripted navigator's target and look-alikes (Nav-x), with
@@ -16,12 +16,13 @@
 #   a target that wanders the room the way the navigator's does (results/student/README.md).
 # - ratio: 0.03 updates per collected step (min = max, so there is no post-collection tail); the
 #   learner (one core, about 1.9 s an update) sets the pace and one sampler process with four games
-#   (the other core) is throttled to it.
+#   (the other core) is throttled to it. Every process flushes denormal floats to zero
+#   (sb3_avt.common.torch_setup): without it an update took 6-8x longer after about 100 updates.
 seed: 0
 zoo: zoo/meta
 teacher_step: null
 run_dir: runs/distill_cpu
-total_steps: 60000
+total_steps: 72000
 checkpoint_every: 5000
 eval_every: 0
 eval_setting: nav-2
@@ -53,7 +54,7 @@ sampler:
   publish_every: 20
   queue_size: 4
   threads: 1
-  beta: {kind: linear, start: 1.0, end: 0.0, steps: 15000, hold: 15000}
+  beta: {kind: linear, start: 1.0, end: 0.0, steps: 16000, hold: 16000}
 learner:
   learning_rate: 0.001
   adam_eps: 1.0e-8

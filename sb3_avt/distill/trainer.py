@@ -41,6 +41,7 @@ from tqdm.auto import tqdm
 
 from sb3_avt.common.config_io import save_run_info, to_dict
 from sb3_avt.common.run_state import checkpoint_entry, open_run_state, run_id, save_run_checkpoint
+from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.distill.buffer import Episode, EpisodeBuffer
 from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.learner import DaggerLearner
@@ -120,7 +121,7 @@ class DaggerTrainer:
         self.log = log
         self.evaluate = evaluate
         self.start_method = start_method
-        th.set_num_threads(config.threads)
+        configure_torch(config.threads)
         self.run_dir = Path(config.run_dir)
         # Inputs first: nothing is sampled, written or spawned before they pass.
         self.pool = Zoo.open(config.zoo)

@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 import torch as th
 
+from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.distill.buffer import Episode
 from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.models import load_numpy_state_dict, make_student_policy, teacher_entry
@@ -86,7 +87,7 @@ def sampler_main(spec: SamplerSpec, episodes: Any, params: Any, stop: Any) -> No
     sampler = None
     try:
         config = spec.config
-        th.set_num_threads(config.sampler.threads)
+        configure_torch(config.sampler.threads)
         th.manual_seed(spec.seed)
         device = th.device(config.sampler.device)
         zoo = Zoo.open(config.zoo)

@@ -40,7 +40,7 @@ class SingleAgentEnv(gym.Env):
             ``"distractor"``) for every other role that acts; one actor drives all distractors.
     """
 
-    metadata = {"render_modes": ["rgb_array"]}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}  # one step is DT = 0.1 s
 
     def __init__(
         self, env: TrackingParallelEnv, agent: str = TRACKER, opponents: Mapping[str, Actor] | None = None

@@ -100,7 +100,12 @@ def distractor_name(j: int) -> str:
 class TrackingParallelEnv(ParallelEnv):
     """Tracker versus target and distractors in a PyBullet scene. See the module docstring."""
 
-    metadata = {"name": "sb3_avt_tracking_v0", "render_modes": ["rgb_array"], "is_parallelizable": True}
+    metadata = {
+        "name": "sb3_avt_tracking_v0",
+        "render_modes": ["rgb_array"],
+        "render_fps": 10,  # one step is DT = 0.1 s
+        "is_parallelizable": True,
+    }
 
     def __init__(
         self, config: EnvConfig | None = None, render_mode: str | None = None, **kwargs: Any

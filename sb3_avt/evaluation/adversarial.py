@@ -34,12 +34,12 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-import torch as th
 from stable_baselines3.common.utils import set_random_seed
 from tqdm.auto import tqdm
 
 from sb3_avt.common.actors import Actor, SB3Actor
 from sb3_avt.common.config_io import apply_overrides, build, load_preset
+from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.envs.config import OBSERVATIONS, EnvConfig
 from sb3_avt.envs.constants import MAX_DISTRACTORS, MAX_STEPS
 from sb3_avt.evaluation.adversarial_curves import (
@@ -241,7 +241,7 @@ class AdversarialTest:
         self.zoo = zoo
         self.config = config
         self.seed = seed
-        th.set_num_threads(config.threads)
+        configure_torch(config.threads)
         set_random_seed(seed)
         # Both adversaries need a model (a role that does not learn still acts); no distractors, no model.
         roles = ADVERSARIES if config.num_distractors else ("target",)

@@ -19,7 +19,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.utils import set_random_seed
 from tqdm.auto import tqdm
@@ -33,6 +32,7 @@ from sb3_avt.common.run_state import (
     run_id,
     save_run_checkpoint,
 )
+from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.envs.single_agent import ROLES
 from sb3_avt.policies.meta import meta_policy_kwargs
 from sb3_avt.selfplay.algorithm import SelfPlayPPO
@@ -92,7 +92,7 @@ class AlternatingSelfPlay:
         self.run_dir = Path(config.run_dir)
         self.progress = progress
         self.log = log
-        th.set_num_threads(config.threads)
+        configure_torch(config.threads)
         self.state = open_run_state(
             self.run_dir,
             resume,
@@ -272,7 +272,7 @@ class TrackerFinetuner:
         self.config = config
         self.progress = progress
         self.log = log
-        th.set_num_threads(config.threads)
+        configure_torch(config.threads)
         self.run_dir = Path(config.run_dir) / "finetune"
         self.state = open_run_state(
             self.run_dir,
