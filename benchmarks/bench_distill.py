@@ -588,7 +588,14 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--buffer-episodes", type=int, default=None, help="default: config (500)")
     parser.add_argument("--buffer-steps", type=int, default=500, help="steps per synthetic buffer episode")
     parser.add_argument("--cores", type=int, default=2, help="cores of the projection")
-    add_config_arguments(parser, default_preset="paper", resume=False, progress=False)  # as distill's
+    add_config_arguments(
+        parser,
+        default_preset="paper",
+        resume=False,
+        progress=False,
+        example="sampler.beta.hold=0",
+        print_config=False,
+    )  # as distill's
     parser.add_argument("--zoo", default=None, help="pool (default: the preset's, zoo/meta)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=1, help="torch intra-op threads")

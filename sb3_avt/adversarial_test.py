@@ -323,7 +323,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         default=DEFAULT_GAINS,
         help=f"two-stage trackers' gains (default: {DEFAULT_GAINS})",
     )
-    add_config_arguments(parser, default_preset="paper", resume=False)
+    add_config_arguments(parser, default_preset="paper", resume=False, example="interactions=20000")
     parser.add_argument("--interactions", type=int, help="adversarial learning interactions per seed")
     parser.add_argument("--seeds", type=int, nargs="+", help="one run per seed")
     parser.add_argument("--out", type=Path, default=Path("results/adversarial"), help="output folder")
@@ -350,7 +350,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     if args.seeds is not None:
         overrides.append(f"seeds={json.dumps(args.seeds)}")
     names = args.trackers or ["meta"]
-    config = load_config(parser, AdversarialConfig.from_preset, args.preset, overrides)
+    config = load_config(parser, AdversarialConfig.from_preset, args.preset, overrides, args.print_config)
     try:
         zoo = Zoo.open(args.zoo)
         trackers = {}

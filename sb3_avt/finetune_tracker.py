@@ -16,7 +16,12 @@ from sb3_avt.selfplay.trainer import TrackerFinetuner
 
 def main(argv: list[str] | None = None):
     config, entry = run_stage(
-        __doc__, "sb3_avt-finetune", TrackerFinetuner, argv, module="sb3_avt.finetune_tracker"
+        __doc__,
+        "sb3_avt-finetune",
+        TrackerFinetuner,
+        argv,
+        module="sb3_avt.finetune_tracker",
+        example="finetune.interactions=96",
     )
     print(f"meta tracker: {config.zoo}/{entry.file} (step {entry.step})")
     return entry

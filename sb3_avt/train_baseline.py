@@ -35,15 +35,21 @@ def main(argv: list[str] | None = None) -> Entry:
     parser.add_argument(
         "--method", choices=list(METHODS), help="the baseline to train (default: the preset's method)"
     )
-    add_config_arguments(parser)
+    add_config_arguments(parser, example="interactions=20000")
     args = parser.parse_args(argv)
     overrides = list(args.overrides) + ([f"method={args.method}"] if args.method else [])
-    config = load_config(parser, VisualRLConfig.from_preset, args.preset, overrides)
+    config = load_config(parser, VisualRLConfig.from_preset, args.preset, overrides, args.print_config)
     try:
         trainer = VisualRLTrainer(config, resume=args.resume, progress=not args.no_progress)
     except ValueError as e:  # no pool for no_teacher, --resume without a run, a run without --resume
         parser.error(str(e))
-    log, run = start_wandb(config.wandb, "sb3_avt-baselines", str(config.run_path), to_dict(config))
+    log, run = start_wandb(
+        config.wandb,
+        "sb3_avt-baselines",
+        str(config.run_path),
+        to_dict(config),
+        run_id=trainer.state.get("run_id"),
+    )
     trainer.log = log
     entry = run_and_close(trainer, run, resume_command("sb3_avt.train_baseline", argv))
     print(

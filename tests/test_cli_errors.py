@@ -217,3 +217,29 @@ def test_ctrl_c_in_distillation_and_a_baseline_checkpoints(tmp_path, tiny_pool, 
     command = _interrupted(capsys, train_baseline, [*baseline_args, "--no-progress"])
     assert command.startswith("python -m sb3_avt.train_baseline ") and command.endswith(" --resume")
     assert json.loads((tmp_path / "runs" / "sarl" / "state.json").read_text())["interactions"] == 7
+
+
+@pytest.mark.parametrize(
+    ("module", "example", "key"),
+    [
+        ("sb3_avt.train_meta", "selfplay.num_games=4", "num_games: 4"),
+        ("sb3_avt.finetune_tracker", "finetune.interactions=96", "interactions: 96"),
+        ("sb3_avt.distill.__main__", "learner.batch_size=16", "batch_size: 16"),
+        ("sb3_avt.train_baseline", "interactions=20000", "interactions: 20000"),
+        ("sb3_avt.adversarial_test", "interactions=20000", "interactions: 20000"),
+    ],
+)
+def test_print_config_shows_the_resolved_config_and_the_help_example_is_valid(module, example, key, capsys):
+    main = importlib.import_module(module).main
+    with pytest.raises(SystemExit) as done:
+        main(["--set", example, "--print-config"])
+    out, err = capsys.readouterr()
+    assert done.value.code == 0 and not err
+    assert (
+        key in out.splitlines()
+        or f"  {key}" in out.splitlines()
+        or any(line.strip() == key for line in out.splitlines())
+    )
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    assert f"--set {example}" in capsys.readouterr().out.replace("\n", " ").replace("  ", " ")

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from torch.utils.tensorboard import SummaryWriter
 
-from sb3_avt.evaluation.curves import main, moving_average, read_scalars
+from sb3_avt.evaluation.curves import main, moving_average, read_scalars, read_series, series_name
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -65,3 +65,21 @@ def test_cli_writes_the_picture(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main([str(tmp_path), "--tags", "eval/SR"])
     assert "were not logged" in capsys.readouterr().err
+
+
+def test_each_role_folder_is_its_own_series_never_merged(tmp_path, capsys):
+    """Self-play: SB3 logs each role to ``tb/<role>_1``; one line per role, not a zig-zag of both."""
+    for role, sign in (("tracker", 1.0), ("target", -1.0)):
+        writer = SummaryWriter(str(tmp_path / "tb" / f"{role}_1"))
+        for s in range(0, 40, 2):
+            writer.add_scalar("rollout/ep_rew_mean", sign * s, s + (role == "target"))
+        writer.close()
+    series = read_series(tmp_path, ["rollout/ep_rew_mean"])["rollout/ep_rew_mean"]
+    assert sorted(series) == ["target", "tracker"]
+    assert np.all(series["tracker"][1] >= 0) and np.all(series["target"][1] <= 0)
+    assert series["tracker"][0].tolist() == list(range(0, 40, 2))
+    assert series_name(tmp_path, tmp_path / "tb" / "tracker_12" / "events") == "tracker"
+    with pytest.raises(ValueError, match="logged by several series"):
+        read_scalars(tmp_path, ["rollout/ep_rew_mean"])
+    out = main([str(tmp_path), "--tags", "rollout/ep_rew_mean", "--out", str(tmp_path / "roles.png")])
+    assert out.read_bytes()[:8] == PNG_MAGIC

@@ -79,3 +79,15 @@ def test_the_module_prefix_reaches_the_ids_from_a_fresh_interpreter():
         [sys.executable, "-c", code], capture_output=True, text=True, timeout=300, check=True
     )
     assert out.stdout.strip().splitlines()[-1] == "sb3_avt/Nav-0-v0"
+
+
+def test_the_readmes_loading_example_runs():
+    """The README's "Loading a shipped model" block, as written, on the shipped teacher."""
+    from pathlib import Path
+
+    readme = (Path(__file__).parents[1] / "README.md").read_text()
+    after = readme.split("Loading a shipped model the SB3 way", 1)[1]
+    code = after.split("```python\n", 1)[1].split("```", 1)[0]
+    scope: dict = {}
+    exec(compile(code, "README.md", "exec"), scope)  # noqa: S102 - the project's own README
+    assert scope["done"] and type(scope["model"]).__name__ == "RecurrentPPO"

@@ -394,7 +394,12 @@ class VisualRLTrainer:
                     model.learn(
                         total_timesteps=10**12,
                         callback=_Budget(
-                            env, budget, self._counter(role), bar if role == "tracker" else None
+                            env,
+                            budget,
+                            self._counter(role),
+                            bar if role == "tracker" else None,
+                            self.log,
+                            f"{role}/",
                         ),
                         reset_num_timesteps=False,
                         tb_log_name=f"{self.config.slug}_{role}",

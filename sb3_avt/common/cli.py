@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
+import re
 import shlex
 import signal
 import sys
@@ -26,9 +27,15 @@ INTERRUPTED = 130
 
 
 def add_config_arguments(
-    parser: argparse.ArgumentParser, default_preset: str = "quick", resume: bool = True, progress: bool = True
+    parser: argparse.ArgumentParser,
+    default_preset: str = "quick",
+    resume: bool = True,
+    progress: bool = True,
+    example: str = "selfplay.num_games=4",
+    print_config: bool = True,
 ) -> None:
-    """``--preset``, ``--set KEY=VALUE`` (into ``overrides``) and, if asked, ``--resume`` and ``--no-progress``."""
+    """``--preset``, ``--set KEY=VALUE`` (into ``overrides``) and, if asked, ``--resume``,
+    ``--no-progress`` and ``--print-config``; ``example`` is a valid ``--set`` of this entry point."""
     parser.add_argument(
         "--preset",
         default=default_preset,
@@ -40,7 +47,7 @@ def add_config_arguments(
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="override a config entry, e.g. --set selfplay.num_games=4 (repeatable)",
+        help=f"override a config entry, e.g. --set {example} (repeatable)",
     )
     if resume:
         parser.add_argument(
@@ -48,6 +55,12 @@ def add_config_arguments(
         )
     if progress:
         parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    if print_config:
+        parser.add_argument(
+            "--print-config",
+            action="store_true",
+            help="print the resolved config (the preset with every --set) as YAML and exit",
+        )
 
 
 def positive_int(text: str) -> int:
@@ -84,8 +97,11 @@ def load_config(
     from_preset: Callable[[str, list[str]], T],
     preset: str,
     overrides: Sequence[str],
+    print_config: bool = False,
 ) -> T:
     """``from_preset(preset, overrides)``, or ``parser.error`` (exit 2) naming the bad value.
+
+    With ``print_config`` the resolved config is printed as YAML and the process exits 0.
 
     Catches what a user's preset or ``--set`` can cause: a value that is not YAML, an unknown key,
     a value of the wrong type or out of range (``ValueError``, ``TypeError``, ``yaml.YAMLError``).
@@ -103,25 +119,41 @@ def load_config(
                 f"{key}=0.5, {key}=true, {key}=text, {key}='[a, b]'"
             )
     try:
-        return from_preset(preset, list(overrides))
+        config = from_preset(preset, list(overrides))
     except (ValueError, TypeError, yaml.YAMLError) as e:
         parser.error(_one_line(e))
+    if print_config:
+        from sb3_avt.common.config_io import to_dict
+
+        print(yaml.safe_dump(to_dict(config), sort_keys=False), end="")
+        raise SystemExit(0)
+    return config
 
 
 def start_wandb(
-    mode: str, project: str, run_dir: str, config: dict[str, Any]
+    mode: str, project: str, run_dir: str, config: dict[str, Any], run_id: str | None = None
 ) -> tuple[Callable[[dict], None] | None, Any]:
     """A ``log`` function and the run, with wandb offline by default (``mode="online"`` to sync).
 
-    Returns ``(None, None)`` when ``mode == "disabled"``.
+    ``run_id``: the stage's run id (``state.json``'s ``run_id``); the wandb run takes it as its id
+    with ``resume="allow"``, so a ``--resume`` continues the same wandb run (offline runs of one
+    id are merged by ``wandb sync``). Returns ``(None, None)`` when ``mode == "disabled"``.
     """
     if mode == "disabled":
         return None, None
     import wandb
 
     os.makedirs(run_dir, exist_ok=True)
-    run = wandb.init(project=project, dir=run_dir, mode=mode, config=config, reinit="finish_previous")
+    same_run = {"id": wandb_id(run_id), "resume": "allow"} if run_id else {}
+    run = wandb.init(
+        project=project, dir=run_dir, mode=mode, config=config, reinit="finish_previous", **same_run
+    )
     return run.log, run
+
+
+def wandb_id(run_id: str) -> str:
+    """``run_id`` as a wandb run id (letters, digits, ``-`` and ``_``; at most 64 characters)."""
+    return re.sub(r"[^A-Za-z0-9_-]", "-", run_id)[-64:]
 
 
 def run_stage(
@@ -131,6 +163,7 @@ def run_stage(
     argv: list[str] | None = None,
     *,
     module: str,
+    example: str = "selfplay.num_games=4",
 ) -> Any:
     """Parse a stage's arguments, build its runner with ``make(config, resume=, progress=)``, run
     it with wandb around it, and close it whatever happens; returns the config and what ``run()``
@@ -146,14 +179,20 @@ def run_stage(
     parser = argparse.ArgumentParser(
         prog=f"python -m {module}", description=doc, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    add_config_arguments(parser)
+    add_config_arguments(parser, example=example)
     args = parser.parse_args(argv)
-    config = load_config(parser, MetaConfig.from_preset, args.preset, args.overrides)
+    config = load_config(parser, MetaConfig.from_preset, args.preset, args.overrides, args.print_config)
     try:
         runner = make(config, resume=args.resume, progress=not args.no_progress)
     except ValueError as e:  # ZooError is a ValueError
         parser.error(_one_line(e))
-    log, run = start_wandb(config.wandb, project, config.run_dir, to_dict(config))
+    log, run = start_wandb(
+        config.wandb,
+        project,
+        config.run_dir,
+        to_dict(config),
+        run_id=getattr(runner, "state", {}).get("run_id"),
+    )
     runner.log = log
     return config, run_and_close(runner, run, resume_command(module, argv))
 

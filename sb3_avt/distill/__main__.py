@@ -34,15 +34,17 @@ def main(argv: list[str] | None = None) -> Entry:
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    add_config_arguments(parser)
+    add_config_arguments(parser, example="learner.batch_size=16")
     args = parser.parse_args(argv)
-    config = load_config(parser, DistillConfig.from_preset, args.preset, args.overrides)
+    config = load_config(parser, DistillConfig.from_preset, args.preset, args.overrides, args.print_config)
     try:
         evaluate = make_evaluator(config) if config.eval_every else None
         trainer = DaggerTrainer(config, resume=args.resume, progress=not args.no_progress, evaluate=evaluate)
     except (ValueError, ZooError) as e:
         parser.error(str(e))
-    log, run = start_wandb(config.wandb, "sb3_avt-distill", config.run_dir, to_dict(config))
+    log, run = start_wandb(
+        config.wandb, "sb3_avt-distill", config.run_dir, to_dict(config), run_id=trainer.state.get("run_id")
+    )
     trainer.log = log
     entry = run_and_close(trainer, run, resume_command("sb3_avt.distill", argv))
     print(

@@ -6,12 +6,18 @@
 
 Every stage logs to ``<run_dir>/tb``; tensorboard shows those curves live. This draws chosen
 scalars (default: the distillation's KL, training-game success, return and episode length) against
-the logged step, each with a moving average over ``window`` points, one panel per tag.
+the logged step, each with a moving average over ``window`` points, one panel per tag. Event files
+in sub-folders of ``tb`` are separate series (SB3 logs each self-play role to its own folder, e.g.
+``tb/tracker_1`` and ``tb/target_1``): one line per series, never merged into one.
+
+    python -m sb3_avt.train_meta ... && python -m sb3_avt.evaluation.curves runs/meta \
+        --tags rollout/ep_rew_mean train/entropy_loss
 """
 
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -25,10 +31,20 @@ import numpy as np  # noqa: E402
 DISTILL_TAGS = ("train/kl", "episode/success", "episode/return", "episode/length")
 
 
-def read_scalars(run_dir: str | Path, tags: Sequence[str]) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """``{tag: (steps, values)}`` of every logged point under ``<run_dir>/tb`` in the order they were
-    written (all event files: a resumed run's too). Points may share a step: the distillation logs
-    its post-collection updates at the last collected step.
+def series_name(run_dir: str | Path, event_file: Path) -> str:
+    """The series an event file belongs to: its folder under ``<run_dir>/tb`` without SB3's run
+    counter (``tb/tracker_1/...`` -> ``"tracker"``), ``""`` for files directly in ``tb``."""
+    folder = event_file.parent.relative_to(Path(run_dir) / "tb").as_posix()
+    return "" if folder == "." else re.sub(r"_\d+$", "", folder)
+
+
+def read_series(
+    run_dir: str | Path, tags: Sequence[str]
+) -> dict[str, dict[str, tuple[np.ndarray, np.ndarray]]]:
+    """``{tag: {series: (steps, values)}}`` of every logged point under ``<run_dir>/tb``, each
+    series (see :func:`series_name`) in the order its points were written (a resumed run's event
+    files too). Points may share a step: the distillation logs its post-collection updates at the
+    last collected step.
 
     Raises:
         ValueError: no event files, or a tag that none of them logged (the message lists the tags found).
@@ -38,22 +54,43 @@ def read_scalars(run_dir: str | Path, tags: Sequence[str]) -> dict[str, tuple[np
     files = sorted((Path(run_dir) / "tb").glob("**/events.out.tfevents.*"))
     if not files:
         raise ValueError(f"no tensorboard events under {Path(run_dir) / 'tb'}")
-    points: dict[str, list[tuple[float, int, float]]] = {t: [] for t in tags}
+    points: dict[str, dict[str, list[tuple[float, int, float]]]] = {t: {} for t in tags}
     found: set[str] = set()
     for path in files:
         events = EventAccumulator(str(path), size_guidance={"scalars": 0})
         events.Reload()
         logged = set(events.Tags().get("scalars", []))
         found |= logged
+        name = series_name(run_dir, path)
         for tag in logged & set(tags):
-            points[tag] += [(e.wall_time, e.step, e.value) for e in events.Scalars(tag)]
+            points[tag].setdefault(name, []).extend(
+                (e.wall_time, e.step, e.value) for e in events.Scalars(tag)
+            )
     missing = [t for t in tags if not points[t]]
     if missing:
         raise ValueError(f"tags {missing} were not logged in {run_dir}; logged: {sorted(found)}")
+    out: dict[str, dict[str, tuple[np.ndarray, np.ndarray]]] = {}
+    for tag, by_series in points.items():
+        out[tag] = {}
+        for name in sorted(by_series):
+            items = sorted(by_series[name], key=lambda p: (p[0], p[1]))
+            out[tag][name] = (np.array([p[1] for p in items]), np.array([p[2] for p in items]))
+    return out
+
+
+def read_scalars(run_dir: str | Path, tags: Sequence[str]) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """``{tag: (steps, values)}`` for tags logged by one series (see :func:`read_series`).
+
+    Raises:
+        ValueError: as :func:`read_series`, or a tag logged by several series (they are not merged).
+    """
     out = {}
-    for tag, items in points.items():
-        items.sort(key=lambda p: (p[0], p[1]))
-        out[tag] = (np.array([p[1] for p in items]), np.array([p[2] for p in items]))
+    for tag, by_series in read_series(run_dir, tags).items():
+        if len(by_series) > 1:
+            raise ValueError(
+                f"{tag} is logged by several series {sorted(by_series)}; read_series keeps them apart"
+            )
+        out[tag] = next(iter(by_series.values()))
     return out
 
 
@@ -79,16 +116,23 @@ def moving_average(values: np.ndarray, window: int) -> np.ndarray:
 
 
 def plot_curves(
-    scalars: dict[str, tuple[np.ndarray, np.ndarray]], window: int = 20, title: str = "", xlabel: str = "step"
+    scalars: dict[str, tuple[np.ndarray, np.ndarray] | dict[str, tuple[np.ndarray, np.ndarray]]],
+    window: int = 20,
+    title: str = "",
+    xlabel: str = "step",
 ) -> plt.Figure:
-    """One panel per tag: the logged points, faint, and their moving average."""
+    """One panel per tag: the logged points, faint, and their moving average; a tag's value is one
+    ``(steps, values)`` curve or ``{series: (steps, values)}``, drawn as one line per series."""
     n = len(scalars)
     cols = min(n, 2)
     rows = (n + cols - 1) // cols
     fig, axes = plt.subplots(rows, cols, figsize=(5.5 * cols, 3.4 * rows), squeeze=False)
-    for ax, (tag, (steps, values)) in zip(axes.flat, scalars.items(), strict=False):
-        ax.plot(steps, values, ".", alpha=0.25, markersize=3)
-        ax.plot(steps, moving_average(values, window), lw=2, label=f"mean of last {window}")
+    for ax, (tag, curves) in zip(axes.flat, scalars.items(), strict=False):
+        by_series = curves if isinstance(curves, dict) else {"": curves}
+        for name, (steps, values) in by_series.items():
+            dots = ax.plot(steps, values, ".", alpha=0.25, markersize=3)[0]
+            label = f"{name}: mean of last {window}" if name else f"mean of last {window}"
+            ax.plot(steps, moving_average(values, window), lw=2, color=dots.get_color(), label=label)
         ax.set_title(tag)
         ax.set_xlabel(xlabel)
         ax.grid(alpha=0.3)
@@ -118,9 +162,12 @@ def main(argv: list[str] | None = None) -> Path:
     if args.window < 1:
         parser.error(f"--window {args.window}: valid: a positive int")
     try:
-        scalars = read_scalars(args.run_dir, args.tags)
         if args.x != "step":
-            scalars = against(scalars, read_scalars(args.run_dir, [args.x])[args.x][1])
+            scalars: dict = against(
+                read_scalars(args.run_dir, args.tags), read_scalars(args.run_dir, [args.x])[args.x][1]
+            )
+        else:
+            scalars = read_series(args.run_dir, args.tags)
     except ValueError as e:
         parser.error(str(e))
     out = args.out or args.run_dir / "curves.png"

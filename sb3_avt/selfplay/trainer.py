@@ -32,6 +32,7 @@ from sb3_avt.common.run_state import (
     run_id,
     save_run_checkpoint,
 )
+from sb3_avt.common.sb3_logging import attach
 from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.envs.single_agent import ROLES
 from sb3_avt.policies.meta import meta_policy_kwargs
@@ -47,14 +48,25 @@ class _Budget(BaseCallback):
     """Counts game steps of one phase, stops at its budget, fires the snapshot hook, logs curriculum stats."""
 
     def __init__(
-        self, env: SelfPlayVecEnv, budget: int, on_interactions: Callable[[int], None], bar: tqdm | None
+        self,
+        env: SelfPlayVecEnv,
+        budget: int,
+        on_interactions: Callable[[int], None],
+        bar: tqdm | None,
+        log: Callable[[dict], None] | None = None,
+        prefix: str = "",
     ):
         super().__init__()
         self.env = env
         self.budget = budget
         self.on_interactions = on_interactions
         self.bar = bar
+        self.log = log
+        self.prefix = prefix
         self.done = 0
+
+    def _on_training_start(self) -> None:
+        attach(self.logger, self.log, self.prefix)  # SB3's records to wandb too (see sb3_logging)
 
     def _on_step(self) -> bool:
         n = len(self.env.games)
@@ -234,7 +246,7 @@ class AlternatingSelfPlay:
                 env, model = self.envs[role], self.models[role]
                 env.opponents = self._opponents(role)
                 model._last_obs = None  # restart the games with this phase's opponents
-                callback = _Budget(env, budget, self._on_interactions, bar)
+                callback = _Budget(env, budget, self._on_interactions, bar, self.log, f"{role}/")
                 model.learn(
                     total_timesteps=10**12,
                     callback=callback,
@@ -358,7 +370,7 @@ class TrackerFinetuner:
         try:
             remaining = total - self.state["interactions"]
             if remaining > 0:
-                callback = _Budget(self.env, remaining, self._on_interactions, bar)
+                callback = _Budget(self.env, remaining, self._on_interactions, bar, self.log, "finetune/")
                 self.model.learn(
                     total_timesteps=10**12,
                     callback=callback,
