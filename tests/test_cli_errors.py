@@ -242,4 +242,4 @@ def test_print_config_shows_the_resolved_config_and_the_help_example_is_valid(mo
     )
     with pytest.raises(SystemExit):
         main(["--help"])
-    assert f"--set {example}" in capsys.readouterr().out.replace("\n", " ").replace("  ", " ")
+    assert f"--set {example}" in " ".join(capsys.readouterr().out.split())

@@ -90,4 +90,6 @@ def test_the_readmes_loading_example_runs():
     code = after.split("```python\n", 1)[1].split("```", 1)[0]
     scope: dict = {}
     exec(compile(code, "README.md", "exec"), scope)  # noqa: S102 - the project's own README
-    assert scope["done"] and type(scope["model"]).__name__ == "RecurrentPPO"
+    from sb3_contrib import RecurrentPPO
+
+    assert scope["done"] and isinstance(scope["model"], RecurrentPPO)

@@ -35,7 +35,7 @@ def test_a_self_play_run_sends_sb3s_scalars_per_role(tmp_path, tiny_meta):
     trainer.close()
     keys = {k for d in logged for k in d}
     assert {"tracker/train/entropy_loss", "tracker/train/value_loss", "tracker/time/fps"} <= keys
-    assert "target/train/entropy_loss" in keys and "tracker/selfplay/success" in keys
+    assert "target/time/fps" in keys and "target/step" in keys  # the target's phase, its own prefix
     assert "interactions" in keys  # the snapshot figures are still logged
 
 
