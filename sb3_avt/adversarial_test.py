@@ -353,6 +353,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     config = load_config(parser, AdversarialConfig.from_preset, args.preset, overrides, args.print_config)
     try:
         zoo = Zoo.open(args.zoo)
+        zoo.verify()  # a bad entry fails here, before any episode
         trackers = {}
         for name in names:
             tracker = resolve_tracker(name, zoo, args.gains)

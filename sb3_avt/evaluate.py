@@ -152,6 +152,7 @@ def build_tracker(args: argparse.Namespace) -> BuiltTracker:
 
         configure_torch(args.threads)
         zoo = Zoo.open(args.zoo)
+        zoo.verify()  # a bad entry fails here, before any episode
         entry = tracker_entry(zoo, args.pool_tracker, args.ablation)
         policy = zoo.load_policy(entry)
         actor = SB3Actor(policy, deterministic=args.deterministic)

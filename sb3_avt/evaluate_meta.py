@@ -140,6 +140,7 @@ def main(argv: list[str] | None = None) -> dict:
     needs_meta = "table" in args.parts or ("curriculum" in args.parts and "meta" in args.curriculum_trackers)
     try:
         zoo = Zoo.open(args.zoo)
+        zoo.verify()  # a bad entry fails here, before any episode
         if needs_meta:
             entry = meta_tracker_entry(zoo)
             tracker = sb3_tracker(zoo, entry)

@@ -138,6 +138,8 @@ def main(argv: list[str] | None = None) -> dict:
         if args.columns:
             columns = pick_columns(columns, args.columns)
         opponents = Zoo.open(args.opponents) if args.opponents else zoo
+        if opponents is not zoo:
+            opponents.verify()
         check_opponents(opponents, columns)
         policy = zoo.load_policy(entry)
         observation, image_size = observation_of(policy.observation_space)
