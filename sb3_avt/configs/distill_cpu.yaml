@@ -55,6 +55,8 @@ sampler:
   queue_size: 4
   threads: 1
   beta: {kind: linear, start: 1.0, end: 0.0, steps: 16000, hold: 16000}
+  backend: local  # local: sampler processes here; ray: Ray actors (pip install 'sb3_avt[ray]')
+  ray_address: null  # a Ray cluster to join (null: RAY_ADDRESS, else a local instance)
 learner:
   learning_rate: 0.001
   adam_eps: 1.0e-8

@@ -37,6 +37,8 @@ sampler:
   queue_size: 8
   threads: 1
   beta: {kind: constant, start: 0.0}
+  backend: local  # local: sampler processes here; ray: Ray actors (pip install 'sb3_avt[ray]')
+  ray_address: null  # a Ray cluster to join (null: RAY_ADDRESS, else a local instance)
 learner:
   learning_rate: 0.0001
   batch_size: 8

@@ -33,6 +33,8 @@ sampler:
   queue_size: 8
   threads: 1
   beta: {kind: linear, start: 1.0, end: 0.0, steps: 2000}
+  backend: local  # local: sampler processes here; ray: Ray actors (pip install 'sb3_avt[ray]')
+  ray_address: null  # a Ray cluster to join (null: RAY_ADDRESS, else a local instance)
 learner:
   learning_rate: 0.0001
   batch_size: 4

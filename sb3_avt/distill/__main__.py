@@ -8,6 +8,8 @@
         --set run_dir=runs/distill_no_curriculum                           # ablation: no curriculum
     python -m sb3_avt.distill --preset paper --set student.attention=false \
         --set run_dir=runs/distill_no_attention                            # ablation: no attention
+    python -m sb3_avt.distill --preset cpu --set sampler.backend=ray --set sampler.num_samplers=2
+    python -m sb3_avt.distill --preset paper --set sampler.backend=ray --ray-address HEAD:6379
 
 Reads the pool of stage 1 (``zoo``: its fine-tuned meta tracker teaches, its target-distractor
 teams play), writes the run folder ``run_dir`` (resolved config, command, git revision, seed,
@@ -35,12 +37,19 @@ def main(argv: list[str] | None = None) -> Entry:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     add_config_arguments(parser, example="learner.batch_size=16")
+    parser.add_argument(
+        "--ray-address",
+        help="the Ray cluster to join with sampler.backend=ray (default: RAY_ADDRESS, else a local instance)",
+    )
     args = parser.parse_args(argv)
-    config = load_config(parser, DistillConfig.from_preset, args.preset, args.overrides, args.print_config)
+    overrides = list(args.overrides) + (
+        [f"sampler.ray_address={args.ray_address}"] if args.ray_address else []
+    )
+    config = load_config(parser, DistillConfig.from_preset, args.preset, overrides, args.print_config)
     try:
         evaluate = make_evaluator(config) if config.eval_every else None
         trainer = DaggerTrainer(config, resume=args.resume, progress=not args.no_progress, evaluate=evaluate)
-    except (ValueError, ZooError) as e:
+    except (ValueError, ZooError, ImportError) as e:  # ImportError: sampler.backend=ray without Ray
         parser.error(str(e))
     log, run = start_wandb(
         config.wandb, "sb3_avt-distill", config.run_dir, to_dict(config), run_id=trainer.state.get("run_id")

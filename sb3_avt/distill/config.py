@@ -13,6 +13,7 @@ from sb3_avt.policies.visual import VALID_IMAGE_SIZES
 from sb3_avt.selfplay.zoo import STRATEGIES
 
 DEVICES = ("auto", "cpu", "cuda")
+BACKENDS = ("local", "ray")
 
 
 @dataclass(frozen=True)
@@ -90,6 +91,9 @@ class SamplerConfig:
         queue_size: finished episodes the queue to the learner holds before samplers block.
         threads: torch threads per sampler process.
         beta: the mixing schedule (the SPEC: the student's action is executed, beta 0).
+        backend: ``"local"`` (processes on this machine) or ``"ray"`` (Ray actors, see
+            :mod:`sb3_avt.distill.ray_workers`; ``pip install 'sb3_avt[ray]'``).
+        ray_address: the Ray cluster to join (``None``: Ray's ``RAY_ADDRESS``, else a local instance).
     """
 
     num_samplers: int = 4
@@ -101,6 +105,8 @@ class SamplerConfig:
     queue_size: int = 8
     threads: int = 1
     beta: BetaConfig = field(default_factory=BetaConfig)
+    backend: str = "local"
+    ray_address: str | None = None
 
 
 @dataclass(frozen=True)
@@ -236,6 +242,10 @@ class DistillConfig:
                 f"sampler.navigator_games={self.sampler.navigator_games!r} invalid; valid: 0 to "
                 f"sampler.games_per_sampler={self.sampler.games_per_sampler}"
             )
+        if self.sampler.backend not in BACKENDS:
+            raise ValueError(f"sampler.backend={self.sampler.backend!r} invalid; valid: {list(BACKENDS)}")
+        if self.sampler.backend == "ray" and self.sampler.num_samplers < 1:
+            raise ValueError("sampler.backend=ray needs sampler.num_samplers >= 1 (0 samples in the learner)")
         if self.sampler.strategy not in STRATEGIES:
             raise ValueError(f"sampler.strategy={self.sampler.strategy!r} unknown; valid: {list(STRATEGIES)}")
         if self.sampler.device not in ("cpu", "cuda") or self.learner.device not in DEVICES:

@@ -32,7 +32,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import torch as th
@@ -58,6 +58,9 @@ from sb3_avt.distill.sampler import DaggerSampler, make_sampler
 from sb3_avt.distill.workers import SamplerProcesses
 from sb3_avt.policies.visual import VisualTrackerPolicy
 from sb3_avt.selfplay.zoo import Entry, Zoo
+
+if TYPE_CHECKING:
+    from sb3_avt.distill.ray_workers import RaySamplers
 
 #: ``evaluate(student_policy, steps) -> figures``, called every ``eval_every`` collected steps.
 EvaluateHook = Callable[[VisualTrackerPolicy, int], dict[str, float]]
@@ -130,6 +133,10 @@ class DaggerTrainer:
         load_teacher(self.pool, self.teacher)
         check_pool(self.pool, config)
         self.device = resolve_device(config.learner.device)
+        if config.sampler.backend == "ray":
+            from sb3_avt.distill.ray_workers import import_ray
+
+            import_ray()  # not installed: one clear line before anything is written
         fresh = {"steps": 0, "updates": 0, "episodes": 0, "teacher_step": self.teacher.step}
         self.state = open_run_state(
             self.run_dir,
@@ -228,7 +235,7 @@ class DaggerTrainer:
                 {"train/refresh_s": time.perf_counter() - started, "train/refresh_frames": float(frames)}
             )
         if source is not None and updates % self.config.sampler.publish_every == 0:
-            params = state_dict_to_numpy(self.student) if isinstance(source, SamplerProcesses) else None
+            params = None if isinstance(source, InProcessSampler) else state_dict_to_numpy(self.student)
             source.publish(params, self.steps)
         if updates % self.config.log_every == 0:
             self._last = {
@@ -244,12 +251,16 @@ class DaggerTrainer:
             self._emit(self._last)
 
     # -- running ----------------------------------------------------------------------------------
-    def _source(self) -> InProcessSampler | SamplerProcesses:
+    def _source(self) -> InProcessSampler | SamplerProcesses | RaySamplers:
         c = self.config
         seed = c.seed * 7919 + self.steps
         if c.sampler.num_samplers == 0:
             sampler = make_sampler(c, self.pool, self.teacher, self.student, seed, 0, self.device)
             return InProcessSampler(sampler, lambda: self.steps)
+        if c.sampler.backend == "ray":
+            from sb3_avt.distill.ray_workers import RaySamplers
+
+            return RaySamplers(c, self.teacher.step, state_dict_to_numpy(self.student), self.steps, seed)
         return SamplerProcesses(
             c, self.teacher.step, state_dict_to_numpy(self.student), self.steps, seed, self.start_method
         )
