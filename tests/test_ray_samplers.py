@@ -81,9 +81,9 @@ def test_a_killed_sampler_actor_is_restarted_and_collection_goes_on(tiny_pool):
         os.kill(pid, signal.SIGKILL)
         again: list = []
         deadline = time.time() + 120
-        while not again and time.time() < deadline:
-            again = samplers.get(timeout=5)
-        assert again and samplers.restarts == 1
+        while not (again and samplers.lost) and time.time() < deadline:
+            again = samplers.get(timeout=5)  # (an episode finished before the kill may come first)
+        assert again and samplers.lost >= 1  # an episode from the restarted actor
         assert ray.get(samplers.actors[0].pid.remote()) != pid
         assert samplers.publish(params, 50) == 1
     finally:

@@ -141,8 +141,8 @@ class RaySamplers:
             remote.remote(SamplerSpec(config, teacher_step, i, seed + 1000 * (i + 1))) for i in range(n)
         ]
         self.published = 0
-        #: Episodes lost to dead actors (each actor is restarted by Ray).
-        self.restarts = 0
+        #: ``collect`` calls lost to a dead or restarting actor (Ray restarts the actor itself).
+        self.lost = 0
         self._loading: list[Any] = [None] * n
         self._latest: Any = None  # the newest publication's object ref (a restarted actor reloads it)
         self.publish(params, beta_step)
@@ -173,7 +173,7 @@ class RaySamplers:
                 raise SamplerError(f"sampler {i} failed:\n{e}") from None
             except ray.exceptions.RayActorError:  # the actor died: Ray restarts it, the episode is lost
                 episodes = []
-                self.restarts += 1
+                self.lost += 1
                 self._loading[i] = self.actors[i].load.remote(self._latest)  # rebuilt with fresh weights
             out += [_writable(e) for e in episodes]
             self._inflight[self.actors[i].collect.remote()] = i
