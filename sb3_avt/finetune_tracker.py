@@ -11,6 +11,7 @@ tracker (``metrics.meta_tracker = true``), the teacher of stage 2.
 from __future__ import annotations
 
 from sb3_avt.common.cli import run_stage
+from sb3_avt.selfplay.config import MetaConfig
 from sb3_avt.selfplay.trainer import TrackerFinetuner
 
 
@@ -21,6 +22,7 @@ def main(argv: list[str] | None = None):
         TrackerFinetuner,
         argv,
         module="sb3_avt.finetune_tracker",
+        config_cls=MetaConfig,
         example="finetune.interactions=96",
     )
     print(f"meta tracker: {config.zoo}/{entry.file} (step {entry.step})")

@@ -13,11 +13,14 @@ git revision, seed, checkpoints, tensorboard logs, wandb offline files) to ``run
 from __future__ import annotations
 
 from sb3_avt.common.cli import run_stage
+from sb3_avt.selfplay.config import MetaConfig
 from sb3_avt.selfplay.trainer import AlternatingSelfPlay
 
 
 def main(argv: list[str] | None = None) -> dict:
-    config, state = run_stage(__doc__, "sb3_avt-meta", AlternatingSelfPlay, argv, module="sb3_avt.train_meta")
+    config, state = run_stage(
+        __doc__, "sb3_avt-meta", AlternatingSelfPlay, argv, module="sb3_avt.train_meta", config_cls=MetaConfig
+    )
     print(
         f"self-play done: {state['interactions']} interactions, {state['phase']} phases; pool: {config.zoo}"
     )

@@ -163,25 +163,26 @@ def run_stage(
     argv: list[str] | None = None,
     *,
     module: str,
+    config_cls: Any,
     example: str = "selfplay.num_games=4",
 ) -> Any:
     """Parse a stage's arguments, build its runner with ``make(config, resume=, progress=)``, run
     it with wandb around it, and close it whatever happens; returns the config and what ``run()``
-    returned.
+    returned. ``config_cls``: the stage's config class (its ``from_preset`` reads ``--preset`` and
+    ``--set``).
 
     A bad config or a ``ValueError`` of ``make`` (no pool, ``--resume`` without a run) is one
     ``parser.error`` line; Ctrl-C checkpoints and prints the command that resumes
     (:func:`run_and_close`). ``module``: the entry point, for that command.
     """
     from sb3_avt.common.config_io import to_dict
-    from sb3_avt.selfplay.config import MetaConfig
 
     parser = argparse.ArgumentParser(
         prog=f"python -m {module}", description=doc, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     add_config_arguments(parser, example=example)
     args = parser.parse_args(argv)
-    config = load_config(parser, MetaConfig.from_preset, args.preset, args.overrides, args.print_config)
+    config = load_config(parser, config_cls.from_preset, args.preset, args.overrides, args.print_config)
     try:
         runner = make(config, resume=args.resume, progress=not args.no_progress)
     except ValueError as e:  # ZooError is a ValueError
