@@ -368,3 +368,35 @@ def test_navigator_games_play_the_scripted_walkers_beside_pool_teams(pool):
         ValueError, match="sampler.navigator_games=4 invalid; valid: 0 to sampler.games_per_sampler=3"
     ):
         DistillConfig.from_preset("quick", ["sampler.games_per_sampler=3", "sampler.navigator_games=4"])
+
+
+def test_navigator_games_join_at_navigator_from(tmp_path, pool):
+    """The curriculum: pool teams only until ``sampler.navigator_from`` collected steps, then the
+    samplers are rebuilt with the navigator games (the buffer keeps the earlier episodes)."""
+    args = tiny(
+        tmp_path,
+        pool,
+        total_steps=4 * MAX_STEPS,
+        **{
+            "sampler.games_per_sampler": 2,
+            "sampler.navigator_games": 1,
+            "sampler.navigator_from": 2 * MAX_STEPS,
+        },
+    )
+    config = DistillConfig.from_preset("quick", args[1::2])
+    assert config.at_step(0).sampler.navigator_games == 0 and config.at_step(2 * MAX_STEPS) is config
+    trainer = DaggerTrainer(config, progress=False)
+    seen: list[tuple[int, float]] = []
+    ingest = trainer._ingest
+
+    def record(episode, bar):
+        seen.append((trainer.steps, episode.info["navigator"]))
+        ingest(episode, bar)
+
+    trainer._ingest = record
+    trainer.run()
+    trainer.close()
+    assert all(kind == 0.0 for before, kind in seen if before < 2 * MAX_STEPS)
+    assert any(kind == 1.0 for before, kind in seen if before >= 2 * MAX_STEPS)
+    with pytest.raises(ValueError, match="sampler.navigator_from=-1 invalid"):
+        DistillConfig.from_preset("quick", ["sampler.navigator_from=-1"])

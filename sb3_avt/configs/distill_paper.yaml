@@ -31,6 +31,7 @@ sampler:
   num_samplers: 4
   games_per_sampler: 1
   navigator_games: 0  # games (the last ones) of the scripted Nav-x walkers instead of pool teams
+  navigator_from: 0  # collected steps before the navigator games join (a curriculum)
   strategy: uniform
   device: cpu
   publish_every: 20

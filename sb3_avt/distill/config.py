@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from sb3_avt.common.config_io import apply_overrides, build, load_preset
@@ -85,6 +85,9 @@ class SamplerConfig:
         navigator_games: how many of each sampler's games (the last ones) have the target and the
             distractors driven by the scripted navigator (the Nav-x walkers) instead of a pool team;
             0 (the paper) to ``games_per_sampler``. The teacher labels every step either way.
+        navigator_from: collected steps before the navigator games join (until then every game
+            plays pool teams): a curriculum, since a student that has not yet learned where the
+            target is in the image does not start learning on the navigator's games (issue 12).
         strategy: how target-distractor teams are drawn from the pool each episode.
         device: where the samplers run the student and the teacher (``"cpu"`` or ``"cuda"``).
         publish_every: learner updates between two publications of the student's parameters.
@@ -99,6 +102,7 @@ class SamplerConfig:
     num_samplers: int = 4
     games_per_sampler: int = 1
     navigator_games: int = 0
+    navigator_from: int = 0
     strategy: str = "uniform"
     device: str = "cpu"
     publish_every: int = 20
@@ -242,6 +246,8 @@ class DistillConfig:
                 f"sampler.navigator_games={self.sampler.navigator_games!r} invalid; valid: 0 to "
                 f"sampler.games_per_sampler={self.sampler.games_per_sampler}"
             )
+        if self.sampler.navigator_from < 0:
+            raise ValueError(f"sampler.navigator_from={self.sampler.navigator_from!r} invalid; valid: >= 0")
         if self.sampler.backend not in BACKENDS:
             raise ValueError(f"sampler.backend={self.sampler.backend!r} invalid; valid: {list(BACKENDS)}")
         if self.sampler.backend == "ray" and self.sampler.num_samplers < 1:
@@ -297,6 +303,13 @@ class DistillConfig:
             )
             if on
         )
+
+    def at_step(self, steps: int) -> DistillConfig:
+        """The config the samplers run with after ``steps`` collected steps: before
+        ``sampler.navigator_from`` no navigator games."""
+        if steps >= self.sampler.navigator_from or not self.sampler.navigator_games:
+            return self
+        return replace(self, sampler=replace(self.sampler, navigator_games=0))
 
     def beta_schedule(self) -> BetaSchedule:
         """The samplers' beta schedule (a callable of the collected env steps)."""

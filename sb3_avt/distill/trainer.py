@@ -252,7 +252,8 @@ class DaggerTrainer:
 
     # -- running ----------------------------------------------------------------------------------
     def _source(self) -> InProcessSampler | SamplerProcesses | RaySamplers:
-        c = self.config
+        c = self.config.at_step(self.steps)  # before sampler.navigator_from: pool teams only
+        self._source_phase = c is self.config
         seed = c.seed * 7919 + self.steps
         if c.sampler.num_samplers == 0:
             sampler = make_sampler(c, self.pool, self.teacher, self.student, seed, 0, self.device)
@@ -264,6 +265,14 @@ class DaggerTrainer:
         return SamplerProcesses(
             c, self.teacher.step, state_dict_to_numpy(self.student), self.steps, seed, self.start_method
         )
+
+    def _next_phase(self, source: Any) -> Any:
+        """The samplers of the curriculum's next phase once ``sampler.navigator_from`` is reached
+        (the old ones closed; the buffer keeps their episodes), else ``source`` itself."""
+        if self._source_phase or self.config.at_step(self.steps) is not self.config:
+            return source
+        source.close()
+        return self._source()
 
     def run(self) -> Entry:
         """Collect and train until ``total_steps``; returns the student's new pool entry."""
@@ -281,6 +290,7 @@ class DaggerTrainer:
         try:
             while self.steps < total:
                 assert source is not None
+                source = self._next_phase(source)
                 if not self._behind():
                     for episode in source.get_nowait():
                         self._ingest(episode, bar)

@@ -118,8 +118,10 @@ def sampler_main(spec: SamplerSpec, episodes: Any, params: Any, stop: Any) -> No
     except BaseException:
         _put(episodes, ("error", spec.sampler_id, traceback.format_exc()), stop)
     finally:
-        if stop.is_set():
-            episodes.cancel_join_thread()  # shutting down: exit even if the learner reads no more
+        if stop.is_set() or _orphaned():
+            # shutting down, or the learner is gone: exit even if nobody reads the queue any more
+            # (else the process waits forever for its queue's feeder thread to flush into the pipe)
+            episodes.cancel_join_thread()
         if sampler is not None:
             sampler.close()
 
