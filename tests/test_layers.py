@@ -1,0 +1,103 @@
+"""The package's layers: a module imports only from its own layer or lower ones (issue 15, item 1).
+
+The order, lowest first (the README's layout table shows it):
+
+    common < envs < policies < pool < selfplay < distill, baselines < evaluation < entry scripts
+
+``pool`` is the checkpoint pool (``selfplay/zoo.py``, ``zoo_format.py``, ``untrusted.py``), a layer
+of its own below self-play. Entry scripts (``sb3_avt/<stage>.py``) are imported by nothing but
+their own ``__main__``. Imports under ``if TYPE_CHECKING:`` are annotations, not dependencies.
+``KNOWN`` lists the upward imports not yet removed: the test fails on any other, and on an entry of
+``KNOWN`` that is gone (so that the list only shrinks).
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+PACKAGE = Path(__file__).parents[1] / "sb3_avt"
+ORDER = ["common", "envs", "policies", "pool", "selfplay", "distill", "evaluation", "entry"]
+RANK = {**{name: i for i, name in enumerate(ORDER)}, "baselines": ORDER.index("distill"), "registration": 0}
+POOL = {"sb3_avt.selfplay.zoo", "sb3_avt.selfplay.zoo_format", "sb3_avt.selfplay.untrusted"}
+
+#: Upward imports still to be removed: (importing module, imported module).
+KNOWN = {
+    ("sb3_avt.baselines.tune", "sb3_avt.evaluation.runner"),  # the tuner runs evaluation episodes
+    ("sb3_avt.common.actors", "sb3_avt.envs.constants"),  # NUM_ACTIONS for the random actor
+    ("sb3_avt.distill.config", "sb3_avt.evaluation.runner"),  # Setting, to check eval_setting
+    ("sb3_avt.distill.trainer", "sb3_avt.evaluation.runner"),  # the in-run evaluation hook
+    ("sb3_avt.selfplay.vec_env", "sb3_avt.evaluation.metrics"),  # EpisodeAccumulator
+}
+
+
+def layer(module: str) -> str:
+    if module in POOL:
+        return "pool"
+    parts = module.split(".")
+    if len(parts) == 1:
+        return "package"
+    return parts[1] if parts[1] in RANK else "entry"
+
+
+def module_name(path: Path) -> str:
+    parts = list(path.relative_to(PACKAGE.parent).with_suffix("").parts)
+    if parts[-1] == "__init__":
+        parts = parts[:-1]
+    return ".".join(parts)
+
+
+def imports(tree: ast.AST) -> list[str]:
+    """Modules of ``sb3_avt`` imported anywhere in ``tree`` except under ``if TYPE_CHECKING:``."""
+    found: list[str] = []
+
+    def visit(node: ast.AST) -> None:
+        if (
+            isinstance(node, ast.If)
+            and getattr(node.test, "id", getattr(node.test, "attr", "")) == "TYPE_CHECKING"
+        ):
+            for child in node.orelse:
+                visit(child)
+            return
+        if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("sb3_avt"):
+            found.append(node.module)
+        elif isinstance(node, ast.Import):
+            found.extend(a.name for a in node.names if a.name.startswith("sb3_avt"))
+        for child in ast.iter_child_nodes(node):
+            visit(child)
+
+    visit(tree)
+    return found
+
+
+def upward_imports() -> set[tuple[str, str]]:
+    out = set()
+    for path in sorted(PACKAGE.rglob("*.py")):
+        src = module_name(path)
+        for dst in imports(ast.parse(path.read_text())):
+            a, b = layer(src), layer(dst)
+            if b == "package" or a == "package":
+                continue  # the package's __init__ only registers the gymnasium ids
+            entry_from_entry = a == b == "entry" and not src.endswith("__main__")
+            if RANK[b] > RANK[a] or entry_from_entry:
+                out.add((src, dst))
+    return out
+
+
+def test_no_module_imports_from_a_higher_layer():
+    found = upward_imports()
+    new = sorted(found - KNOWN)
+    assert not new, f"imports that go up the layers ({' < '.join(ORDER)}): {new}"
+    gone = sorted(KNOWN - found)
+    assert not gone, f"these upward imports are gone: remove them from KNOWN: {gone}"
+
+
+def test_the_layer_check_sees_an_upward_import(tmp_path):
+    tree = ast.parse(
+        "from sb3_avt.selfplay.zoo import Zoo\n"
+        "if TYPE_CHECKING:\n    from sb3_avt.evaluation.runner import Setting\n"
+        "def f():\n    import sb3_avt.distill.trainer\n"
+    )
+    assert imports(tree) == ["sb3_avt.selfplay.zoo", "sb3_avt.distill.trainer"]
+    assert layer("sb3_avt.selfplay.zoo") == "pool" and layer("sb3_avt.evaluate") == "entry"
+    assert RANK[layer("sb3_avt.selfplay.trainer")] > RANK[layer("sb3_avt.selfplay.zoo")]
