@@ -83,3 +83,31 @@ def test_each_role_folder_is_its_own_series_never_merged(tmp_path, capsys):
         read_scalars(tmp_path, ["rollout/ep_rew_mean"])
     out = main([str(tmp_path), "--tags", "rollout/ep_rew_mean", "--out", str(tmp_path / "roles.png")])
     assert out.read_bytes()[:8] == PNG_MAGIC
+
+
+def test_several_runs_are_one_line_each(tmp_path, capsys):
+    for name, offset in (("a", 0.0), ("b", 1.0)):
+        writer = SummaryWriter(str(tmp_path / name / "tb"))
+        for k in range(5):
+            writer.add_scalar("train/kl", offset + k, 10 * k)
+            writer.add_scalar("train/updates", float(k + 1), 10 * k)
+        writer.close()
+    runs = [str(tmp_path / "a"), str(tmp_path / "b")]
+    out = main(
+        [
+            *runs,
+            "--labels",
+            "first",
+            "second",
+            "--tags",
+            "train/kl",
+            "--x",
+            "train/updates",
+            "--out",
+            str(tmp_path / "ab.png"),
+        ]
+    )
+    assert out.read_bytes()[:8] == PNG_MAGIC
+    with pytest.raises(SystemExit):
+        main([*runs, "--labels", "only-one", "--tags", "train/kl"])
+    assert "--labels gives 1 names for 2 run folders" in capsys.readouterr().err

@@ -3,6 +3,7 @@
     python -m sb3_avt.evaluation.curves runs/distill --out results/student/training.png
     python -m sb3_avt.evaluation.curves runs/distill --tags train/kl episode/success --window 20
     python -m sb3_avt.evaluation.curves runs/distill --tags train/kl --x train/updates
+    python -m sb3_avt.evaluation.curves runs/a runs/b --labels first second --tags train/kl --x train/updates
 
 Every stage logs to ``<run_dir>/tb``; tensorboard shows those curves live. This draws chosen
 scalars (default: the distillation's KL, training-game success, return and episode length) against
@@ -145,32 +146,54 @@ def plot_curves(
     return fig
 
 
+def _read(run_dir: Path, tags: list[str], x: str) -> dict[str, dict[str, tuple[np.ndarray, np.ndarray]]]:
+    """``{tag: {series: curve}}`` of one run, against ``x`` (``"step"`` or a tag)."""
+    if x == "step":
+        return read_series(run_dir, tags)
+    drawn = against(read_scalars(run_dir, tags), read_scalars(run_dir, [x])[x][1])
+    return {tag: {"": curve} for tag, curve in drawn.items()}
+
+
 def main(argv: list[str] | None = None) -> Path:
-    """Parse, read the run's events, write the picture; returns its path."""
+    """Parse, read the runs' events, write the picture; returns its path."""
     parser = argparse.ArgumentParser(
         prog="python -m sb3_avt.evaluation.curves",
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument("run_dir", type=Path, help="a run folder (with tb/)")
+    parser.add_argument(
+        "run_dir", type=Path, nargs="+", help="run folders (with tb/); several: one line each"
+    )
+    parser.add_argument("--labels", nargs="+", help="a name per run folder (default: the folders' names)")
     parser.add_argument("--tags", nargs="+", default=list(DISTILL_TAGS), help="scalars to draw")
     parser.add_argument("--window", type=int, default=20, help="moving-average points (default: 20)")
     parser.add_argument("--title", default="", help="the figure's title")
     parser.add_argument("--x", default="step", help="x axis: step (default) or a tag, e.g. train/updates")
-    parser.add_argument("--out", type=Path, help="the PNG (default: <run_dir>/curves.png)")
+    parser.add_argument("--out", type=Path, help="the PNG (default: <first run_dir>/curves.png)")
     args = parser.parse_args(argv)
     if args.window < 1:
         parser.error(f"--window {args.window}: valid: a positive int")
+    labels = args.labels or [r.name for r in args.run_dir]
+    if len(labels) != len(args.run_dir):
+        parser.error(
+            f"--labels gives {len(labels)} names for {len(args.run_dir)} run folders; valid: one per folder"
+        )
     try:
-        if args.x != "step":
-            scalars: dict = against(
-                read_scalars(args.run_dir, args.tags), read_scalars(args.run_dir, [args.x])[args.x][1]
-            )
-        else:
-            scalars = read_series(args.run_dir, args.tags)
+        runs = [_read(r, args.tags, args.x) for r in args.run_dir]
     except ValueError as e:
         parser.error(str(e))
-    out = args.out or args.run_dir / "curves.png"
+    if len(runs) == 1:
+        scalars: dict = {t: s if len(s) > 1 or "" not in s else s[""] for t, s in runs[0].items()}
+    else:
+        scalars = {
+            tag: {
+                f"{label}/{name}" if name else label: c
+                for label, run in zip(labels, runs, strict=True)
+                for name, c in run[tag].items()
+            }
+            for tag in args.tags
+        }
+    out = args.out or args.run_dir[0] / "curves.png"
     out.parent.mkdir(parents=True, exist_ok=True)
     fig = plot_curves(scalars, args.window, args.title, xlabel=args.x)
     tmp = out.with_name(f".{out.name}.tmp.png")
