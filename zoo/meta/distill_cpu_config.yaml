@@ -2,7 +2,7 @@ seed: 0
 zoo: zoo/meta
 teacher_step: null
 run_dir: runs/distill_cpu
-total_steps: 84000
+total_steps: 48000
 checkpoint_every: 5000
 eval_every: 0
 eval_setting: nav-2
@@ -28,6 +28,8 @@ student:
 sampler:
   num_samplers: 1
   games_per_sampler: 4
+  navigator_games: 3
+  navigator_from: 12000
   strategy: uniform
   device: cpu
   publish_every: 20
@@ -37,9 +39,11 @@ sampler:
     kind: linear
     start: 1.0
     end: 0.0
-    steps: 20000
+    steps: 16000
     decay: 0.5
-    hold: 20000
+    hold: 16000
+  backend: local
+  ray_address: null
 learner:
   learning_rate: 0.001
   adam_eps: 1.0e-08
