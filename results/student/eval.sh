@@ -2,7 +2,7 @@
 # The second cpu-preset student's rows on held-out seeds (9,000,000 + episode): two processes
 # writing different folders. Usage: eval_student2.sh STEP "METHOD LABEL" OUTDIR
 set -u
-cd /work/main; source .venv/bin/activate
+cd "$(dirname "$0")/../.."; source .venv/bin/activate
 STEP=$1; M=$2; OUT=$3
 common=(--zoo zoo/meta --tracker student --step "$STEP" --method "$M" --seed 9000000 --no-progress)
 /usr/bin/time -v python -m sb3_avt.evaluate_tracker "${common[@]}" --out "$OUT" --tables ablation simple_room \
