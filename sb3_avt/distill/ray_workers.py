@@ -31,7 +31,7 @@ import numpy as np
 
 from sb3_avt.distill.buffer import Episode
 from sb3_avt.distill.config import DistillConfig
-from sb3_avt.distill.workers import SamplerError, SamplerSpec
+from sb3_avt.distill.workers import SamplerError, SamplerSpec, build_sampler
 
 RAY_MISSING = "sampler.backend=ray needs Ray: pip install 'sb3_avt[ray]' (or pip install ray)"
 
@@ -49,22 +49,7 @@ class SamplerActor:
     """One sampler inside a Ray actor (the class is wrapped by ``ray.remote`` in :class:`RaySamplers`)."""
 
     def __init__(self, spec: SamplerSpec) -> None:
-        import torch as th
-
-        from sb3_avt.common.torch_setup import configure_torch
-        from sb3_avt.distill.models import make_student_policy, teacher_entry
-        from sb3_avt.distill.sampler import make_sampler
-        from sb3_avt.selfplay.zoo import Zoo
-
-        config = spec.config
-        configure_torch(config.sampler.threads)
-        th.manual_seed(spec.seed)
-        device = th.device(config.sampler.device)
-        zoo = Zoo.open(config.zoo)
-        self.student = make_student_policy(config, device)
-        self.student.set_training_mode(False)
-        entry = teacher_entry(zoo, spec.teacher_step)
-        self.sampler = make_sampler(config, zoo, entry, self.student, spec.seed, spec.sampler_id, device)
+        self.student, self.sampler = build_sampler(spec)
 
     def load(self, message: tuple[int, dict[str, np.ndarray]]) -> int:
         """Take the student's parameters and the beta step; returns the step."""

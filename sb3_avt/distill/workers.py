@@ -82,16 +82,25 @@ def _latest(q: Any) -> Any:
             return message
 
 
+def build_sampler(spec: SamplerSpec) -> tuple[Any, Any]:
+    """The student (untrained, eval mode) and the sampler of ``spec``, built from paths and plain
+    data; used by the sampler processes and the Ray actors alike."""
+    config = spec.config
+    configure_torch(config.sampler.threads)
+    th.manual_seed(spec.seed)
+    device = th.device(config.sampler.device)
+    zoo = Zoo.open(config.zoo)
+    student = make_student_policy(config, device)
+    student.set_training_mode(False)
+    entry = teacher_entry(zoo, spec.teacher_step)
+    return student, make_sampler(config, zoo, entry, student, spec.seed, spec.sampler_id, device)
+
+
 def sampler_main(spec: SamplerSpec, episodes: Any, params: Any, stop: Any) -> None:
     """Entry point of a sampler process (see the module docstring)."""
     sampler = None
     try:
-        config = spec.config
-        configure_torch(config.sampler.threads)
-        th.manual_seed(spec.seed)
-        device = th.device(config.sampler.device)
-        zoo = Zoo.open(config.zoo)
-        student = make_student_policy(config, device)
+        student, sampler = build_sampler(spec)
         message = None
         while message is None and not stop.is_set():
             try:
@@ -101,9 +110,6 @@ def sampler_main(spec: SamplerSpec, episodes: Any, params: Any, stop: Any) -> No
         if message is None:
             return
         load_numpy_state_dict(student, message[1])
-        student.set_training_mode(False)
-        entry = teacher_entry(zoo, spec.teacher_step)
-        sampler = make_sampler(config, zoo, entry, student, spec.seed, spec.sampler_id, device)
         sampler.beta_step = int(message[0])
         while not stop.is_set():
             if _orphaned():
