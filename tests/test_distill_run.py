@@ -400,3 +400,41 @@ def test_navigator_games_join_at_navigator_from(tmp_path, pool):
     assert any(kind == 1.0 for before, kind in seen if before >= 2 * MAX_STEPS)
     with pytest.raises(ValueError, match="sampler.navigator_from=-1 invalid"):
         DistillConfig.from_preset("quick", ["sampler.navigator_from=-1"])
+
+
+def test_curriculum_phases_rebuild_the_samplers(tmp_path, pool):
+    """``curriculum`` phases change the samplers' games at their ``start``: here the navigator's
+    target alone in both games first, then pool teams with one distractor."""
+    args = tiny(tmp_path, pool, total_steps=4 * MAX_STEPS, **{"sampler.games_per_sampler": 2})
+    phases = f"curriculum=[{{start: 0, navigator_games: 2, num_distractors: 0}}, {{start: {2 * MAX_STEPS}, navigator_games: 0, num_distractors: 1}}]"
+    config = DistillConfig.from_preset("quick", [*args[1::2], phases])
+    first, second = config.at_step(0), config.at_step(2 * MAX_STEPS)
+    assert (first.sampler.navigator_games, first.game.num_distractors) == (2, 0)
+    assert (second.sampler.navigator_games, second.game.num_distractors) == (0, 1)
+    assert [config.phase(s) for s in (0, 2 * MAX_STEPS - 1, 2 * MAX_STEPS)] == [1, 1, 2]
+    trainer = DaggerTrainer(config, progress=False)
+    seen: list[tuple[int, float]] = []
+    ingest = trainer._ingest
+
+    def record(episode, bar):
+        seen.append((trainer.steps, episode.info["navigator"]))
+        ingest(episode, bar)
+
+    trainer._ingest = record
+    trainer.run()
+    trainer.close()
+    assert {kind for before, kind in seen if before < 2 * MAX_STEPS} == {1.0}
+    assert 0.0 in {kind for before, kind in seen if before >= 2 * MAX_STEPS}
+
+
+@pytest.mark.parametrize(
+    ("phases", "message"),
+    [
+        ("[{start: 5}, {start: 5}]", r"curriculum starts \[5, 5\] invalid; valid: ints >= 0, strictly increasing"),
+        ("[{start: 0, num_distractors: 9}]", r"curriculum\[0\]: num_distractors=9 out of range"),
+        ("[{start: 0, navigator_games: 9}]", r"curriculum\[0\].navigator_games=9 invalid; valid: 0 to"),
+    ],
+)
+def test_curriculum_rejects_bad_phases(phases, message):
+    with pytest.raises(ValueError, match=message):
+        DistillConfig.from_preset("quick", [f"curriculum={phases}"])

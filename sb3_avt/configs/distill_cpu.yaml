@@ -1,30 +1,32 @@
 # Distillation on a 2-core CPU machine in well under 2.5 hours: a lighter student, a learner set up
-# for a CPU, and a curriculum that adds the scripted navigator's games once the student has learned
-# where the target is. What differs from the paper preset, and why (issue 12):
+# for a CPU, and a curriculum that starts where learning is easiest. What differs from the paper
+# preset, and why (issue 12; results/student/README.md has the measurements):
 # - student: ConvLSTM 32 channels with a 3x3 kernel (paper: 128, 5x5); the rest of the topology is
 #   the paper's. 2.2M parameters instead of 5.3M, and the ConvLSTM no longer dominates the cost.
 # - learner: Adam lr 1e-3 with eps 1e-8 (SB3's 1e-5 caps the ConvLSTM's steps at about 1 % of the
 #   learning rate: its gradient elements are about 1e-7); batches of 32 windows of 8 steps; the
 #   buffer's stored window-start states recomputed by the current student every 250 updates.
-# - behaviour cloning first: the teacher drives for the first 16K steps (beta 1, no student forward
-#   pass in the samplers), then beta falls linearly to 0 over 16K steps and the student drives
+# - ratio: 0.05 updates per collected step (each step is trained on about 13 times; min = max, so
+#   there is no post-collection tail); the learner (one core, about 2 s an update) sets the pace and
+#   one sampler process with four games (the other core) is throttled to it. Every process flushes
+#   denormal floats to zero (sb3_avt.common.torch_setup): without it an update took 6-10x longer.
+# - curriculum (the `curriculum` phases): first the scripted navigator's target alone (Nav-0, four
+#   games), where the student learns where the target is in the image; then 1-3 look-alikes, then
+#   2-4, in three of the four games, the fourth replaying the pool's target-distractor teams.
+#   Earlier recipes, measured: pool teams first (12K steps) then Nav-2 gave Nav-0 SR 0.22; the
+#   navigator's games with 0-4 distractors from the start stayed on the plateau of the teacher's
+#   action frequencies for 1,045 updates; behaviour cloning on Nav-0 alone left it (issue 12).
+# - plain room (game.augment false): the Nav-x and Meta-x settings are measured in the plain room,
+#   and at this budget the augmented room's textures and light made the plateau longer; transfer to
+#   the other scenes is not what this budget buys (the paper preset keeps the augmented room).
+# - behaviour cloning first: the teacher drives for the first 22K steps (beta 1, no student forward
+#   pass in the samplers), then beta falls linearly to 0 over 14K steps and the student drives
 #   (DAgger) to the end.
-# - games: the pool's target-distractor teams (the replayed multi-agent curriculum, 2 distractors,
-#   augmented room) in all four games of the sampler until 12K steps; from then on three of the
-#   four play the scripted navigator's target and look-alikes (Nav-2) instead. Measured
-#   (results/student/README.md): on pool teams alone the student leaves the plateau of the
-#   teacher's action frequencies after about 300 updates (10K steps), and tracks pool teams but not
-#   the navigator's target (Nav-0..4 SR 0.01-0.03); with navigator games from the start (3 of 4,
-#   0-4 distractors) it was still on that plateau after 1,045 updates (35K steps).
-# - ratio: 0.03 updates per collected step (min = max, so there is no post-collection tail); the
-#   learner (one core, about 2 s an update) sets the pace and one sampler process with four games
-#   (the other core) is throttled to it. Every process flushes denormal floats to zero
-#   (sb3_avt.common.torch_setup): without it an update took 6-10x longer after about 100 updates.
 seed: 0
 zoo: zoo/meta
 teacher_step: null
 run_dir: runs/distill_cpu
-total_steps: 48000
+total_steps: 44000
 checkpoint_every: 5000
 eval_every: 0
 eval_setting: nav-2
@@ -36,7 +38,7 @@ game:
   scene: simple_room
   num_distractors: 2
   image_size: 120
-  augment: true
+  augment: false  # see above; the curriculum's phases keep it
   max_steps: 500
   renderer: auto
   scripted: []  # [target, distractor]: the "w/o multi-agent curriculum" ablation
@@ -51,13 +53,13 @@ sampler:
   num_samplers: 1
   games_per_sampler: 4
   navigator_games: 3  # the last three of the four games: Nav-x walkers; the first: pool teams
-  navigator_from: 12000  # ... from 12K collected steps on; before, pool teams in all four
+  navigator_from: 0  # (the phases below set the navigator games)
   strategy: uniform
   device: cpu
   publish_every: 20
   queue_size: 4
   threads: 1
-  beta: {kind: linear, start: 1.0, end: 0.0, steps: 16000, hold: 16000}
+  beta: {kind: linear, start: 1.0, end: 0.0, steps: 14000, hold: 22000}
   backend: local  # local: sampler processes here; ray: Ray actors (pip install 'sb3_avt[ray]')
   ray_address: null  # a Ray cluster to join (null: RAY_ADDRESS, else a local instance)
 learner:
@@ -67,11 +69,15 @@ learner:
   window: 8
   buffer_episodes: 80
   learning_starts: 8
-  min_updates_per_step: 0.03
-  max_updates_per_step: 0.03
+  min_updates_per_step: 0.05
+  max_updates_per_step: 0.05
   flip_prob: 0.5
   flip_burn_in: 0
   max_grad_norm: 10.0
   device: cpu
   compress_level: 1
   refresh_every: 250
+curriculum:
+  - {start: 0, navigator_games: 4, num_distractors: 0}  # Nav-0 in every game
+  - {start: 10000, navigator_games: 3, num_distractors: [1, 3]}  # + look-alikes; one pool game
+  - {start: 22000, navigator_games: 3, num_distractors: [2, 4]}

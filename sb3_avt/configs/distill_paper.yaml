@@ -53,3 +53,4 @@ learner:
   max_grad_norm: 10.0
   device: auto
   compress_level: 1
+curriculum: []  # phases by collected steps that change the games, e.g. [{start: 0, navigator_games: 4, num_distractors: 0}, ...]

@@ -114,6 +114,26 @@ class SamplerConfig:
 
 
 @dataclass(frozen=True)
+class CurriculumPhase:
+    """One phase of the distillation's curriculum: from ``start`` collected steps on, the samplers
+    play these games (``None``: the stage's own value, ``game.*`` / ``sampler.*``).
+
+    Attributes:
+        start: collected env steps at which the phase begins (the samplers are rebuilt then; the
+            buffer keeps the earlier episodes).
+        navigator_games: games per sampler (the last ones) played by the scripted navigator's
+            target and look-alikes instead of a pool team.
+        num_distractors: distractors in every game of the phase, an int or a ``(low, high)`` range.
+        augment: random textures and light every episode.
+    """
+
+    start: int = 0
+    navigator_games: int | None = None
+    num_distractors: int | tuple[int, int] | None = None
+    augment: bool | None = None
+
+
+@dataclass(frozen=True)
 class LearnerConfig:
     """The learner: truncated BPTT over buffer windows, loss KL(teacher || student).
 
@@ -192,6 +212,8 @@ class DistillConfig:
         log_every: learner updates between two log lines.
         threads: torch threads of the learner process.
         wandb: ``"offline"`` (the default), ``"online"`` or ``"disabled"``.
+        curriculum: phases by collected steps that change the samplers' games (navigator games,
+            distractors, augmentation), in increasing ``start``; empty: the same games throughout.
     """
 
     seed: int = 0
@@ -210,6 +232,7 @@ class DistillConfig:
     student: StudentConfig = field(default_factory=StudentConfig)
     sampler: SamplerConfig = field(default_factory=SamplerConfig)
     learner: LearnerConfig = field(default_factory=LearnerConfig)
+    curriculum: tuple[CurriculumPhase, ...] = ()
 
     def __post_init__(self) -> None:
         game = self.game
@@ -285,6 +308,7 @@ class DistillConfig:
         if not 0 <= lr.compress_level <= 9:
             raise ValueError(f"learner.compress_level={lr.compress_level!r} invalid; valid: 0..9")
         Setting.parse(self.eval_setting)  # 'nav-x' or 'meta-x'
+        self._check_curriculum()
         if self.wandb not in ("offline", "online", "disabled"):
             raise ValueError(f"wandb={self.wandb!r} invalid; valid: 'offline', 'online', 'disabled'")
 
@@ -304,12 +328,44 @@ class DistillConfig:
             if on
         )
 
+    def _check_curriculum(self) -> None:
+        starts = [p.start for p in self.curriculum]
+        if any(not isinstance(s, int) or s < 0 for s in starts) or starts != sorted(set(starts)):
+            raise ValueError(f"curriculum starts {starts!r} invalid; valid: ints >= 0, strictly increasing")
+        for k, p in enumerate(self.curriculum):
+            n = p.navigator_games
+            if n is not None and not 0 <= n <= self.sampler.games_per_sampler:
+                raise ValueError(
+                    f"curriculum[{k}].navigator_games={n!r} invalid; valid: 0 to "
+                    f"sampler.games_per_sampler={self.sampler.games_per_sampler}"
+                )
+            try:
+                _phase_game(self.game, p).env_config()
+            except ValueError as e:
+                raise ValueError(f"curriculum[{k}]: {e}") from None
+
+    def phase(self, steps: int) -> int:
+        """How many of the curriculum's boundaries (``sampler.navigator_from``, then each phase's
+        ``start``) ``steps`` collected steps have passed; the samplers are rebuilt when it changes."""
+        s = self.sampler
+        joined = int(bool(s.navigator_games) and 0 < s.navigator_from <= steps)
+        return joined + sum(p.start <= steps for p in self.curriculum)
+
     def at_step(self, steps: int) -> DistillConfig:
         """The config the samplers run with after ``steps`` collected steps: before
-        ``sampler.navigator_from`` no navigator games."""
-        if steps >= self.sampler.navigator_from or not self.sampler.navigator_games:
+        ``sampler.navigator_from`` no navigator games; then the last curriculum phase begun, if any."""
+        game, sampler = self.game, self.sampler
+        if steps < sampler.navigator_from and sampler.navigator_games:
+            sampler = replace(sampler, navigator_games=0)
+        begun = [p for p in self.curriculum if p.start <= steps]
+        if begun:
+            game = _phase_game(game, begun[-1])
+            if begun[-1].navigator_games is not None:
+                sampler = replace(sampler, navigator_games=begun[-1].navigator_games)
+        if game is self.game and sampler is self.sampler:
             return self
-        return replace(self, sampler=replace(self.sampler, navigator_games=0))
+        # The phase's games, without the curriculum itself (the samplers do not need it).
+        return replace(self, game=game, sampler=sampler, curriculum=())
 
     def beta_schedule(self) -> BetaSchedule:
         """The samplers' beta schedule (a callable of the collected env steps)."""
@@ -321,6 +377,11 @@ class DistillConfig:
         """A preset (``"quick"``, ``"cpu"``, ``"paper"`` or a YAML path) with ``key.sub=value`` overrides."""
         data: dict[str, Any] = load_preset("sb3_avt.configs", "distill", preset)
         return build(cls, apply_overrides(data, list(overrides)))
+
+
+def _phase_game(game: DistillGameConfig, phase: CurriculumPhase) -> DistillGameConfig:
+    changes = {"num_distractors": phase.num_distractors, "augment": phase.augment}
+    return replace(game, **{k: v for k, v in changes.items() if v is not None})
 
 
 def _positive(obj: Any, *names: str, where: str = "") -> None:

@@ -252,8 +252,9 @@ class DaggerTrainer:
 
     # -- running ----------------------------------------------------------------------------------
     def _source(self) -> InProcessSampler | SamplerProcesses | RaySamplers:
-        c = self.config.at_step(self.steps)  # before sampler.navigator_from: pool teams only
-        self._source_phase = c is self.config
+        c = self.config.at_step(self.steps)  # the curriculum's games at this step
+        self._phase = self.config.phase(self.steps)
+        self._emit({"curriculum/phase": float(self._phase)})
         seed = c.seed * 7919 + self.steps
         if c.sampler.num_samplers == 0:
             sampler = make_sampler(c, self.pool, self.teacher, self.student, seed, 0, self.device)
@@ -267,9 +268,9 @@ class DaggerTrainer:
         )
 
     def _next_phase(self, source: Any) -> Any:
-        """The samplers of the curriculum's next phase once ``sampler.navigator_from`` is reached
-        (the old ones closed; the buffer keeps their episodes), else ``source`` itself."""
-        if self._source_phase or self.config.at_step(self.steps) is not self.config:
+        """The samplers of the curriculum's next phase once one begins (the old ones closed; the
+        buffer keeps their episodes), else ``source`` itself."""
+        if self.config.phase(self.steps) == self._phase:
             return source
         source.close()
         return self._source()
