@@ -7,9 +7,12 @@
 #   learning rate: its gradient elements are about 1e-7); batches of 32 windows of 8 steps; the
 #   buffer's stored window-start states recomputed by the current student every 250 updates.
 # - ratio: 0.05 updates per collected step (each step is trained on about 13 times; min = max, so
-#   there is no post-collection tail); the learner (one core, about 2 s an update) sets the pace and
-#   one sampler process with four games (the other core) is throttled to it. Every process flushes
-#   denormal floats to zero (sb3_avt.common.torch_setup): without it an update took 6-10x longer.
+#   there is no post-collection tail); the learner sets the pace and one sampler process with four
+#   games is throttled to it. The learner has two torch threads: the sampler waits for it most of the
+#   time (teacher-driven games collect about 80 steps/s against the 10-20 the learner needs), and a
+#   32 x 8 update takes 1.3-1.6 s of wall clock with two threads against 2.4-2.5 s with one
+#   (BENCHMARKS.md). Every process flushes denormal floats to zero (sb3_avt.common.torch_setup):
+#   without it an update took 6-10x longer.
 # - curriculum (the `curriculum` phases): first the scripted navigator's target alone (Nav-0, four
 #   games), where the student learns where the target is in the image; then 1-3 look-alikes, then
 #   2-4, in three of the four games, the fourth replaying the pool's target-distractor teams.
@@ -26,13 +29,13 @@ seed: 0
 zoo: zoo/meta
 teacher_step: null
 run_dir: runs/distill_cpu
-total_steps: 44000
+total_steps: 52000
 checkpoint_every: 5000
 eval_every: 0
 eval_setting: nav-2
 eval_episodes: 20
 log_every: 10
-threads: 1
+threads: 2  # the learner's torch threads (see above)
 wandb: offline
 game:
   scene: simple_room
