@@ -21,7 +21,7 @@ import torch as th
 
 from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.models import make_student
-from sb3_avt.selfplay.zoo import Zoo
+from sb3_avt.pool.zoo import Zoo
 
 
 def update_cpu_s(policy, batch: int, window: int, repeats: int, rng: np.random.Generator) -> list[float]:

@@ -48,7 +48,7 @@ from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.learner import DaggerLearner
 from sb3_avt.distill.models import make_student, make_student_policy, teacher_entry
 from sb3_avt.distill.sampler import DaggerSampler, make_sampler
-from sb3_avt.selfplay.zoo import Entry, Zoo
+from sb3_avt.pool.zoo import Entry, Zoo
 
 #: Parts of a sampler step, in the order printed; ``env`` excludes ``render`` and ``opponents``.
 PARTS = ("render", "env", "opponents", "student", "teacher", "other")

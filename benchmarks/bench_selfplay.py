@@ -20,11 +20,11 @@ import time
 
 from sb3_avt.common.actors import SB3Actor
 from sb3_avt.common.torch_setup import configure_torch
+from sb3_avt.pool.zoo import Zoo
 from sb3_avt.selfplay.config import MetaConfig
 from sb3_avt.selfplay.normalize import ReturnNormalizer
 from sb3_avt.selfplay.opponents import PoolOpponents
 from sb3_avt.selfplay.vec_env import FixedOpponents, SelfPlayVecEnv
-from sb3_avt.selfplay.zoo import Zoo
 
 PHASES = ("tracker", "target", "distractor", "finetune")
 

@@ -14,7 +14,7 @@ fine-tuned meta tracker), ``student`` (the pool's latest distilled visual studen
 (the privileged hand-written follower), ``random``, ``csrt`` / ``kcf`` / ``mil`` (the two-stage
 baselines with the gains of ``--gains``, standing in for the paper's DiMP and ATOM), or the path of
 an SB3 ``.zip`` (PPO or RecurrentPPO; read from plain data and tensors only, never unpickled:
-:func:`sb3_avt.selfplay.untrusted.load_untrusted_policy`). Image trackers get the game's rendered
+:func:`sb3_avt.pool.untrusted.load_untrusted_policy`). Image trackers get the game's rendered
 camera; the adversaries always learn from the grounded state.
 
 Writes to ``--out``: ``adversarial.json`` (config, command, every seed's curve, the binned mean and
@@ -39,6 +39,7 @@ from sb3_avt.baselines.two_stage import PASSIVE_TRACKERS, TwoStageTrackers
 from sb3_avt.common.actors import Actor, RandomActor, SB3Actor
 from sb3_avt.common.cli import add_config_arguments, command_line, load_config
 from sb3_avt.common.config_io import git_revision, to_dict, write_atomic
+from sb3_avt.envs.constants import NUM_ACTIONS
 from sb3_avt.evaluation.adversarial import (
     AdversarialConfig,
     AdversarialCurve,
@@ -49,12 +50,12 @@ from sb3_avt.evaluation.adversarial import (
     plot_curves,
     run_seeds,
 )
-from sb3_avt.evaluation.follower import PrivilegedFollower
 from sb3_avt.evaluation.meta import meta_tracker_entry
 from sb3_avt.evaluation.report import write_json
 from sb3_avt.evaluation.trackers import observation_of, student_entry
-from sb3_avt.selfplay.untrusted import load_untrusted_policy, sb3_algorithm
-from sb3_avt.selfplay.zoo import Zoo
+from sb3_avt.policies.follower import PrivilegedFollower
+from sb3_avt.pool.untrusted import load_untrusted_policy, sb3_algorithm
+from sb3_avt.pool.zoo import Zoo
 
 TRACKERS = ("meta", "student", "follower", "random", *PASSIVE_TRACKERS)
 LABELS = {
@@ -116,7 +117,7 @@ def resolve_tracker(name: str, zoo: Zoo, gains: Path = DEFAULT_GAINS) -> FrozenT
         )
     if name == "random":
         return FrozenTracker(
-            LABELS[name], "uniform random", lambda seed: RandomActor(np.random.default_rng(seed))
+            LABELS[name], "uniform random", lambda seed: RandomActor(np.random.default_rng(seed), NUM_ACTIONS)
         )
     path = Path(name)
     if path.suffix != ".zip":

@@ -23,10 +23,10 @@ from sb3_avt.common.actors import Actor, SB3Actor
 from sb3_avt.common.config_io import write_file_atomic
 from sb3_avt.envs import parallel_env
 from sb3_avt.envs.topdown import plot_episode
-from sb3_avt.evaluation.follower import PrivilegedFollower
-from sb3_avt.evaluation.metrics import EpisodeAccumulator
 from sb3_avt.evaluation.trackers import observation_of, student_entry
-from sb3_avt.selfplay.zoo import Zoo, ZooError
+from sb3_avt.measure.metrics import EpisodeAccumulator
+from sb3_avt.policies.follower import PrivilegedFollower
+from sb3_avt.pool.zoo import Zoo, ZooError
 
 TRACKERS = ("auto", "student", "follower")
 

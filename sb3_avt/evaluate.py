@@ -12,11 +12,11 @@ its observation space says, the camera at its own image size for a visual one), 
 checkpoint given with ``--model`` (PPO or RecurrentPPO; actions are sampled, as the SPEC's
 evaluation does, unless ``--deterministic``). Nothing is unpickled: ``--model`` reads the file's
 policy class, spaces and parameters the way a pool entry is read
-(:func:`sb3_avt.selfplay.untrusted.load_untrusted_policy`), and refuses a file that describes them
+(:func:`sb3_avt.pool.untrusted.load_untrusted_policy`), and refuses a file that describes them
 only by a pickle. Episode ``i`` of every setting uses env seed ``seed + i``. Settings
 ``nav-x`` script the target and ``x`` distractors with the navigator; ``meta-x`` settings need
 opponent policies, which this entry point does not load (call
-:func:`sb3_avt.evaluation.runner.evaluate` with ``opponents=``, or use ``sb3_avt.evaluate_meta``).
+:func:`sb3_avt.measure.runner.evaluate` with ``opponents=``, or use ``sb3_avt.evaluate_meta``).
 ``--videos DIR`` replays the first failures of each kind and writes their videos
 (:mod:`sb3_avt.evaluation.videos`).
 """
@@ -34,11 +34,9 @@ from sb3_avt.common.cli import command_line, int_in, positive_int
 from sb3_avt.common.config_io import git_revision
 from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.envs.config import MAX_IMAGE_SIZE, OBSERVATIONS, RENDERERS, EnvConfig
-from sb3_avt.envs.constants import MAX_STEPS, MIN_IMAGE_SIZE, VISIBILITY_RULES
+from sb3_avt.envs.constants import MAX_STEPS, MIN_IMAGE_SIZE, NUM_ACTIONS, VISIBILITY_RULES
 from sb3_avt.envs.scenes import SCENES
-from sb3_avt.evaluation.follower import PrivilegedFollower
 from sb3_avt.evaluation.report import print_table, save_results
-from sb3_avt.evaluation.runner import EvaluationResult, Setting, evaluate_settings
 from sb3_avt.evaluation.trackers import (
     STUDENT_ABLATIONS,
     TRACKER_KINDS,
@@ -47,6 +45,8 @@ from sb3_avt.evaluation.trackers import (
     tracker_entry,
 )
 from sb3_avt.evaluation.videos import add_video_arguments, write_failure_videos
+from sb3_avt.measure.runner import EvaluationResult, Setting, evaluate_settings
+from sb3_avt.policies.follower import PrivilegedFollower
 
 TRACKERS = ("follower", "random")
 ALGOS = ("auto", "ppo", "recurrent_ppo")
@@ -126,7 +126,7 @@ def load_model(path: Path, algo: str = "auto") -> tuple[Any, str]:
     """
     if not path.is_file():
         raise ValueError(f"--model {path}: no such file")
-    from sb3_avt.selfplay.untrusted import load_untrusted_policy, sb3_algorithm
+    from sb3_avt.pool.untrusted import load_untrusted_policy, sb3_algorithm
 
     policy = load_untrusted_policy(path, device="cpu")
     name = sb3_algorithm(policy)
@@ -148,7 +148,7 @@ class BuiltTracker(NamedTuple):
 def build_tracker(args: argparse.Namespace) -> BuiltTracker:
     """The tracker of the parsed arguments (``ValueError``, e.g. a ``ZooError``, for a bad pool)."""
     if args.zoo is not None:
-        from sb3_avt.selfplay.zoo import Zoo
+        from sb3_avt.pool.zoo import Zoo
 
         configure_torch(args.threads)
         zoo = Zoo.open(args.zoo)
@@ -165,7 +165,7 @@ def build_tracker(args: argparse.Namespace) -> BuiltTracker:
         return BuiltTracker(actor, f"{algorithm} {args.model}", *observation_of(policy.observation_space))
     if args.tracker == "follower":
         return BuiltTracker(PrivilegedFollower(), "privileged follower", "state", 120)
-    return BuiltTracker(RandomActor(np.random.default_rng(args.seed)), "random", "state", 120)
+    return BuiltTracker(RandomActor(np.random.default_rng(args.seed), NUM_ACTIONS), "random", "state", 120)
 
 
 def main(argv: list[str] | None = None) -> dict[str, EvaluationResult]:
@@ -180,7 +180,7 @@ def main(argv: list[str] | None = None) -> dict[str, EvaluationResult]:
     if meta:
         parser.error(
             f"settings {meta} need opponent policies, which this entry point does not load; use "
-            "sb3_avt.evaluation.runner.evaluate(..., opponents=...) or python -m sb3_avt.evaluate_meta"
+            "sb3_avt.measure.runner.evaluate(..., opponents=...) or python -m sb3_avt.evaluate_meta"
         )
     try:
         tracker, name, needed, size, method = build_tracker(args)

@@ -32,8 +32,8 @@ from sb3_avt.envs.constants import MAX_STEPS
 from sb3_avt.evaluation.paper import SIMPLE_ROOM, Figures, PaperTable
 from sb3_avt.evaluation.paper import TRANSFER as TRANSFER_TABLE
 from sb3_avt.evaluation.report import load_results, markdown_table, print_table, save_results
-from sb3_avt.evaluation.runner import EvaluationResult, Setting, evaluate
 from sb3_avt.evaluation.videos import add_video_arguments, write_failure_videos
+from sb3_avt.measure.runner import EvaluationResult, Setting, evaluate
 
 SUITES = ("nav", "transfer")
 NAV_SETTINGS = ("nav-0", "nav-1", "nav-2", "nav-3", "nav-4")

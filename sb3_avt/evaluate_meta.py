@@ -26,7 +26,6 @@ from sb3_avt.common.cli import command_line, positive_int
 from sb3_avt.common.config_io import write_atomic
 from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.envs.constants import VISIBILITY_RULES
-from sb3_avt.evaluation.follower import PrivilegedFollower
 from sb3_avt.evaluation.meta import (
     curriculum,
     meta_tracker_entry,
@@ -35,7 +34,8 @@ from sb3_avt.evaluation.meta import (
     sb3_tracker,
 )
 from sb3_avt.evaluation.report import markdown_table, write_json
-from sb3_avt.selfplay.zoo import Zoo
+from sb3_avt.policies.follower import PrivilegedFollower
+from sb3_avt.pool.zoo import Zoo
 
 PARTS = ("table", "curriculum", "report")
 CURRICULUM_TRACKERS = {"meta": "meta tracker", "follower": "privileged follower"}

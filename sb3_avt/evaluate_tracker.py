@@ -47,7 +47,7 @@ from sb3_avt.evaluation.trackers import (
     observation_of,
     tracker_entry,
 )
-from sb3_avt.selfplay.zoo import Zoo, ZooError
+from sb3_avt.pool.zoo import Zoo, ZooError
 
 
 def _parser() -> argparse.ArgumentParser:

@@ -22,7 +22,7 @@ import argparse
 from sb3_avt.baselines.visual_rl import METHODS, VisualRLConfig, VisualRLTrainer
 from sb3_avt.common.cli import add_config_arguments, load_config, resume_command, run_and_close, start_wandb
 from sb3_avt.common.config_io import to_dict
-from sb3_avt.selfplay.zoo import Entry
+from sb3_avt.pool.zoo import Entry
 
 
 def main(argv: list[str] | None = None) -> Entry:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import argparse
 
-from sb3_avt.selfplay.zoo import Zoo
+from sb3_avt.pool.zoo import Zoo
 
 
 def main() -> None:

@@ -73,7 +73,7 @@ def meta_model():
 @pytest.fixture(scope="module")
 def tiny_pool(tmp_path_factory):
     """Two snapshots of target and distractor, a self-play tracker and a fine-tuned meta tracker."""
-    from sb3_avt.selfplay.zoo import Zoo
+    from sb3_avt.pool.zoo import Zoo
 
     zoo = Zoo.create(tmp_path_factory.mktemp("pool") / "meta")
     for step in (0, 100):

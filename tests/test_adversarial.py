@@ -14,6 +14,7 @@ from sb3_avt.adversarial_test import main as adversarial_main
 from sb3_avt.adversarial_test import resolve_tracker
 from sb3_avt.common.actors import CallableActor, RandomActor, SB3Actor
 from sb3_avt.envs import EnvConfig
+from sb3_avt.envs.constants import NUM_ACTIONS
 from sb3_avt.evaluation.adversarial import (
     AdversarialConfig,
     AdversarialCurve,
@@ -26,9 +27,9 @@ from sb3_avt.evaluation.adversarial import (
     run_seeds,
 )
 from sb3_avt.policies.meta import meta_policy_kwargs
+from sb3_avt.pool.zoo import Zoo, ZooError
 from sb3_avt.selfplay.algorithm import SelfPlayPPO
 from sb3_avt.selfplay.vec_env import FixedOpponents, SelfPlayVecEnv
-from sb3_avt.selfplay.zoo import Zoo, ZooError
 
 TINY = [
     "interactions=400",
@@ -56,7 +57,9 @@ def zoo(tmp_path_factory: pytest.TempPathFactory) -> Zoo:
     """A pool of freshly initialised meta policies: target, distractor and a meta tracker at step 0."""
     zoo = Zoo.create(tmp_path_factory.mktemp("adversarial") / "zoo")
     rng = np.random.default_rng(0)
-    opponents = FixedOpponents({r: RandomActor(rng) for r in ("tracker", "target", "distractor")})
+    opponents = FixedOpponents(
+        {r: RandomActor(rng, NUM_ACTIONS) for r in ("tracker", "target", "distractor")}
+    )
     env = SelfPlayVecEnv(EnvConfig(num_distractors=1), "target", opponents, num_games=1)
     for k, role in enumerate(("target", "distractor", "tracker")):
         model = SelfPlayPPO(
@@ -221,7 +224,7 @@ def test_config_presets_and_warning() -> None:
 def test_empty_pool_and_bad_tracker_names(tmp_path: Path, zoo: Zoo) -> None:
     empty = Zoo.create(tmp_path / "empty")
     with pytest.raises(ZooError, match="no 'target' and no 'distractor' snapshot.*train_meta"):
-        AdversarialTest(RandomActor(np.random.default_rng(0)), empty, _tiny())
+        AdversarialTest(RandomActor(np.random.default_rng(0), NUM_ACTIONS), empty, _tiny())
     with pytest.raises(ZooError, match="has no tracker"):
         resolve_tracker("meta", empty)
     with pytest.raises(
@@ -235,7 +238,7 @@ def test_empty_pool_and_bad_tracker_names(tmp_path: Path, zoo: Zoo) -> None:
     with pytest.raises(TypeError, match="must be an Actor"):
         AdversarialTest(lambda obs: 0, zoo, _tiny())  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="unknown observation"):
-        AdversarialTest(RandomActor(np.random.default_rng(0)), zoo, _tiny(), observation="depth")
+        AdversarialTest(RandomActor(np.random.default_rng(0), NUM_ACTIONS), zoo, _tiny(), observation="depth")
 
 
 def test_sb3_zip_tracker_is_resolved(tmp_path: Path, zoo: Zoo) -> None:

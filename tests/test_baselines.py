@@ -14,7 +14,7 @@ from sb3_avt.baselines.tune import calibrate_set_point, tune_gains
 from sb3_avt.baselines.tune import main as tune_main
 from sb3_avt.envs import parallel_env
 from sb3_avt.envs.constants import ACTION_TABLE_DEG
-from sb3_avt.evaluation.runner import evaluate
+from sb3_avt.measure.runner import evaluate
 
 SIZE = (120, 120)
 FORWARD, BACKWARD, FORWARD_LEFT, FORWARD_RIGHT, LEFT, RIGHT, NOOP = range(7)
@@ -198,7 +198,7 @@ def test_csrt_keeps_the_target_for_a_short_nav0_episode():
 
 def test_mil_episode_replays_whatever_ran_before():
     """MIL samples from C's rand(); each episode reseeds it, so a replay matches whatever ran before."""
-    from sb3_avt.evaluation.runner import replay_episode
+    from sb3_avt.measure.runner import replay_episode
 
     env_kwargs = {"observation": "image", "max_steps": 40}
     result = evaluate(

@@ -9,7 +9,7 @@ import imageio.v2 as imageio
 import pytest
 
 from sb3_avt.demo import main
-from sb3_avt.selfplay.zoo import Zoo
+from sb3_avt.pool.zoo import Zoo
 
 SHIPPED = Path(__file__).resolve().parents[1] / "zoo" / "meta"
 

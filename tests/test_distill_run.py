@@ -26,7 +26,7 @@ from sb3_avt.distill.models import make_student_policy, state_dict_to_numpy, tea
 from sb3_avt.distill.sampler import make_sampler
 from sb3_avt.distill.trainer import DaggerTrainer, make_evaluator
 from sb3_avt.envs.observations import both_space
-from sb3_avt.selfplay.zoo import Zoo, ZooError
+from sb3_avt.pool.zoo import Zoo, ZooError
 
 th.set_num_threads(1)
 
@@ -319,7 +319,7 @@ def test_samplers_exit_when_the_learner_is_killed(tmp_path, pool):
         "from sb3_avt.distill.config import DistillConfig\n"
         "from sb3_avt.distill.models import make_student_policy, state_dict_to_numpy, teacher_entry\n"
         "from sb3_avt.distill.workers import SamplerProcesses\n"
-        "from sb3_avt.selfplay.zoo import Zoo\n"
+        "from sb3_avt.pool.zoo import Zoo\n"
         f"config = DistillConfig.from_preset('quick', {overrides!r})\n"
         "step = teacher_entry(Zoo.open(config.zoo)).step\n"
         "samplers = SamplerProcesses(config, step, state_dict_to_numpy(make_student_policy(config)))\n"
@@ -430,7 +430,10 @@ def test_curriculum_phases_rebuild_the_samplers(tmp_path, pool):
 @pytest.mark.parametrize(
     ("phases", "message"),
     [
-        ("[{start: 5}, {start: 5}]", r"curriculum starts \[5, 5\] invalid; valid: ints >= 0, strictly increasing"),
+        (
+            "[{start: 5}, {start: 5}]",
+            r"curriculum starts \[5, 5\] invalid; valid: ints >= 0, strictly increasing",
+        ),
         ("[{start: 0, num_distractors: 9}]", r"curriculum\[0\]: num_distractors=9 out of range"),
         ("[{start: 0, navigator_games: 9}]", r"curriculum\[0\].navigator_games=9 invalid; valid: 0 to"),
     ],

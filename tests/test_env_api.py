@@ -8,6 +8,7 @@ from pettingzoo.test import parallel_api_test, parallel_seed_test
 
 from sb3_avt.common.actors import CallableActor, RandomActor
 from sb3_avt.envs import SingleAgentEnv, parallel_env
+from sb3_avt.envs.constants import NUM_ACTIONS
 
 
 @pytest.mark.parametrize(
@@ -112,7 +113,10 @@ def test_tracker_acts_first_for_target_learner():
     env = SingleAgentEnv(
         parallel_env(num_distractors=1),
         "target",
-        {"tracker": CallableActor(tracker_policy), "distractor": RandomActor(np.random.default_rng(0))},
+        {
+            "tracker": CallableActor(tracker_policy),
+            "distractor": RandomActor(np.random.default_rng(0), NUM_ACTIONS),
+        },
     )
     obs, _ = env.reset(seed=0)
     for _ in range(5):

@@ -13,7 +13,7 @@ from sb3_avt.evaluate_tracker import main, pick_columns
 from sb3_avt.evaluation.results_report import collect_results
 from sb3_avt.evaluation.tables import results_path, table_columns
 from sb3_avt.evaluation.trackers import entry_method, observation_of, student_entry, tracker_entry
-from sb3_avt.selfplay.zoo import Zoo, ZooError
+from sb3_avt.pool.zoo import Zoo, ZooError
 
 th.set_num_threads(1)
 

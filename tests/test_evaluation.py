@@ -9,11 +9,12 @@ import numpy as np
 import pytest
 
 from sb3_avt.common.actors import RandomActor
+from sb3_avt.envs.constants import NUM_ACTIONS
 from sb3_avt.evaluate import main
-from sb3_avt.evaluation.follower import PrivilegedFollower
-from sb3_avt.evaluation.metrics import EpisodeAccumulator, EpisodeRecord, record_episode, summarise
 from sb3_avt.evaluation.report import format_table, load_results, print_table, save_results
-from sb3_avt.evaluation.runner import Setting, as_actor, evaluate, evaluate_settings
+from sb3_avt.measure.metrics import EpisodeAccumulator, EpisodeRecord, record_episode, summarise
+from sb3_avt.measure.runner import Setting, as_actor, evaluate, evaluate_settings
+from sb3_avt.policies.follower import PrivilegedFollower
 
 MAX = 500
 
@@ -131,10 +132,18 @@ def test_runner_argument_errors():
         evaluate(follower, "meta-2", n_episodes=1)
     with pytest.raises(ValueError, match="needs opponents for roles \\['distractor'\\]"):
         evaluate(
-            follower, "meta-1", n_episodes=1, opponents={"target": RandomActor(np.random.default_rng(0))}
+            follower,
+            "meta-1",
+            n_episodes=1,
+            opponents={"target": RandomActor(np.random.default_rng(0), NUM_ACTIONS)},
         )
     with pytest.raises(ValueError, match="scripted navigator"):
-        evaluate(follower, "nav-1", n_episodes=1, opponents={"target": RandomActor(np.random.default_rng(0))})
+        evaluate(
+            follower,
+            "nav-1",
+            n_episodes=1,
+            opponents={"target": RandomActor(np.random.default_rng(0), NUM_ACTIONS)},
+        )
     with pytest.raises(ValueError, match="opponent roles \\['tracker'\\]"):
         evaluate(follower, "meta-0", n_episodes=1, opponents={"tracker": follower})
     with pytest.raises(ValueError, match="not allowed"):

@@ -2,10 +2,9 @@
 
 The order, lowest first (the README's layout table shows it):
 
-    common < envs < policies < pool < selfplay < distill, baselines < evaluation < entry scripts
+    common < envs < measure < policies < pool < selfplay < distill, baselines < evaluation < entry scripts
 
-``pool`` is the checkpoint pool (``selfplay/zoo.py``, ``zoo_format.py``, ``untrusted.py``), a layer
-of its own below self-play. Entry scripts (``sb3_avt/<stage>.py``) are imported by nothing but
+``pool`` is the checkpoint pool (``sb3_avt/pool/``), a layer of its own below self-play. Entry scripts (``sb3_avt/<stage>.py``) are imported by nothing but
 their own ``__main__``. Imports under ``if TYPE_CHECKING:`` are annotations, not dependencies.
 ``KNOWN`` lists the upward imports not yet removed: the test fails on any other, and on an entry of
 ``KNOWN`` that is gone (so that the list only shrinks).
@@ -17,23 +16,14 @@ import ast
 from pathlib import Path
 
 PACKAGE = Path(__file__).parents[1] / "sb3_avt"
-ORDER = ["common", "envs", "policies", "pool", "selfplay", "distill", "evaluation", "entry"]
+ORDER = ["common", "envs", "measure", "policies", "pool", "selfplay", "distill", "evaluation", "entry"]
 RANK = {**{name: i for i, name in enumerate(ORDER)}, "baselines": ORDER.index("distill"), "registration": 0}
-POOL = {"sb3_avt.selfplay.zoo", "sb3_avt.selfplay.zoo_format", "sb3_avt.selfplay.untrusted"}
 
 #: Upward imports still to be removed: (importing module, imported module).
-KNOWN = {
-    ("sb3_avt.baselines.tune", "sb3_avt.evaluation.runner"),  # the tuner runs evaluation episodes
-    ("sb3_avt.common.actors", "sb3_avt.envs.constants"),  # NUM_ACTIONS for the random actor
-    ("sb3_avt.distill.config", "sb3_avt.evaluation.runner"),  # Setting, to check eval_setting
-    ("sb3_avt.distill.trainer", "sb3_avt.evaluation.runner"),  # the in-run evaluation hook
-    ("sb3_avt.selfplay.vec_env", "sb3_avt.evaluation.metrics"),  # EpisodeAccumulator
-}
+KNOWN: set[tuple[str, str]] = set()  # every upward import is gone (issue 15)
 
 
 def layer(module: str) -> str:
-    if module in POOL:
-        return "pool"
     parts = module.split(".")
     if len(parts) == 1:
         return "package"
@@ -94,10 +84,10 @@ def test_no_module_imports_from_a_higher_layer():
 
 def test_the_layer_check_sees_an_upward_import(tmp_path):
     tree = ast.parse(
-        "from sb3_avt.selfplay.zoo import Zoo\n"
-        "if TYPE_CHECKING:\n    from sb3_avt.evaluation.runner import Setting\n"
+        "from sb3_avt.pool.zoo import Zoo\n"
+        "if TYPE_CHECKING:\n    from sb3_avt.measure.runner import Setting\n"
         "def f():\n    import sb3_avt.distill.trainer\n"
     )
-    assert imports(tree) == ["sb3_avt.selfplay.zoo", "sb3_avt.distill.trainer"]
-    assert layer("sb3_avt.selfplay.zoo") == "pool" and layer("sb3_avt.evaluate") == "entry"
-    assert RANK[layer("sb3_avt.selfplay.trainer")] > RANK[layer("sb3_avt.selfplay.zoo")]
+    assert imports(tree) == ["sb3_avt.pool.zoo", "sb3_avt.distill.trainer"]
+    assert layer("sb3_avt.pool.zoo") == "pool" and layer("sb3_avt.evaluate") == "entry"
+    assert RANK[layer("sb3_avt.selfplay.trainer")] > RANK[layer("sb3_avt.pool.zoo")]

@@ -7,12 +7,13 @@ import pytest
 
 from sb3_avt.common.actors import RandomActor
 from sb3_avt.envs import EnvConfig
+from sb3_avt.envs.constants import NUM_ACTIONS
 from sb3_avt.evaluation.batched import evaluate_batched
 from sb3_avt.evaluation.meta import meta_tracker_entry, sb3_tracker
-from sb3_avt.evaluation.metrics import summarise
+from sb3_avt.measure.metrics import summarise
+from sb3_avt.pool.zoo import Zoo
 from sb3_avt.selfplay.config import MetaConfig
 from sb3_avt.selfplay.trainer import AlternatingSelfPlay
-from sb3_avt.selfplay.zoo import Zoo
 
 
 @pytest.mark.slow
@@ -37,7 +38,7 @@ def test_quick_recipe_beats_random(tmp_path):
         evaluate_batched(sb3_tracker(zoo, meta_tracker_entry(zoo)), nav1, 10, seed=5, progress=False)
     )
     random = summarise(
-        evaluate_batched(RandomActor(np.random.default_rng(0)), nav1, 10, seed=5, progress=False)
+        evaluate_batched(RandomActor(np.random.default_rng(0), NUM_ACTIONS), nav1, 10, seed=5, progress=False)
     )
     assert trained["EL"] > 1.5 * random["EL"], (trained, random)
     assert trained["AR"] > random["AR"] + 50, (trained, random)

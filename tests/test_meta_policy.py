@@ -132,7 +132,7 @@ def _role_env(role: str) -> SingleAgentEnv:
         game = parallel_env(num_distractors=(0, 4), scripted=("target", "distractor"))
         return SingleAgentEnv(game, "tracker")
     game = parallel_env(num_distractors=(0, 4), scripted=("distractor",))
-    return SingleAgentEnv(game, "target", opponents={"tracker": RandomActor(rng)})
+    return SingleAgentEnv(game, "target", opponents={"tracker": RandomActor(rng, NUM_ACTIONS)})
 
 
 @pytest.mark.parametrize("role", ["tracker", "target"])

@@ -10,8 +10,8 @@ import torch as th
 
 from sb3_avt.common.run_state import new_run_id, open_run_state, run_id
 from sb3_avt.distill.__main__ import main as distill
+from sb3_avt.pool.zoo import Zoo, ZooError
 from sb3_avt.selfplay.trainer import AlternatingSelfPlay
-from sb3_avt.selfplay.zoo import Zoo, ZooError
 
 th.set_num_threads(1)
 

@@ -17,7 +17,6 @@ from sb3_avt.evaluation.comparison import (
     normalised_curves,
     normalised_reward,
 )
-from sb3_avt.evaluation.metrics import EpisodeRecord, summarise
 from sb3_avt.evaluation.paper import (
     ABLATION,
     PAPER_TABLES,
@@ -35,7 +34,8 @@ from sb3_avt.evaluation.results_report import (
     curriculum_markdown,
     report_markdown,
 )
-from sb3_avt.evaluation.runner import EvaluationResult
+from sb3_avt.measure.metrics import EpisodeRecord, summarise
+from sb3_avt.measure.runner import EvaluationResult
 from sb3_avt.report import main
 
 REPO = Path(__file__).resolve().parents[1]
@@ -265,8 +265,8 @@ def test_failure_videos_are_listed_and_kept_out_of_the_tables(tmp_path):
 
 
 def test_results_under_the_pixel_rule_are_a_method_of_their_own(tmp_path):
-    from sb3_avt.evaluation.metrics import EpisodeRecord, summarise
     from sb3_avt.evaluation.report import save_results
+    from sb3_avt.measure.metrics import EpisodeRecord, summarise
 
     records = [EpisodeRecord(300.0, 500, True, None, 0.5, 0, 2, seed=i) for i in range(2)]
     result = EvaluationResult("nav-2", records, summarise(records), {"env_kwargs": {"visibility": "pixels"}})

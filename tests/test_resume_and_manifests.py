@@ -23,8 +23,8 @@ from sb3_avt.common.run_state import (
     resume_model,
     save_run_checkpoint,
 )
+from sb3_avt.pool.zoo import MANIFEST, Zoo, ZooError
 from sb3_avt.selfplay.trainer import AlternatingSelfPlay
-from sb3_avt.selfplay.zoo import MANIFEST, Zoo, ZooError
 
 ROLES = ("tracker", "target", "distractor")
 

@@ -10,13 +10,14 @@ import torch as th
 
 from sb3_avt.common.actors import CallableActor, RandomActor
 from sb3_avt.envs import EnvConfig
+from sb3_avt.envs.constants import NUM_ACTIONS
 from sb3_avt.policies.meta import meta_policy_kwargs
+from sb3_avt.pool.zoo import Zoo, ZooError
 from sb3_avt.selfplay.algorithm import SelfPlayPPO
 from sb3_avt.selfplay.config import MetaConfig
 from sb3_avt.selfplay.opponents import PoolOpponents
 from sb3_avt.selfplay.trainer import AlternatingSelfPlay
 from sb3_avt.selfplay.vec_env import FixedOpponents, SelfPlayVecEnv
-from sb3_avt.selfplay.zoo import Zoo, ZooError
 
 
 def _opponents(seed: int = 0) -> FixedOpponents:
@@ -26,7 +27,11 @@ def _opponents(seed: int = 0) -> FixedOpponents:
         return int(np.argmax(obs["poses"][1])) % 7
 
     return FixedOpponents(
-        {"tracker": CallableActor(tracker), "target": RandomActor(rng), "distractor": RandomActor(rng)}
+        {
+            "tracker": CallableActor(tracker),
+            "target": RandomActor(rng, NUM_ACTIONS),
+            "distractor": RandomActor(rng, NUM_ACTIONS),
+        }
     )
 
 

@@ -23,8 +23,8 @@ from gymnasium import spaces
 from sb3_avt.adversarial_test import main as adversarial_main
 from sb3_avt.envs.observations import state_space
 from sb3_avt.evaluate import main as evaluate_main
-from sb3_avt.selfplay.untrusted import load_untrusted_policy, sb3_algorithm
-from sb3_avt.selfplay.zoo import MANIFEST, Zoo, ZooError
+from sb3_avt.pool.untrusted import load_untrusted_policy, sb3_algorithm
+from sb3_avt.pool.zoo import MANIFEST, Zoo, ZooError
 
 
 class _Payload:

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from sb3_avt.evaluate import main
-from sb3_avt.evaluation.metrics import EpisodeRecord
-from sb3_avt.evaluation.runner import evaluate, replay_episode
 from sb3_avt.evaluation.videos import map_frame, pick_failures, write_failure_videos
+from sb3_avt.measure.metrics import EpisodeRecord
+from sb3_avt.measure.runner import evaluate, replay_episode
 
 ENV = {"max_steps": 70, "renderer": "tiny", "image_size": 64}
 

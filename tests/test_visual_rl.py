@@ -13,8 +13,8 @@ from stable_baselines3.common.policies import BasePolicy
 from sb3_avt.baselines.visual_rl import METHODS, VisualRLConfig, VisualRLTrainer
 from sb3_avt.common.actors import SB3Actor
 from sb3_avt.envs.tracking_env import TrackingParallelEnv
+from sb3_avt.pool.zoo import Zoo
 from sb3_avt.selfplay.opponents import PoolOpponents
-from sb3_avt.selfplay.zoo import Zoo
 from sb3_avt.train_baseline import main
 
 th.set_num_threads(1)

@@ -5,7 +5,7 @@ from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.models import teacher_entry
 from sb3_avt.distill.sampler import make_sampler
 from sb3_avt.envs.constants import ACTION_NAMES
-from sb3_avt.selfplay.zoo import Zoo
+from sb3_avt.pool.zoo import Zoo
 step = int(sys.argv[1])
 z = Zoo("zoo/meta"); stud = z.load(z.get("tracker", step), device="cpu").policy; stud.set_training_mode(False)
 for nd in (0, 2):

@@ -33,7 +33,7 @@ from sb3_avt.baselines.box_controller import BoxController, save_gains
 from sb3_avt.baselines.two_stage import PASSIVE_TRACKERS, TwoStageTracker
 from sb3_avt.envs import parallel_env
 from sb3_avt.envs.constants import RHO_STAR
-from sb3_avt.evaluation.runner import evaluate
+from sb3_avt.measure.runner import evaluate
 
 GRID_P_LINEAR = (0.0, 1.0, 2.0, 4.0)
 GRID_P_ANGULAR = (45.0, 90.0, 180.0)

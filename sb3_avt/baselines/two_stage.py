@@ -11,11 +11,11 @@ OpenCV's MIL draws its training samples from the C library's ``rand()`` (not fro
 generator: ``cv2.setRNGSeed`` does not change it), so an episode's boxes depended on every MIL
 episode run before it in the process. Each episode now reseeds it (``srand``) from a hash of its
 first frame and box; an episode is then a function of itself alone: evaluating it again, or
-replaying it for a video (:func:`sb3_avt.evaluation.runner.replay_episode`), gives the same boxes
+replaying it for a video (:func:`sb3_avt.measure.runner.replay_episode`), gives the same boxes
 whatever ran before. (KCF and CSRT draw no random numbers.)
 
 The first box reaches the actor through ``observe_reset(env)``, which
-:func:`sb3_avt.evaluation.runner.evaluate` calls right after every ``env.reset`` (after
+:func:`sb3_avt.measure.runner.evaluate` calls right after every ``env.reset`` (after
 ``reset(agents)``); outside the runner, call :meth:`TwoStageTracker.set_initial_box` yourself.
 
 Example:

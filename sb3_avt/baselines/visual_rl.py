@@ -56,13 +56,13 @@ from sb3_avt.envs.constants import MAX_DISTRACTORS
 from sb3_avt.policies.fast_recurrent import FastRecurrentPPO
 from sb3_avt.policies.meta import meta_policy_kwargs
 from sb3_avt.policies.visual import VALID_IMAGE_SIZES, VisualTrackerPolicy
+from sb3_avt.pool.zoo import STRATEGIES, Entry, Zoo
 from sb3_avt.selfplay.algorithm import SelfPlayPPO
 from sb3_avt.selfplay.config import PPOConfig
 from sb3_avt.selfplay.normalize import restore_normalizers
 from sb3_avt.selfplay.opponents import PoolOpponents
 from sb3_avt.selfplay.trainer import _Budget
 from sb3_avt.selfplay.vec_env import FixedOpponents, OpponentSource, SelfPlayVecEnv, recent_stats
-from sb3_avt.selfplay.zoo import STRATEGIES, Entry, Zoo
 
 #: The methods, and the folder names of their run and output pool.
 METHODS: dict[str, str] = {

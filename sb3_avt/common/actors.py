@@ -17,8 +17,6 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 import torch as th
 
-from sb3_avt.envs.constants import NUM_ACTIONS
-
 
 @runtime_checkable
 class Actor(Protocol):
@@ -47,16 +45,20 @@ class CallableActor:
 
 
 class RandomActor:
-    """Uniform random actions from a given generator."""
+    """Uniform random actions in ``Discrete(num_actions)`` from a given generator (the game's
+    ``sb3_avt.envs.NUM_ACTIONS``; passed in, since this layer knows no game)."""
 
-    def __init__(self, rng: np.random.Generator) -> None:
+    def __init__(self, rng: np.random.Generator, num_actions: int) -> None:
+        if isinstance(num_actions, bool) or not isinstance(num_actions, int) or num_actions < 1:
+            raise ValueError(f"num_actions={num_actions!r} invalid; valid: a positive int")
         self.rng = rng
+        self.num_actions = num_actions
 
     def reset(self, agents: Sequence[str]) -> None:
         pass
 
     def act(self, observations: Mapping[str, Any]) -> dict[str, int]:
-        return {a: int(self.rng.integers(NUM_ACTIONS)) for a in observations}
+        return {a: int(self.rng.integers(self.num_actions)) for a in observations}
 
 
 def _stack(observations: Sequence[Any]) -> Any:

@@ -6,7 +6,7 @@ replaces ``state.json``, then drops the other steps, so whatever point a kill in
 set that ``state.json`` names is on disk (see :func:`save_run_checkpoint`).
 
 A fresh run gets a run id (``state["run_id"]``, e.g. ``meta_quick-3f9c0a1b``), which it writes into
-every pool entry it adds, so that no other run replaces them (see :class:`~sb3_avt.selfplay.zoo.Zoo`).
+every pool entry it adds, so that no other run replaces them (see :class:`~sb3_avt.pool.zoo.Zoo`).
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING, Any
 from sb3_avt.common.config_io import resume_config, write_atomic
 
 if TYPE_CHECKING:
-    from sb3_avt.selfplay.zoo import Entry, Zoo
+    from sb3_avt.pool.zoo import Entry, Zoo
 
 STATE_FILE = "state.json"
 CHECKPOINT_KEY = "checkpoint"  # the set state.json belongs to: {"step": int, "files": {role: {...}}}

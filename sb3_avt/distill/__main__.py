@@ -26,7 +26,7 @@ from sb3_avt.common.cli import add_config_arguments, load_config, resume_command
 from sb3_avt.common.config_io import to_dict
 from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.trainer import DaggerTrainer, make_evaluator
-from sb3_avt.selfplay.zoo import Entry, ZooError
+from sb3_avt.pool.zoo import Entry, ZooError
 
 
 def main(argv: list[str] | None = None) -> Entry:

@@ -8,9 +8,9 @@ from typing import Any
 from sb3_avt.common.config_io import apply_overrides, build, load_preset
 from sb3_avt.distill.beta import BetaSchedule, make_beta
 from sb3_avt.envs.config import EnvConfig
-from sb3_avt.evaluation.runner import Setting
+from sb3_avt.measure.runner import Setting
 from sb3_avt.policies.visual import VALID_IMAGE_SIZES
-from sb3_avt.selfplay.zoo import STRATEGIES
+from sb3_avt.pool.zoo import STRATEGIES
 
 DEVICES = ("auto", "cpu", "cuda")
 BACKENDS = ("local", "ray")

@@ -22,7 +22,7 @@ from sb3_avt.distill.config import DistillConfig
 from sb3_avt.envs.constants import NUM_ACTIONS
 from sb3_avt.envs.observations import both_space, state_space
 from sb3_avt.policies.visual import VisualTrackerPolicy
-from sb3_avt.selfplay.zoo import Entry, Zoo, ZooError
+from sb3_avt.pool.zoo import Entry, Zoo, ZooError
 
 ACTION_SPACE = spaces.Discrete(NUM_ACTIONS)
 #: The grounded-state keys the teacher reads (the tracker's observation minus the image).

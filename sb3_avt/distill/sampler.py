@@ -33,9 +33,9 @@ from sb3_avt.distill.buffer import Episode, compress_frame
 from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.models import STATE_KEYS, load_teacher
 from sb3_avt.policies.visual import VisualTrackerPolicy
+from sb3_avt.pool.zoo import Entry, Zoo
 from sb3_avt.selfplay.opponents import PoolOpponents
 from sb3_avt.selfplay.vec_env import SelfPlayVecEnv
-from sb3_avt.selfplay.zoo import Entry, Zoo
 
 
 def sample_categorical(probs: np.ndarray, rng: np.random.Generator) -> np.ndarray:

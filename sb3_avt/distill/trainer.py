@@ -57,7 +57,7 @@ from sb3_avt.distill.models import (
 from sb3_avt.distill.sampler import DaggerSampler, make_sampler
 from sb3_avt.distill.workers import SamplerProcesses
 from sb3_avt.policies.visual import VisualTrackerPolicy
-from sb3_avt.selfplay.zoo import Entry, Zoo
+from sb3_avt.pool.zoo import Entry, Zoo
 
 if TYPE_CHECKING:
     from sb3_avt.distill.ray_workers import RaySamplers
@@ -357,7 +357,7 @@ def make_evaluator(config: DistillConfig) -> EvaluateHook:
     ``meta-x`` settings take the pool's latest target and distractor snapshots as opponents.
     Returns AR, EL and SR of the student (actions sampled, as the SPEC evaluates).
     """
-    from sb3_avt.evaluation.runner import Setting, evaluate
+    from sb3_avt.measure.runner import Setting, evaluate
 
     setting = Setting.parse(config.eval_setting)
     env_kwargs = {

@@ -36,7 +36,7 @@ from sb3_avt.distill.buffer import Episode
 from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.models import load_numpy_state_dict, make_student_policy, teacher_entry
 from sb3_avt.distill.sampler import make_sampler
-from sb3_avt.selfplay.zoo import Zoo
+from sb3_avt.pool.zoo import Zoo
 
 _POLL_S = 0.5
 

@@ -6,10 +6,9 @@ Example:
     >>> print_table(results)  # doctest: +SKIP
 """
 
-from sb3_avt.evaluation.follower import FollowerConfig, PrivilegedFollower
-from sb3_avt.evaluation.metrics import EpisodeAccumulator, EpisodeRecord, record_episode, summarise
 from sb3_avt.evaluation.report import format_table, load_results, markdown_table, print_table, save_results
-from sb3_avt.evaluation.runner import (
+from sb3_avt.measure.metrics import EpisodeAccumulator, EpisodeRecord, record_episode, summarise
+from sb3_avt.measure.runner import (
     EvaluationResult,
     Setting,
     as_actor,
@@ -17,6 +16,7 @@ from sb3_avt.evaluation.runner import (
     evaluate_settings,
     replay_episode,
 )
+from sb3_avt.policies.follower import FollowerConfig, PrivilegedFollower
 
 __all__ = [
     "EpisodeAccumulator",

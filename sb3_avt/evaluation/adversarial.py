@@ -52,12 +52,12 @@ from sb3_avt.evaluation.adversarial_curves import (
     plot_curves,
 )
 from sb3_avt.evaluation.batched import evaluate_batched
+from sb3_avt.pool.zoo import Entry, Zoo, ZooError
 from sb3_avt.selfplay.algorithm import SelfPlayPPO
 from sb3_avt.selfplay.config import PPOConfig
 from sb3_avt.selfplay.normalize import ReturnNormalizer
 from sb3_avt.selfplay.trainer import _Budget
 from sb3_avt.selfplay.vec_env import FixedOpponents, SelfPlayVecEnv
-from sb3_avt.selfplay.zoo import Entry, Zoo, ZooError
 
 #: The roles that learn against the frozen tracker.
 ADVERSARIES = ("target", "distractor")

@@ -17,7 +17,7 @@ from tqdm.auto import tqdm
 
 from sb3_avt.common.actors import Actor
 from sb3_avt.envs.config import EnvConfig
-from sb3_avt.evaluation.metrics import EpisodeRecord
+from sb3_avt.measure.metrics import EpisodeRecord
 from sb3_avt.selfplay.vec_env import FixedOpponents, OpponentSource, SelfPlayVecEnv
 
 

@@ -30,7 +30,7 @@ from sb3_avt.evaluation.paper import (  # noqa: E402
     method,
     paper_normalised_reward,
 )
-from sb3_avt.evaluation.runner import Setting  # noqa: E402
+from sb3_avt.measure.runner import Setting  # noqa: E402
 
 
 @dataclass(frozen=True)
@@ -41,7 +41,7 @@ class Measured:
         method: a method key (:data:`METHODS`).
         scene: the env's scene id.
         setting: the runner's setting name, e.g. ``"nav-4"``.
-        summary: a :func:`~sb3_avt.evaluation.metrics.summarise` dict (AR, EL, SR, mislead, lost, Freq, ...).
+        summary: a :func:`~sb3_avt.measure.metrics.summarise` dict (AR, EL, SR, mislead, lost, Freq, ...).
         source: the results file it came from.
         tracker: the file's description of the tracker (a checkpoint, ``"privileged follower"``, ...).
     """

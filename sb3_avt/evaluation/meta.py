@@ -22,9 +22,9 @@ from sb3_avt.common.actors import Actor, SB3Actor  # noqa: E402
 from sb3_avt.envs.config import EnvConfig  # noqa: E402
 from sb3_avt.envs.constants import MAX_STEPS  # noqa: E402
 from sb3_avt.evaluation.batched import evaluate_batched  # noqa: E402
-from sb3_avt.evaluation.metrics import summarise  # noqa: E402
+from sb3_avt.measure.metrics import summarise  # noqa: E402
+from sb3_avt.pool.zoo import Entry, Zoo, ZooError  # noqa: E402
 from sb3_avt.selfplay.opponents import PoolOpponents, snapshot_team  # noqa: E402
-from sb3_avt.selfplay.zoo import Entry, Zoo, ZooError  # noqa: E402
 
 NAV = ("target", "distractor")
 

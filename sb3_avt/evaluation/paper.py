@@ -61,7 +61,7 @@ class Column:
     Attributes:
         name: the paper's heading, e.g. ``"Nav-4"`` or ``"Urban City"``.
         scene: the env's scene id (``"simple_room"``, ``"urban"``, ``"parking"``).
-        setting: the runner's setting name, e.g. ``"nav-4"`` (see :class:`~sb3_avt.evaluation.runner.Setting`).
+        setting: the runner's setting name, e.g. ``"nav-4"`` (see :class:`~sb3_avt.measure.runner.Setting`).
     """
 
     name: str

@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from sb3_avt.common.config_io import write_atomic
-from sb3_avt.evaluation.runner import EvaluationResult
+from sb3_avt.measure.runner import EvaluationResult
 
 #: Version of the results files written by :func:`save_results`.
 FORMAT_VERSION = 1
@@ -38,7 +38,7 @@ def _cell(summary: Mapping[str, Any], key: str, fmt: str) -> str:
 def markdown_table(
     rows: Mapping[str, Mapping[str, Any]], label: str = "setting", extra: Sequence[str] = ()
 ) -> str:
-    """A Markdown table, one row per key of ``rows`` (each a :func:`~sb3_avt.evaluation.metrics.summarise` dict)."""
+    """A Markdown table, one row per key of ``rows`` (each a :func:`~sb3_avt.measure.metrics.summarise` dict)."""
     header = [label, *(c for c, _ in COLUMNS), "episodes", *extra]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for name, s in rows.items():
@@ -63,8 +63,8 @@ def table_rows(results: Results) -> tuple[list[str], list[list[str]]]:
     """Header and string rows (one per setting) of the results table.
 
     Args:
-        results: :class:`~sb3_avt.evaluation.runner.EvaluationResult` objects (a sequence, or a
-            mapping by name), or a mapping of names to :func:`~sb3_avt.evaluation.metrics.summarise` dicts.
+        results: :class:`~sb3_avt.measure.runner.EvaluationResult` objects (a sequence, or a
+            mapping by name), or a mapping of names to :func:`~sb3_avt.measure.metrics.summarise` dicts.
     """
     header = ["setting", *(c for c, _ in COLUMNS), "episodes"]
     rows = [
@@ -110,7 +110,7 @@ def save_results(results: Results, path: str | Path, metadata: Mapping[str, Any]
     """Write evaluation results and ``metadata`` (command, seed, tracker, ...) to one JSON file, atomically.
 
     The file holds ``{"format_version": 1, "metadata": {...}, "results": {setting: result}}``, each
-    result as :meth:`~sb3_avt.evaluation.runner.EvaluationResult.to_dict` gives it.
+    result as :meth:`~sb3_avt.measure.runner.EvaluationResult.to_dict` gives it.
     """
     items = results.values() if isinstance(results, Mapping) else results
     payload = {

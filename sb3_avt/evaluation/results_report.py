@@ -41,10 +41,10 @@ from sb3_avt.evaluation.paper import (
     scene_of,
 )
 from sb3_avt.evaluation.report import load_results, markdown_table
-from sb3_avt.evaluation.runner import Setting
+from sb3_avt.measure.runner import Setting
 
 if TYPE_CHECKING:
-    from sb3_avt.selfplay.zoo import Zoo
+    from sb3_avt.pool.zoo import Zoo
 
 README = "README.md"
 #: A hand-written note in the results folder that the report shows after its header.

@@ -22,8 +22,8 @@ from sb3_avt.envs.constants import MAX_STEPS
 from sb3_avt.evaluation.meta import meta_tracker_table
 from sb3_avt.evaluation.paper import PAPER_TABLES
 from sb3_avt.evaluation.report import write_json
-from sb3_avt.evaluation.runner import Setting
-from sb3_avt.selfplay.zoo import Zoo, ZooError
+from sb3_avt.measure.runner import Setting
+from sb3_avt.pool.zoo import Zoo, ZooError
 
 
 def table_columns(tables: Sequence[str]) -> list[tuple[str, str]]:

@@ -17,7 +17,7 @@ from gymnasium import spaces
 
 from sb3_avt.evaluation.meta import meta_tracker_entry
 from sb3_avt.evaluation.paper import method_of
-from sb3_avt.selfplay.zoo import Entry, Zoo, ZooError
+from sb3_avt.pool.zoo import Entry, Zoo, ZooError
 
 #: ``meta``: the fine-tuned meta tracker (else the latest self-play tracker); ``student``: the latest
 #: distilled student of the chosen ablation; ``latest``: the pool's latest tracker of any kind.

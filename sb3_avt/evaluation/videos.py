@@ -1,9 +1,9 @@
 """Videos of evaluation episodes, typically failures: the tracker's camera beside a top-down map.
 
-An evaluation keeps each episode's seed, and :func:`~sb3_avt.evaluation.runner.replay_episode`
+An evaluation keeps each episode's seed, and :func:`~sb3_avt.measure.runner.replay_episode`
 runs that episode again with the same random draws, so frames are only rendered for the few
 episodes worth watching. :func:`write_failure_videos` picks the first failures of each kind
-("lost", "mislead") of an :class:`~sb3_avt.evaluation.runner.EvaluationResult`, replays them and
+("lost", "mislead") of an :class:`~sb3_avt.measure.runner.EvaluationResult`, replays them and
 writes, per episode, an MP4 (left: the tracker's first-person view; right: the room from above with
 the view cone, the target in red, distractors in orange, a ring on every player the tracker sees;
 below: step, whether the target is seen, the lost counter and the distractors in view; a two-stage
@@ -35,8 +35,8 @@ from sb3_avt.common.config_io import write_file_atomic
 from sb3_avt.envs.constants import FOV_DEG, PLAYER_RADIUS, VIEW_RANGE
 from sb3_avt.envs.scenes import SceneSpec
 from sb3_avt.envs.topdown import plot_episode
-from sb3_avt.evaluation.metrics import FAILURE_KINDS, EpisodeRecord
-from sb3_avt.evaluation.runner import EvaluationResult, replay_episode
+from sb3_avt.measure.metrics import FAILURE_KINDS, EpisodeRecord
+from sb3_avt.measure.runner import EvaluationResult, replay_episode
 
 #: RGB colours of the players on the map.
 COLOURS = {"tracker": (31, 119, 180), "target": (214, 39, 40), "distractor": (255, 127, 14)}

@@ -1,6 +1,6 @@
-"""Self-play: the model pool of every role's snapshots ("zoo") and, on top of it, the alternating learners."""
+"""Self-play: the alternating learners on top of the checkpoint pool (:mod:`sb3_avt.pool`, re-exported here)."""
 
-from sb3_avt.selfplay.zoo import (
+from sb3_avt.pool import (
     DEFAULT_P_LATEST,
     STRATEGIES,
     Entry,

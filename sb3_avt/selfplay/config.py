@@ -8,7 +8,7 @@ from typing import Any
 from sb3_avt.common.config_io import apply_overrides, build, load_preset
 from sb3_avt.envs.config import EnvConfig
 from sb3_avt.envs.single_agent import ROLES
-from sb3_avt.selfplay.zoo import STRATEGIES
+from sb3_avt.pool.zoo import STRATEGIES
 
 
 @dataclass(frozen=True)

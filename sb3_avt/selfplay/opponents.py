@@ -9,9 +9,9 @@ from gymnasium import spaces
 
 from sb3_avt.common.actors import Actor, SB3Actor
 from sb3_avt.envs.observations import state_space
+from sb3_avt.pool.zoo import Entry, Zoo, ZooError
 from sb3_avt.selfplay.snapshot_bank import BankActor, SnapshotBank, bankable
 from sb3_avt.selfplay.vec_env import FixedOpponents
-from sb3_avt.selfplay.zoo import Entry, Zoo, ZooError
 
 
 class PoolOpponents:

@@ -36,12 +36,12 @@ from sb3_avt.common.sb3_logging import attach
 from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.envs.single_agent import ROLES
 from sb3_avt.policies.meta import meta_policy_kwargs
+from sb3_avt.pool.zoo import Zoo, ZooError
 from sb3_avt.selfplay.algorithm import SelfPlayPPO
 from sb3_avt.selfplay.config import MetaConfig
 from sb3_avt.selfplay.normalize import ReturnNormalizer, restore_normalizers
 from sb3_avt.selfplay.opponents import PoolOpponents
 from sb3_avt.selfplay.vec_env import FixedOpponents, SelfPlayVecEnv, recent_stats
-from sb3_avt.selfplay.zoo import Zoo, ZooError
 
 
 class _Budget(BaseCallback):

@@ -36,7 +36,7 @@ from sb3_avt.envs.config import SCRIPTABLE_ROLES, EnvConfig
 from sb3_avt.envs.observations import with_tracker_action
 from sb3_avt.envs.single_agent import ROLES, role_of
 from sb3_avt.envs.tracking_env import TRACKER, TrackingParallelEnv, distractor_name
-from sb3_avt.evaluation.metrics import EpisodeAccumulator, EpisodeRecord
+from sb3_avt.measure.metrics import EpisodeAccumulator, EpisodeRecord
 from sb3_avt.selfplay.normalize import ReturnNormalizer
 from sb3_avt.selfplay.snapshot_bank import act_many
 

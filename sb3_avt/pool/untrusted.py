@@ -2,14 +2,14 @@
 
 SB3's ``PPO.load`` / ``RecurrentPPO.load`` unpickle (cloudpickle) the ``:serialized:`` entries of
 the archive's ``data`` JSON, so a crafted file runs code as it loads. :func:`load_untrusted_policy`
-reads the archive the way a pool reads its entries (:meth:`~sb3_avt.selfplay.zoo.Zoo.load_policy`,
+reads the archive the way a pool reads its entries (:meth:`~sb3_avt.pool.zoo.Zoo.load_policy`,
 whose pieces it shares) and never decodes a ``:serialized:`` payload. Beside each payload SB3
 writes a plain description (a class's module and methods, a dict's items, a space's fields and
 repr), and only that is read:
 
 - the policy class is named by its module and the methods it defines (or, when it defines none,
   found in its module, a trusted one, by its docstring and attribute names), and imported only
-  from the pool's allow-list (:func:`~sb3_avt.selfplay.zoo.register_class`), as are classes in
+  from the pool's allow-list (:func:`~sb3_avt.pool.zoo.register_class`), as are classes in
   ``policy_kwargs``;
 - the observation and action spaces are rebuilt from their description: ``Box`` (bounds of one
   value, or every value written out, as numpy prints them: exact for 0, 1, 255 or inf),
@@ -49,8 +49,8 @@ from gymnasium import spaces
 from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy
 from stable_baselines3.common.policies import BasePolicy
 
-from sb3_avt.selfplay.zoo import ZooError, _archive, rebuild_policy
-from sb3_avt.selfplay.zoo_format import TRUSTED_MODULES, _resolve, decode_kwargs, space_from_json
+from sb3_avt.pool.zoo import ZooError, _archive, rebuild_policy
+from sb3_avt.pool.zoo_format import TRUSTED_MODULES, _resolve, decode_kwargs, space_from_json
 
 #: How to load a file this module refuses, appended to its messages.
 HOW_POOL = (

@@ -67,7 +67,7 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.save_util import recursive_getattr, recursive_setattr
 
 from sb3_avt.envs.single_agent import ROLES
-from sb3_avt.selfplay.zoo_format import (  # noqa: F401 - re-exported
+from sb3_avt.pool.zoo_format import (  # noqa: F401 - re-exported
     DEFAULT_ALGORITHMS,
     FIRST_PARTY,
     TRUSTED_MODULES,

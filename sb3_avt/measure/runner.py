@@ -29,7 +29,7 @@ from tqdm.auto import tqdm
 from sb3_avt.common.actors import Actor, CallableActor, SB3Actor
 from sb3_avt.envs import TRACKER, parallel_env, role_of, with_tracker_action
 from sb3_avt.envs.constants import MAX_DISTRACTORS
-from sb3_avt.evaluation.metrics import EpisodeAccumulator, EpisodeRecord, summarise
+from sb3_avt.measure.metrics import EpisodeAccumulator, EpisodeRecord, summarise
 
 SETTING_KINDS = ("nav", "meta")
 #: Env arguments a caller may set; the distractor count and the scripted roles come from the setting.
@@ -91,7 +91,7 @@ class EvaluationResult:
     Attributes:
         setting: the setting's name, e.g. ``"nav-2"``.
         records: one :class:`EpisodeRecord` per episode, in seed order.
-        summary: :func:`~sb3_avt.evaluation.metrics.summarise` of the records.
+        summary: :func:`~sb3_avt.measure.metrics.summarise` of the records.
         config: how the run was made (episodes, seed, env arguments, sampling).
     """
 

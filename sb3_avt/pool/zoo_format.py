@@ -3,7 +3,7 @@
 The class allow-list (algorithms and policies are imported only from trusted modules or after
 registration), the JSON forms of ``policy_kwargs`` (classes as import paths, tuples tagged) and of
 gymnasium spaces, and the hyper-parameters and versions recorded with each entry. Split out of
-:mod:`sb3_avt.selfplay.zoo`, which re-exports the public names.
+:mod:`sb3_avt.pool.zoo`, which re-exports the public names.
 """
 
 from __future__ import annotations
@@ -354,7 +354,7 @@ def check_manifest(data: Any, where: str, fmt: str, version: int) -> list[dict[s
     """The entries of a manifest ``data`` (parsed JSON), checked field by field.
 
     Only the description is checked here (types, the role, the step, the hash's form, the spaces
-    and their sizes), not the files: :meth:`~sb3_avt.selfplay.zoo.Zoo.verify` reads those.
+    and their sizes), not the files: :meth:`~sb3_avt.pool.zoo.Zoo.verify` reads those.
 
     Raises:
         ZooError: in one line naming the entry (index, role, step, file), the field and what is valid.
