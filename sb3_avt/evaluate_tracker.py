@@ -15,7 +15,9 @@ or the rendered camera at its own image size. ``--tables`` (default: the tables 
 method in) gives the columns: ``simple_room`` (Nav-0..4), ``ablation`` (Nav-4, Meta-2), ``transfer``
 (Urban City Nav-4, Parking Lot Nav-2). Meta-x teams are drawn uniformly from ``--opponents``
 (default: the tracker's pool) every episode. Ten games run side by side; episodes are seeded from
-``--seed`` and actions are sampled, as the SPEC evaluates.
+``--seed`` and actions are sampled, as the SPEC evaluates. ``--backend ray`` runs every column as
+a Ray task (one CPU each, on this machine or the cluster at ``--ray-address``) with the same
+episodes and seeds; this process writes the files as the columns finish.
 
 Writes ``<out>/<method>_<scene>.json`` per scene (rewritten after every setting; a rerun with the
 same tracker and rules skips the settings it holds and adds the others, ``--redo`` evaluates all
@@ -37,6 +39,7 @@ from sb3_avt.common.config_io import git_revision
 from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.envs.constants import MAX_STEPS, VISIBILITY_RULES
 from sb3_avt.evaluation.paper import PAPER_TABLES, method
+from sb3_avt.evaluation.ray_tasks import RayColumnTasks
 from sb3_avt.evaluation.report import markdown_table
 from sb3_avt.evaluation.tables import check_opponents, evaluate_columns, results_path, table_columns
 from sb3_avt.evaluation.trackers import (
@@ -95,6 +98,16 @@ def _parser() -> argparse.ArgumentParser:
         "--redo", action="store_true", help="evaluate again the settings the output files already hold"
     )
     p.add_argument("--out", type=Path, default=Path("results/student"), help="output folder")
+    p.add_argument(
+        "--backend",
+        choices=("local", "ray"),
+        default="local",
+        help="local: the columns one after another in this process; ray: each column a Ray task "
+        "(one CPU each; pip install 'sb3_avt[ray]'), the files written here as they finish",
+    )
+    p.add_argument(
+        "--ray-address", help="the Ray cluster to join with --backend ray (default: RAY_ADDRESS, else local)"
+    )
     p.add_argument("--threads", type=positive_int, default=1, help="torch threads")
     p.add_argument("--no-progress", action="store_true")
     return p
@@ -143,7 +156,10 @@ def main(argv: list[str] | None = None) -> dict:
         check_opponents(opponents, columns)
         policy = zoo.load_policy(entry)
         observation, image_size = observation_of(policy.observation_space)
-    except (ValueError, ZooError) as e:
+        tasks = None
+        if args.backend == "ray":
+            tasks = RayColumnTasks(zoo.root, entry.step, args.deterministic, opponents.root, args.ray_address)
+    except (ValueError, ZooError, ImportError) as e:
         parser.error(str(e))
     command = command_line("sb3_avt.evaluate_tracker", argv)
     header = {
@@ -169,6 +185,7 @@ def main(argv: list[str] | None = None) -> dict:
         max_steps=args.max_steps,
         progress=not args.no_progress,
         redo=args.redo,
+        tasks=tasks,
     )
     for scene, table in rows.items():
         print(f"\n{scene} ({results_path(args.out, key, scene)})\n")

@@ -191,3 +191,29 @@ def test_evaluate_plays_a_pools_student_one_episode_at_a_time(pool, tmp_path, ca
     with pytest.raises(SystemExit):
         evaluate_main([*args, "--pool-tracker", "student", "--ablation", "no_curriculum"])
     assert "no no_curriculum student" in capsys.readouterr().err
+
+
+def test_columns_as_ray_tasks_give_the_local_rows(pool, tmp_path):
+    """``--backend ray``: every column a Ray task loading the tracker from its pool; the same
+    seeds give the same rows as the local run, and this process writes the file."""
+    pytest.importorskip("ray")
+    args = [
+        "--zoo",
+        str(pool.root),
+        "--episodes",
+        "2",
+        "--max-steps",
+        "6",
+        "--no-progress",
+        "--tables",
+        "ablation",
+    ]
+    local = main([*args, "--out", str(tmp_path / "local")])
+    remote = main([*args, "--out", str(tmp_path / "ray"), "--backend", "ray"])
+    assert remote == local and set(local["simple_room"]) == {"Nav-4", "Meta-2"}
+    data = json.loads((tmp_path / "ray" / "ours_simple_room.json").read_text())
+    assert data["rows"] == json.loads((tmp_path / "local" / "ours_simple_room.json").read_text())["rows"]
+    assert data["timing"].keys() == {"Nav-4", "Meta-2"} and "--backend ray" in data["command"]
+    import ray
+
+    assert not ray.is_initialized()  # the local instance it started is shut down

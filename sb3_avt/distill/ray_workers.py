@@ -29,20 +29,16 @@ from typing import Any
 
 import numpy as np
 
+from sb3_avt.common.ray_setup import import_ray as _import_ray
+from sb3_avt.common.ray_setup import start_ray
 from sb3_avt.distill.buffer import Episode
 from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.workers import SamplerError, SamplerSpec, build_sampler
 
-RAY_MISSING = "sampler.backend=ray needs Ray: pip install 'sb3_avt[ray]' (or pip install ray)"
-
 
 def import_ray() -> Any:
     """The ``ray`` module, or ``ImportError`` saying how to install it."""
-    try:
-        import ray
-    except ImportError:
-        raise ImportError(RAY_MISSING) from None
-    return ray
+    return _import_ray("sampler.backend=ray")
 
 
 class SamplerActor:
@@ -112,14 +108,7 @@ class RaySamplers:
         if n < 1:
             raise ValueError("RaySamplers needs sampler.num_samplers >= 1")
         self.ray = ray
-        self.started_ray = not ray.is_initialized()
-        if self.started_ray:
-            ray.init(
-                address=config.sampler.ray_address,
-                include_dashboard=False,
-                log_to_driver=False,
-                configure_logging=False,
-            )
+        self.started_ray = start_ray(ray, config.sampler.ray_address)
         gpus = 1 if config.sampler.device == "cuda" else 0
         remote = ray.remote(num_cpus=1, num_gpus=gpus, max_restarts=max_restarts)(SamplerActor)
         self.actors = [

@@ -13,9 +13,9 @@ from __future__ import annotations
 import json
 import re
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 from sb3_avt.common.actors import Actor
 from sb3_avt.envs.constants import MAX_STEPS
@@ -79,6 +79,47 @@ def _kept(path: Path, header: Mapping[str, Any]) -> tuple[dict[str, Any], list[s
     )
 
 
+#: a finished column: ``((scene, setting), {row name: summary}, {"seconds", "cpu_seconds"})``
+Measured = tuple[tuple[str, str], dict[str, Any], dict[str, float]]
+
+
+class ColumnTasks(Protocol):
+    """Runs columns as independent jobs and yields each as it finishes (in any order)."""
+
+    def run(self, columns: Sequence[tuple[str, str]], options: Mapping[str, Any]) -> Iterator[Measured]: ...
+
+
+def measure_column(
+    tracker: Actor,
+    opponents: Zoo | None,
+    column: tuple[str, str],
+    progress: bool = False,
+    **options: Any,
+) -> tuple[dict[str, Any], dict[str, float]]:
+    """One ``(scene, setting)`` column's rows and its wall-clock and process CPU seconds.
+
+    ``options``: ``n_episodes``, ``seed``, ``visibility``, ``observation``, ``image_size`` and
+    ``max_steps``, as :func:`evaluate_columns` takes them.
+    """
+    scene, name = column
+    setting = Setting.parse(name)
+    nav = [setting.num_distractors] if setting.kind == "nav" else []
+    meta = [setting.num_distractors] if setting.kind == "meta" else []
+    wall, cpu = time.perf_counter(), time.process_time()
+    n_episodes = options.pop("n_episodes")
+    rows = meta_tracker_table(
+        tracker,
+        opponents,  # type: ignore[arg-type]  # read only for Meta-x columns (checked by the caller)
+        n_episodes,
+        nav=nav,
+        meta=meta,
+        scene=scene,
+        progress=progress,
+        **options,
+    )
+    return rows, {"seconds": time.perf_counter() - wall, "cpu_seconds": time.process_time() - cpu}
+
+
 def evaluate_columns(
     tracker: Actor,
     columns: Sequence[tuple[str, str]],
@@ -94,6 +135,7 @@ def evaluate_columns(
     progress: bool = True,
     on_row: Callable[[str, str, Mapping[str, Any]], None] | None = None,
     redo: bool = False,
+    tasks: ColumnTasks | None = None,
 ) -> dict[str, dict[str, Any]]:
     """Evaluate ``tracker`` in each ``(scene, setting)`` column and write ``<out>/<method>_<scene>.json``.
 
@@ -114,11 +156,16 @@ def evaluate_columns(
         on_row: called with ``(scene, setting name, summary)`` after each setting.
         redo: evaluate columns again that the file already holds for this tracker and these rules
             (by default they are kept and skipped, so a rerun resumes where a run stopped).
+        tasks: runs the columns elsewhere, each an independent job (e.g.
+            :class:`~sb3_avt.evaluation.ray_tasks.RayColumnTasks`, Ray tasks that load the tracker
+            from its pool themselves); ``None``: one after another here, with ``tracker``. The
+            files are written here either way, as the columns finish.
 
     Returns:
         ``{scene: {"Nav-0": summary, ...}}`` of the settings evaluated in this call.
 
-    Two processes must not write the same scene's file at once (each rewrites it whole).
+    Two processes must not write the same scene's file at once (each rewrites it whole); with
+    ``tasks`` one process writes them all.
     """
     check_opponents(opponents, columns)
     header = {
@@ -130,31 +177,30 @@ def evaluate_columns(
         "image_size": image_size,
         "max_steps": max_steps,
     }
-    done: dict[str, dict[str, Any]] = {}
+    todo: list[tuple[str, str]] = []
     for scene, name in columns:
-        setting = Setting.parse(name)
+        kept, _, _ = _kept(results_path(out, str(header["method"]), scene), header)
+        if redo or Setting.parse(name).name not in {Setting.parse(k).name for k in kept}:
+            todo.append((scene, name))
+    options = {
+        "n_episodes": n_episodes,
+        "seed": seed,
+        "visibility": visibility,
+        "observation": observation,
+        "image_size": image_size,
+        "max_steps": max_steps,
+    }
+    if tasks is None:
+        measured: Iterable[Measured] = (
+            (column, *measure_column(tracker, opponents, column, progress=progress, **options))
+            for column in todo
+        )
+    else:
+        measured = tasks.run(todo, options)
+    done: dict[str, dict[str, Any]] = {}
+    for (scene, _), rows, seconds in measured:  # written here, one file at a time, as they finish
         path = results_path(out, str(header["method"]), scene)
         kept, commands, timing = _kept(path, header)
-        if not redo and setting.name in {Setting.parse(k).name for k in kept}:
-            continue
-        nav = [setting.num_distractors] if setting.kind == "nav" else []
-        meta = [setting.num_distractors] if setting.kind == "meta" else []
-        wall, cpu = time.perf_counter(), time.process_time()
-        rows = meta_tracker_table(
-            tracker,
-            opponents,  # type: ignore[arg-type]  # read only for Meta-x columns, checked above
-            n_episodes,
-            nav=nav,
-            meta=meta,
-            scene=scene,
-            seed=seed,
-            progress=progress,
-            visibility=visibility,
-            observation=observation,
-            image_size=image_size,
-            max_steps=max_steps,
-        )
-        seconds = {"seconds": time.perf_counter() - wall, "cpu_seconds": time.process_time() - cpu}
         kept.update(rows)
         timing.update({key: {k: round(v, 1) for k, v in seconds.items()} for key in rows})
         command = str(header.get("command", ""))
