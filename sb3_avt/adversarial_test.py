@@ -39,6 +39,7 @@ from sb3_avt.baselines.two_stage import PASSIVE_TRACKERS, TwoStageTrackers
 from sb3_avt.common.actors import Actor, RandomActor, SB3Actor
 from sb3_avt.common.cli import add_config_arguments, command_line, load_config
 from sb3_avt.common.config_io import git_revision, to_dict, write_atomic
+from sb3_avt.common.tables import value_se
 from sb3_avt.envs.constants import NUM_ACTIONS
 from sb3_avt.evaluation.adversarial import (
     AdversarialConfig,
@@ -132,9 +133,7 @@ def resolve_tracker(name: str, zoo: Zoo, gains: Path = DEFAULT_GAINS) -> FrozenT
 
 
 def _fmt(mean: float | None, sem: float | None = None, digits: int = 1, n: int | None = None) -> str:
-    if mean is None:
-        return "-"
-    return f"{mean:.{digits}f}" + ("" if sem is None else f" ± {sem:.{digits}f}")
+    return value_se(mean, f"{{:.{digits}f}}", sem)
 
 
 def _mean(values: np.ndarray) -> float | None:

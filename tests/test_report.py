@@ -292,3 +292,13 @@ def test_the_folders_notes_come_after_the_header(tmp_path):
     notes = readme.index("The student rows wait for a GPU.")
     assert readme.index("## Where the tables stand") < notes < readme.index("## Simple Room")
     assert "notes.md" not in readme[readme.index("## Files read") :]  # not a results file
+
+
+def test_the_shared_cells_and_tables():
+    """One 'value ± se' cell and one Markdown table builder serve every report (issue 15)."""
+    from sb3_avt.common.tables import markdown_table, value_se
+
+    assert value_se(0.5, "{:.2f}", 0.05) == "0.50 ± 0.05"
+    assert value_se(261.4, "{:.0f}") == "261" and value_se(None) == "-"
+    assert value_se(1.0, "{:.2f}", 0.0) == "1.00"  # a zero standard error is not shown
+    assert markdown_table(["a", "b"], [["1", "2"]]).splitlines() == ["| a | b |", "|---|---|", "| 1 | 2 |"]

@@ -19,6 +19,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from sb3_avt.measure.metrics import mean_se  # noqa: E402
+
 
 @dataclass
 class AdversarialCurve:
@@ -96,11 +98,11 @@ def mean_sem(values: Sequence[float] | np.ndarray) -> tuple[float, float, int]:
     The SEM is ``NaN`` for fewer than two values, the mean for none.
     """
     v = np.asarray(values, dtype=np.float64)
-    v = v[~np.isnan(v)]
-    n = len(v)
-    mean = float(v.mean()) if n else math.nan
-    sem = float(v.std(ddof=1) / math.sqrt(n)) if n >= 2 else math.nan
-    return mean, sem, n
+    v = [float(x) for x in v[~np.isnan(v)]]
+    if not v:
+        return math.nan, math.nan, 0
+    mean, sem = mean_se(v)  # the one mean and standard error of the project (measure.metrics)
+    return mean, math.nan if sem is None else sem, len(v)
 
 
 @dataclass

@@ -9,7 +9,7 @@ of distractors, drawn by :func:`plot_normalised_reward`).
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -18,6 +18,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from sb3_avt.common.tables import markdown_table, value_se
 from sb3_avt.evaluation.paper import (  # noqa: E402
     METHODS,
     NOT_MEASURED,
@@ -86,15 +87,6 @@ def normalised_reward(
     return m.summary["AR"] / teacher
 
 
-def _fmt(value: float | None, fmt: str, se: float | None = None) -> str:
-    if value is None:
-        return "-"
-    text = fmt.format(value)
-    if se:
-        text += " ± " + fmt.format(se)
-    return text
-
-
 def _paper_cells(figs: Figures | None) -> list[str]:
     if figs is None:
         return ["-", "-", "-"]
@@ -106,12 +98,12 @@ def _our_cells(m: Measured | None, expected: bool) -> list[str]:
         return [NOT_MEASURED if expected else "-", *["-"] * 6]
     s = m.summary
     return [
-        _fmt(s.get("AR"), "{:.0f}", s.get("AR_se")),
-        _fmt(s.get("EL"), "{:.0f}"),
-        _fmt(s.get("SR"), "{:.2f}", s.get("SR_se")),
-        _fmt(s.get("mislead"), "{:.2f}"),
-        _fmt(s.get("lost"), "{:.2f}"),
-        _fmt(s.get("Freq"), "{:.2f}"),
+        value_se(s.get("AR"), "{:.0f}", s.get("AR_se")),
+        value_se(s.get("EL"), "{:.0f}"),
+        value_se(s.get("SR"), "{:.2f}", s.get("SR_se")),
+        value_se(s.get("mislead"), "{:.2f}"),
+        value_se(s.get("lost"), "{:.2f}"),
+        value_se(s.get("Freq"), "{:.2f}"),
         str(s.get("episodes", "-")),
     ]
 
@@ -197,17 +189,11 @@ def comparison_rows(
                 name,
                 *_paper_cells(figs),
                 *_our_cells(m, expected or (key is not None and figs is not None)),
-                _fmt(paper_norm, "{:.2f}"),
-                _fmt(ours_norm, "{:.2f}"),
+                value_se(paper_norm, "{:.2f}"),
+                value_se(ours_norm, "{:.2f}"),
             ]
         )
     return rows
-
-
-def _markdown(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(r) + " |" for r in rows]
-    return "\n".join(lines)
 
 
 def comparison_markdown(
@@ -234,7 +220,7 @@ def comparison_markdown(
         parts += [
             "#" * level + " " + heading,
             "",
-            _markdown(COMPARISON_HEADER, comparison_rows(table, col.name, index)),
+            markdown_table(COMPARISON_HEADER, comparison_rows(table, col.name, index)),
             "",
         ]
     return "\n".join(parts).rstrip() + "\n"
@@ -244,7 +230,7 @@ def paper_markdown(table: PaperTable) -> str:
     """The paper's table alone, as Markdown: one row per method, AR / EL / SR per column group."""
     header = ["method", *(f"{c.name} {k}" for c in table.columns for k in ("AR", "EL", "SR"))]
     rows = [[name, *(cell for f in figs for cell in _paper_cells(f))] for name, figs in table.rows.items()]
-    return _markdown(header, rows)
+    return markdown_table(header, rows)
 
 
 def nav_counts(scene: str = "simple_room") -> list[int]:

@@ -8,6 +8,8 @@ from pathlib import Path
 from typing import Any
 
 from sb3_avt.common.config_io import write_atomic
+from sb3_avt.common.tables import markdown_table as _markdown
+from sb3_avt.common.tables import value_se
 from sb3_avt.measure.runner import EvaluationResult
 
 #: Version of the results files written by :func:`save_results`.
@@ -25,14 +27,8 @@ Results = Mapping[str, EvaluationResult] | Mapping[str, Mapping[str, Any]] | Seq
 
 
 def _cell(summary: Mapping[str, Any], key: str, fmt: str) -> str:
-    value = summary.get(key)
-    if value is None:
-        return "-"
-    text = fmt.format(value)
-    se = summary.get(f"{key}_se")
-    if key in ("AR", "SR") and se:
-        text += " ± " + fmt.format(se)
-    return text
+    se = summary.get(f"{key}_se") if key in ("AR", "SR") else None
+    return value_se(summary.get(key), fmt, se)
 
 
 def markdown_table(
@@ -40,12 +36,12 @@ def markdown_table(
 ) -> str:
     """A Markdown table, one row per key of ``rows`` (each a :func:`~sb3_avt.measure.metrics.summarise` dict)."""
     header = [label, *(c for c, _ in COLUMNS), "episodes", *extra]
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    for name, s in rows.items():
-        cells = [str(name), *(_cell(s, c, f) for c, f in COLUMNS), str(s.get("episodes", "-"))]
-        cells += [str(s.get(e, "-")) for e in extra]
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+    cells = [
+        [str(name), *(_cell(s, c, f) for c, f in COLUMNS), str(s.get("episodes", "-"))]
+        + [str(s.get(e, "-")) for e in extra]
+        for name, s in rows.items()
+    ]
+    return _markdown(header, cells)
 
 
 def write_json(path: str | Path, data: Any) -> None:

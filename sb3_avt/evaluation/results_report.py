@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from sb3_avt.common.config_io import write_atomic
+from sb3_avt.common.tables import value_se
 from sb3_avt.evaluation.comparison import (
     Measured,
     comparison_markdown,
@@ -331,12 +332,6 @@ def curriculum_steps(zoo: Zoo, points: int = 9) -> list[int]:
     return [steps[k] for k in picks]
 
 
-def _num(value: Any, fmt: str, se: Any = None) -> str:
-    if value is None:
-        return "-"
-    return fmt.format(value) + (" ± " + fmt.format(se) if se else "")
-
-
 def curriculum_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
     """Snapshot by snapshot: each tracker's SR, mislead, lost, and the distractors in its view (Freq).
 
@@ -352,10 +347,10 @@ def curriculum_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
         for t in trackers:
             r = by_key.get((step, t), {})
             cells += [
-                _num(r.get("SR"), "{:.2f}", r.get("SR_se")),
-                _num(r.get("mislead"), "{:.2f}"),
-                _num(r.get("lost"), "{:.2f}"),
-                _num(r.get("Freq"), "{:.2f}"),
+                value_se(r.get("SR"), "{:.2f}", r.get("SR_se")),
+                value_se(r.get("mislead"), "{:.2f}"),
+                value_se(r.get("lost"), "{:.2f}"),
+                value_se(r.get("Freq"), "{:.2f}"),
             ]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)

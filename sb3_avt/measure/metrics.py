@@ -133,7 +133,7 @@ def record_episode(
     return acc.record()
 
 
-def _mean_se(values: Sequence[float]) -> tuple[float, float | None]:
+def mean_se(values: Sequence[float]) -> tuple[float, float | None]:
     """Mean and standard error (``None`` for fewer than two values)."""
     n = len(values)
     mean = math.fsum(values) / n
@@ -162,7 +162,7 @@ def summarise(records: Sequence[EpisodeRecord]) -> dict[str, float | int | None]
         LOST: [float(r.failure == LOST) for r in records],
     }
     for name, values in columns.items():
-        out[name], out[f"{name}_se"] = _mean_se(values)
+        out[name], out[f"{name}_se"] = mean_se(values)
     steps = sum(r.length for r in records)
     out["Freq"] = math.fsum(r.distractors_in_view * r.length for r in records) / steps
     out["collisions"] = sum(r.collisions for r in records) / len(records)
