@@ -30,7 +30,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from sb3_avt.common.actors import RandomActor, SB3Actor
-from sb3_avt.common.cli import command_line, int_in, positive_int
+from sb3_avt.common.cli import add_evaluation_arguments, command_line, int_in, positive_int
 from sb3_avt.common.config_io import git_revision
 from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.envs.config import MAX_IMAGE_SIZE, OBSERVATIONS, RENDERERS, EnvConfig
@@ -89,8 +89,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--settings", nargs="+", default=list(DEFAULT_SETTINGS), help="e.g. nav-0 nav-2 (default: nav-0..4)"
     )
-    p.add_argument("--episodes", type=positive_int, default=100, help="episodes per setting (default: 100)")
-    p.add_argument("--seed", type=int, default=0, help="episode i uses env seed seed + i (default: 0)")
+    add_evaluation_arguments(p, None, out_help="write the results as JSON here")
     p.add_argument("--scene", choices=sorted(SCENES), default="simple_room")
     p.add_argument(
         "--observation", choices=OBSERVATIONS, help="tracker input (default: state, or the model's)"
@@ -111,9 +110,7 @@ def _parser() -> argparse.ArgumentParser:
         "cone (the SPEC's: cone and range, occlusion ignored)",
     )
     p.add_argument("--threads", type=positive_int, default=1, help="torch threads for --model")
-    p.add_argument("--out", type=Path, help="write the results as JSON here")
     add_video_arguments(p)
-    p.add_argument("--no-progress", action="store_true", help="no progress bars")
     return p
 
 

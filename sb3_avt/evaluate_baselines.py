@@ -27,6 +27,7 @@ from typing import Any
 
 from sb3_avt.baselines.box_controller import BoxController, load_gains
 from sb3_avt.baselines.two_stage import PASSIVE_TRACKERS, TwoStageTracker
+from sb3_avt.common.cli import add_evaluation_arguments
 from sb3_avt.common.config_io import git_revision, write_atomic
 from sb3_avt.envs.constants import MAX_STEPS
 from sb3_avt.evaluation.paper import SIMPLE_ROOM, Figures, PaperTable
@@ -65,15 +66,12 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--settings", nargs="+", default=list(NAV_SETTINGS), help="nav suite only (default: nav-0..4)"
     )
-    p.add_argument("--episodes", type=int, default=100, help="episodes per setting (default: 100)")
-    p.add_argument("--seed", type=int, default=0, help="episode i uses env seed seed + i (default: 0)")
+    add_evaluation_arguments(p, Path("results/baselines"))
     p.add_argument(
         "--max-steps", type=int, default=MAX_STEPS, help="episode limit (default: 500, the paper's)"
     )
     p.add_argument("--gains", type=Path, default=DEFAULT_GAINS)
-    p.add_argument("--out", type=Path, default=Path("results/baselines"))
     p.add_argument("--report", action="store_true", help="only write <out>/README.md from the JSON files")
-    p.add_argument("--no-progress", action="store_true")
     add_video_arguments(p)
     p.add_argument(
         "--videos-only",

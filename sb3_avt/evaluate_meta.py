@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from sb3_avt.common.cli import command_line, positive_int
+from sb3_avt.common.cli import add_evaluation_arguments, command_line, positive_int
 from sb3_avt.common.config_io import write_atomic
 from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.envs.constants import VISIBILITY_RULES
@@ -105,11 +105,10 @@ def main(argv: list[str] | None = None) -> dict:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--zoo", default="zoo/meta", help="the pool written by train_meta / finetune_tracker")
-    parser.add_argument("--out", type=Path, default=Path("results/meta"), help="output folder")
+    add_evaluation_arguments(parser, Path("results/meta"))
     parser.add_argument(
         "--parts", nargs="+", choices=PARTS, default=list(PARTS), help="what to do (default: all)"
     )
-    parser.add_argument("--episodes", type=positive_int, default=100, help="episodes per setting")
     parser.add_argument(
         "--curriculum-episodes", type=positive_int, default=50, help="episodes per snapshot and tracker"
     )
@@ -123,7 +122,6 @@ def main(argv: list[str] | None = None) -> dict:
         default=sorted(CURRICULUM_TRACKERS),
         help="trackers of the curriculum",
     )
-    parser.add_argument("--seed", type=int, default=0)
     parser.add_argument(
         "--visibility",
         choices=VISIBILITY_RULES,
@@ -131,7 +129,6 @@ def main(argv: list[str] | None = None) -> dict:
         help="the table's 'in view' rule: rays (default, as trained) or pixels (what the image shows)",
     )
     parser.add_argument("--threads", type=positive_int, default=1, help="torch threads")
-    parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
     configure_torch(args.threads)
     command = command_line("sb3_avt.evaluate_meta", argv)

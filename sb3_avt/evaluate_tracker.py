@@ -34,7 +34,7 @@ import sys
 from pathlib import Path
 
 from sb3_avt.common.actors import SB3Actor
-from sb3_avt.common.cli import command_line, positive_int
+from sb3_avt.common.cli import add_evaluation_arguments, command_line, positive_int
 from sb3_avt.common.config_io import git_revision
 from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.envs.constants import MAX_STEPS, VISIBILITY_RULES
@@ -87,8 +87,7 @@ def _parser() -> argparse.ArgumentParser:
         "method's columns between processes writing different --out folders",
     )
     p.add_argument("--method", help="the method key the rows are filed under (default: from the entry)")
-    p.add_argument("--episodes", type=int, default=100, help="episodes per setting (default: 100)")
-    p.add_argument("--seed", type=int, default=0)
+    add_evaluation_arguments(p, Path("results/student"))
     p.add_argument(
         "--max-steps", type=int, default=MAX_STEPS, help="episode limit (default: 500, the paper's)"
     )
@@ -97,7 +96,6 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--redo", action="store_true", help="evaluate again the settings the output files already hold"
     )
-    p.add_argument("--out", type=Path, default=Path("results/student"), help="output folder")
     p.add_argument(
         "--backend",
         choices=("local", "ray"),
@@ -109,7 +107,6 @@ def _parser() -> argparse.ArgumentParser:
         "--ray-address", help="the Ray cluster to join with --backend ray (default: RAY_ADDRESS, else local)"
     )
     p.add_argument("--threads", type=positive_int, default=1, help="torch threads")
-    p.add_argument("--no-progress", action="store_true")
     return p
 
 
@@ -130,8 +127,6 @@ def main(argv: list[str] | None = None) -> dict:
     """Parse, pick and load the tracker, evaluate its columns, print the tables; returns the rows."""
     parser = _parser()
     args = parser.parse_args(argv)
-    if args.episodes < 1:
-        parser.error(f"--episodes {args.episodes}: valid: a positive int")
     if args.max_steps < 1:
         parser.error(f"--max-steps {args.max_steps}: valid: a positive int")
     configure_torch(args.threads)

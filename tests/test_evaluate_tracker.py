@@ -137,7 +137,7 @@ def test_bad_input_is_refused_before_evaluating(pool, tmp_path, meta_model, caps
     assert "no no_curriculum student" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         main([*args, "--episodes", "0"])
-    assert "--episodes 0" in capsys.readouterr().err
+    assert "argument --episodes: '0' invalid; valid: a positive int" in capsys.readouterr().err
     lone = Zoo.create(tmp_path / "lone")
     lone.add("tracker", meta_model("tracker", 3), 5, metrics={"method": "sarl"}, optimizer=False)
     with pytest.raises(SystemExit):  # Meta-2 needs a pool with teams: refused before any episode

@@ -16,6 +16,7 @@ import shlex
 import signal
 import sys
 from collections.abc import Callable, Iterator, Sequence
+from pathlib import Path
 from typing import Any, NoReturn, TypeVar
 
 import yaml
@@ -61,6 +62,21 @@ def add_config_arguments(
             action="store_true",
             help="print the resolved config (the preset with every --set) as YAML and exit",
         )
+
+
+def add_evaluation_arguments(
+    parser: argparse.ArgumentParser, out: Path | None, episodes: int = 100, out_help: str = "output folder"
+) -> None:
+    """The options every evaluation entry point shares, declared once: ``--episodes`` (a positive
+    int), ``--seed`` (episode ``i`` uses env seed ``seed + i``), ``--out`` (default ``out``;
+    ``None``: no default) and ``--no-progress``."""
+    parser.add_argument(
+        "--episodes", type=positive_int, default=episodes, help=f"episodes per setting (default: {episodes})"
+    )
+    parser.add_argument("--seed", type=int, default=0, help="episode i uses env seed seed + i (default: 0)")
+    default = "" if out is None else f" (default: {out.as_posix()})"
+    parser.add_argument("--out", type=Path, default=out, help=out_help + default)
+    parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
 def positive_int(text: str) -> int:
