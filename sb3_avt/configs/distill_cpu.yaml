@@ -20,8 +20,9 @@
 #   navigator's games with 0-4 distractors from the start stayed on the plateau of the teacher's
 #   action frequencies for 1,045 updates; behaviour cloning on Nav-0 alone left it (issue 12).
 # - plain room (game.augment false): the Nav-x and Meta-x settings are measured in the plain room,
-#   and at this budget the augmented room's textures and light made the plateau longer; transfer to
-#   the other scenes is not what this budget buys (the paper preset keeps the augmented room).
+#   and issue 12's pilot that tracked (Nav-0 SR 1.00) was behaviour-cloned there; this curriculum
+#   was not tried in the augmented room, which the paper relies on for transfer to the unseen scenes
+#   (the paper preset keeps it).
 # - behaviour cloning first: the teacher drives for the first 22K steps (beta 1, no student forward
 #   pass in the samplers), then beta falls linearly to 0 over 14K steps and the student drives
 #   (DAgger) to the end.
