@@ -24,15 +24,20 @@ from sb3_avt.distill.models import make_student
 from sb3_avt.pool.zoo import Zoo
 
 
-def update_cpu_s(policy, batch: int, window: int, repeats: int, rng: np.random.Generator) -> list[float]:
-    """CPU seconds of forward + backward of ``batch`` windows of ``window`` steps, ``repeats`` times."""
+def update_inputs(policy, batch: int, window: int, rng: np.random.Generator) -> tuple:
+    """Random frames, episode starts and zero states for one ``batch x window`` student update."""
     side = policy.observation_space["image"].shape[0]
     images = rng.integers(0, 256, size=(batch * window, side, side, 3), dtype=np.uint8)
     obs, _ = policy.obs_to_tensor({"image": images})
     starts = th.zeros(batch * window)
     starts[::window] = 1.0
     hidden = policy.lstm_actor.hidden_size
-    states = (th.zeros(1, batch, hidden), th.zeros(1, batch, hidden))
+    return obs, (th.zeros(1, batch, hidden), th.zeros(1, batch, hidden)), starts
+
+
+def update_cpu_s(policy, batch: int, window: int, repeats: int, rng: np.random.Generator) -> list[float]:
+    """CPU seconds of forward + backward of ``batch`` windows of ``window`` steps, ``repeats`` times."""
+    obs, states, starts = update_inputs(policy, batch, window, rng)
     times = []
     for _ in range(repeats):
         began = time.process_time()

@@ -17,6 +17,7 @@ import time
 
 import numpy as np
 import torch as th
+from bench_denormal import update_inputs  # benchmarks/, next to this script
 
 from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.models import make_student
@@ -24,13 +25,7 @@ from sb3_avt.distill.models import make_student
 
 def one_update(policy, batch: int, window: int, rng: np.random.Generator) -> tuple[float, float]:
     """Wall and CPU seconds of forward + backward of ``batch`` windows of ``window`` random frames."""
-    side = policy.observation_space["image"].shape[0]
-    images = rng.integers(0, 256, size=(batch * window, side, side, 3), dtype=np.uint8)
-    obs, _ = policy.obs_to_tensor({"image": images})
-    starts = th.zeros(batch * window)
-    starts[::window] = 1.0
-    hidden = policy.lstm_actor.hidden_size
-    states = (th.zeros(1, batch, hidden), th.zeros(1, batch, hidden))
+    obs, states, starts = update_inputs(policy, batch, window, rng)
     wall, cpu = time.perf_counter(), time.process_time()
     distribution, _ = policy.get_distribution(obs, states, starts)
     policy.zero_grad()

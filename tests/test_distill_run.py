@@ -370,6 +370,22 @@ def test_navigator_games_play_the_scripted_walkers_beside_pool_teams(pool):
         DistillConfig.from_preset("quick", ["sampler.games_per_sampler=3", "sampler.navigator_games=4"])
 
 
+def run_recording_kinds(config: DistillConfig) -> list[tuple[int, float]]:
+    """Run ``config`` to the end; ``(steps collected before it, info["navigator"])`` per episode."""
+    trainer = DaggerTrainer(config, progress=False)
+    seen: list[tuple[int, float]] = []
+    ingest = trainer._ingest
+
+    def record(episode, bar):
+        seen.append((trainer.steps, episode.info["navigator"]))
+        ingest(episode, bar)
+
+    trainer._ingest = record
+    trainer.run()
+    trainer.close()
+    return seen
+
+
 def test_navigator_games_join_at_navigator_from(tmp_path, pool):
     """The curriculum: pool teams only until ``sampler.navigator_from`` collected steps, then the
     samplers are rebuilt with the navigator games (the buffer keeps the earlier episodes)."""
@@ -385,17 +401,7 @@ def test_navigator_games_join_at_navigator_from(tmp_path, pool):
     )
     config = DistillConfig.from_preset("quick", args[1::2])
     assert config.at_step(0).sampler.navigator_games == 0 and config.at_step(2 * MAX_STEPS) is config
-    trainer = DaggerTrainer(config, progress=False)
-    seen: list[tuple[int, float]] = []
-    ingest = trainer._ingest
-
-    def record(episode, bar):
-        seen.append((trainer.steps, episode.info["navigator"]))
-        ingest(episode, bar)
-
-    trainer._ingest = record
-    trainer.run()
-    trainer.close()
+    seen = run_recording_kinds(config)
     assert all(kind == 0.0 for before, kind in seen if before < 2 * MAX_STEPS)
     assert any(kind == 1.0 for before, kind in seen if before >= 2 * MAX_STEPS)
     with pytest.raises(ValueError, match="sampler.navigator_from=-1 invalid"):
@@ -412,17 +418,7 @@ def test_curriculum_phases_rebuild_the_samplers(tmp_path, pool):
     assert (first.sampler.navigator_games, first.game.num_distractors) == (2, 0)
     assert (second.sampler.navigator_games, second.game.num_distractors) == (0, 1)
     assert [config.phase(s) for s in (0, 2 * MAX_STEPS - 1, 2 * MAX_STEPS)] == [1, 1, 2]
-    trainer = DaggerTrainer(config, progress=False)
-    seen: list[tuple[int, float]] = []
-    ingest = trainer._ingest
-
-    def record(episode, bar):
-        seen.append((trainer.steps, episode.info["navigator"]))
-        ingest(episode, bar)
-
-    trainer._ingest = record
-    trainer.run()
-    trainer.close()
+    seen = run_recording_kinds(config)
     assert {kind for before, kind in seen if before < 2 * MAX_STEPS} == {1.0}
     assert 0.0 in {kind for before, kind in seen if before >= 2 * MAX_STEPS}
 

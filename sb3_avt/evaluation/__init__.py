@@ -1,4 +1,5 @@
-"""Evaluation: per-episode metrics, the settings runner, the privileged follower and result tables.
+"""Evaluation: experiments and reports on top of :mod:`sb3_avt.measure` (per-episode metrics and
+the settings runner, re-exported here with the privileged follower).
 
 Example:
     >>> from sb3_avt.evaluation import PrivilegedFollower, evaluate_settings, print_table
@@ -6,34 +7,18 @@ Example:
     >>> print_table(results)  # doctest: +SKIP
 """
 
+from sb3_avt import measure as _measure
 from sb3_avt.evaluation.report import format_table, load_results, markdown_table, print_table, save_results
-from sb3_avt.measure.metrics import EpisodeAccumulator, EpisodeRecord, record_episode, summarise
-from sb3_avt.measure.runner import (
-    EvaluationResult,
-    Setting,
-    as_actor,
-    evaluate,
-    evaluate_settings,
-    replay_episode,
-)
+from sb3_avt.measure import *  # noqa: F403 - the metrics and the runner, as before they were a layer of their own
 from sb3_avt.policies.follower import FollowerConfig, PrivilegedFollower
 
 __all__ = [
-    "EpisodeAccumulator",
-    "EpisodeRecord",
-    "EvaluationResult",
     "FollowerConfig",
     "PrivilegedFollower",
-    "Setting",
-    "as_actor",
-    "evaluate",
-    "evaluate_settings",
     "format_table",
     "load_results",
     "markdown_table",
     "print_table",
-    "record_episode",
-    "replay_episode",
     "save_results",
-    "summarise",
 ]
+__all__ += _measure.__all__

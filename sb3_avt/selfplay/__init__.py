@@ -1,25 +1,6 @@
 """Self-play: the alternating learners on top of the checkpoint pool (:mod:`sb3_avt.pool`, re-exported here)."""
 
-from sb3_avt.pool import (
-    DEFAULT_P_LATEST,
-    STRATEGIES,
-    Entry,
-    Zoo,
-    ZooError,
-    register_algorithm,
-    register_class,
-    space_from_json,
-    space_to_json,
-)
+from sb3_avt import pool as _pool
+from sb3_avt.pool import *  # noqa: F403 - the pool's public names, as before it was a package of its own
 
-__all__ = [
-    "DEFAULT_P_LATEST",
-    "STRATEGIES",
-    "Entry",
-    "Zoo",
-    "ZooError",
-    "register_algorithm",
-    "register_class",
-    "space_from_json",
-    "space_to_json",
-]
+__all__ = list(_pool.__all__)
