@@ -18,8 +18,8 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 
 from sb3_avt.common.actors import SB3Actor
 from sb3_avt.envs import SingleAgentEnv, parallel_env, state_space
+from sb3_avt.pool import zoo as zoo_module
 from sb3_avt.selfplay import Zoo, ZooError, register_algorithm, register_class, space_from_json, space_to_json
-from sb3_avt.selfplay import zoo as zoo_module
 
 th.set_num_threads(1)
 
