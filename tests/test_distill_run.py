@@ -268,6 +268,7 @@ def test_behaviour_cloning_skips_the_student_and_the_refresh_gives_the_states_it
             "game.renderer=tiny",
             "sampler.games_per_sampler=2",
             "sampler.navigator_games=1",
+            "curriculum=[]",  # the preset's phases have four games
         ]
         + ["student.conv_lstm_channels=4", "student.lstm_hidden_size=16", "sampler.beta.hold=1000"],
     )
