@@ -1,4 +1,4 @@
-"""Demo episode: the learned visual student tracks the target in the augmented training room.
+"""Demo episode: the learned visual student tracks the target in the training room (plain by default, the shipped student's; ``--augment``: random textures and light).
 
     python -m sb3_avt.demo --out outputs/demo [--distractors 2] [--seed 0] [--steps 500]
     python -m sb3_avt.demo --tracker follower       # the hand-written privileged follower
@@ -61,8 +61,13 @@ def run_demo(
     image_size: int = 120,
     tracker: str = "auto",
     zoo: str | Path = "zoo/meta",
+    augment: bool = False,
 ) -> dict:
-    """Run one Nav episode with ``tracker`` (see :func:`demo_tracker`); write the video, plot, metrics."""
+    """Run one Nav episode with ``tracker`` (see :func:`demo_tracker`); write the video, plot, metrics.
+
+    ``augment``: random textures and light (the paper's training room); the shipped `cpu`-preset
+    student was trained in the plain room, where the Nav-x settings are measured.
+    """
     name, actor, image_size = demo_tracker(tracker, zoo, image_size)
     out.mkdir(parents=True, exist_ok=True)
     env = parallel_env(
@@ -70,7 +75,7 @@ def run_demo(
         num_distractors=distractors,
         observation="both",
         image_size=image_size,
-        augment=True,
+        augment=augment,
         max_steps=steps,
         scripted=("target", "distractor"),
     )
@@ -98,7 +103,7 @@ def run_demo(
     metrics = {
         "tracker": name,
         "setting": f"nav-{distractors}",
-        "scene": "simple_room (augmented)",
+        "scene": "simple_room (augmented)" if augment else "simple_room",
         "seed": seed,
         "AR": round(record.episode_return, 2),
         "EL": record.length,
@@ -144,6 +149,9 @@ def main(argv: list[str] | None = None) -> dict:
         "--tracker", choices=TRACKERS, default="auto", help="auto: the pool's student, else the follower"
     )
     parser.add_argument("--zoo", default="zoo/meta", help="the pool holding the student (default: zoo/meta)")
+    parser.add_argument(
+        "--augment", action="store_true", help="random textures and light (default: the plain room)"
+    )
     args = parser.parse_args(argv)
     if not 0 <= args.distractors <= 4 or args.steps < 1:
         parser.error(
@@ -151,7 +159,14 @@ def main(argv: list[str] | None = None) -> dict:
         )
     try:
         metrics = run_demo(
-            args.out, args.distractors, args.seed, args.steps, args.image_size, args.tracker, args.zoo
+            args.out,
+            args.distractors,
+            args.seed,
+            args.steps,
+            args.image_size,
+            args.tracker,
+            args.zoo,
+            args.augment,
         )
     except (ValueError, ZooError) as e:
         parser.error(str(e))
