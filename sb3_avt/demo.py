@@ -18,6 +18,7 @@ from pathlib import Path
 
 import imageio.v2 as imageio
 import numpy as np
+import torch as th
 
 from sb3_avt.common.actors import Actor, SB3Actor
 from sb3_avt.common.config_io import write_file_atomic
@@ -81,6 +82,7 @@ def run_demo(
     )
     try:
         obs, _ = env.reset(seed=seed)
+        th.manual_seed(seed)  # the student samples its actions: the same seed, the same episode
         actor.reset(["tracker"])
         names = (
             list(env.possible_agents[:1])
