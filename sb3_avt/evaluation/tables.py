@@ -168,21 +168,7 @@ def evaluate_columns(
     ``tasks`` one process writes them all.
     """
     check_opponents(opponents, columns)
-    header = {
-        **header,
-        "episodes": n_episodes,
-        "seed": seed,
-        "visibility": visibility,
-        "observation": observation,
-        "image_size": image_size,
-        "max_steps": max_steps,
-    }
-    todo: list[tuple[str, str]] = []
-    for scene, name in columns:
-        kept, _, _ = _kept(results_path(out, str(header["method"]), scene), header)
-        if redo or Setting.parse(name).name not in {Setting.parse(k).name for k in kept}:
-            todo.append((scene, name))
-    options = {
+    options: dict[str, Any] = {
         "n_episodes": n_episodes,
         "seed": seed,
         "visibility": visibility,
@@ -190,6 +176,13 @@ def evaluate_columns(
         "image_size": image_size,
         "max_steps": max_steps,
     }
+    # the files record the same rules, "episodes" for "n_episodes"
+    header = {**header, "episodes": n_episodes, **{k: v for k, v in options.items() if k != "n_episodes"}}
+    todo: list[tuple[str, str]] = []
+    for scene, name in columns:
+        kept, _, _ = _kept(results_path(out, str(header["method"]), scene), header)
+        if redo or Setting.parse(name).name not in {Setting.parse(k).name for k in kept}:
+            todo.append((scene, name))
     if tasks is None:
         measured: Iterable[Measured] = (
             (column, *measure_column(tracker, opponents, column, progress=progress, **options))
