@@ -55,6 +55,7 @@ from sb3_avt.evaluation.meta import meta_tracker_entry
 from sb3_avt.evaluation.report import write_json
 from sb3_avt.evaluation.trackers import observation_of, student_entry
 from sb3_avt.policies.follower import PrivilegedFollower
+from sb3_avt.pool.shipped import resolve_pool
 from sb3_avt.pool.untrusted import load_untrusted_policy, sb3_algorithm
 from sb3_avt.pool.zoo import Zoo
 
@@ -352,7 +353,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     names = args.trackers or ["meta"]
     config = load_config(parser, AdversarialConfig.from_preset, args.preset, overrides, args.print_config)
     try:
-        zoo = Zoo.open(args.zoo)
+        zoo = Zoo.open(resolve_pool(args.zoo))
         zoo.verify()  # a bad entry fails here, before any episode
         trackers = {}
         for name in names:

@@ -27,6 +27,7 @@ from sb3_avt.envs.topdown import plot_episode
 from sb3_avt.evaluation.trackers import observation_of, student_entry
 from sb3_avt.measure.metrics import EpisodeAccumulator
 from sb3_avt.policies.follower import PrivilegedFollower
+from sb3_avt.pool.shipped import resolve_pool
 from sb3_avt.pool.zoo import Zoo, ZooError
 
 TRACKERS = ("auto", "student", "follower")
@@ -42,7 +43,7 @@ def demo_tracker(kind: str, zoo: str | Path, image_size: int) -> tuple[str, Acto
         raise ValueError(f"unknown demo tracker {kind!r}; valid: {list(TRACKERS)}")
     if kind != "follower":
         try:
-            pool = Zoo.open(zoo)
+            pool = Zoo.open(resolve_pool(zoo))
             entry = student_entry(pool, ())
         except ZooError:
             if kind == "student":

@@ -145,10 +145,11 @@ class BuiltTracker(NamedTuple):
 def build_tracker(args: argparse.Namespace) -> BuiltTracker:
     """The tracker of the parsed arguments (``ValueError``, e.g. a ``ZooError``, for a bad pool)."""
     if args.zoo is not None:
+        from sb3_avt.pool.shipped import resolve_pool
         from sb3_avt.pool.zoo import Zoo
 
         configure_torch(args.threads)
-        zoo = Zoo.open(args.zoo)
+        zoo = Zoo.open(resolve_pool(args.zoo))
         zoo.verify()  # a bad entry fails here, before any episode
         entry = tracker_entry(zoo, args.pool_tracker, args.ablation)
         policy = zoo.load_policy(entry)

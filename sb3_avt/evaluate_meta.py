@@ -35,6 +35,7 @@ from sb3_avt.evaluation.meta import (
 )
 from sb3_avt.evaluation.report import markdown_table, write_json
 from sb3_avt.policies.follower import PrivilegedFollower
+from sb3_avt.pool.shipped import resolve_pool
 from sb3_avt.pool.zoo import Zoo
 
 PARTS = ("table", "curriculum", "report")
@@ -136,7 +137,7 @@ def main(argv: list[str] | None = None) -> dict:
     result: dict[str, Any] = {}
     needs_meta = "table" in args.parts or ("curriculum" in args.parts and "meta" in args.curriculum_trackers)
     try:
-        zoo = Zoo.open(args.zoo)
+        zoo = Zoo.open(resolve_pool(args.zoo))
         zoo.verify()  # a bad entry fails here, before any episode
         if needs_meta:
             entry = meta_tracker_entry(zoo)

@@ -50,6 +50,7 @@ from sb3_avt.evaluation.trackers import (
     observation_of,
     tracker_entry,
 )
+from sb3_avt.pool.shipped import resolve_pool
 from sb3_avt.pool.zoo import Zoo, ZooError
 
 
@@ -131,7 +132,7 @@ def main(argv: list[str] | None = None) -> dict:
         parser.error(f"--max-steps {args.max_steps}: valid: a positive int")
     configure_torch(args.threads)
     try:
-        zoo = Zoo.open(args.zoo)
+        zoo = Zoo.open(resolve_pool(args.zoo))
         zoo.verify()  # a bad entry fails here, before any episode
         entry = tracker_entry(zoo, args.tracker, args.ablation)
         if args.step is not None:
@@ -145,7 +146,7 @@ def main(argv: list[str] | None = None) -> dict:
         columns = table_columns(tables)
         if args.columns:
             columns = pick_columns(columns, args.columns)
-        opponents = Zoo.open(args.opponents) if args.opponents else zoo
+        opponents = Zoo.open(resolve_pool(args.opponents)) if args.opponents else zoo
         if opponents is not zoo:
             opponents.verify()
         check_opponents(opponents, columns)

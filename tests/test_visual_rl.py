@@ -195,3 +195,35 @@ def test_presets_and_bad_input(capsys: pytest.CaptureFixture) -> None:
     assert "invalid choice" in capsys.readouterr().err
     assert set(METHODS) == {"sarl", "sarl+", "advat", "advat+", "no_teacher"}
     assert np.isclose(VisualRLConfig(method="advat").target.ent_coef, 0.03)
+
+
+def test_wall_clock_budget_stops_the_run_and_a_resume_extends_it(tmp_path: Path, pool: Zoo) -> None:
+    """``wall_seconds`` stops the tracker's learning mid-phase, is summed over attempts, and is recorded."""
+    overrides = tiny(tmp_path, pool, "sarl", "interactions=64", "wall_seconds=10")
+    config = VisualRLConfig.from_preset("quick", overrides)
+    ticks = iter(range(10**6))  # one second per clock read: the run stops after a few steps
+
+    trainer = VisualRLTrainer(config, progress=False, clock=lambda: float(next(ticks)))
+    try:
+        entry = trainer.run()
+    finally:
+        trainer.close()
+    first = trainer.state["interactions"]
+    assert 0 < first < 64 and trainer.state["wall_seconds"] >= 10
+    assert entry.metrics["wall_seconds"] >= 10 and entry.metrics["wall_seconds_budget"] == 10
+    assert entry.metrics["cpu_seconds"] > 0 and entry.step == first
+
+    ticks = iter(range(10**6))  # a resume with a larger budget continues from the checkpoint
+    config = VisualRLConfig.from_preset("quick", overrides[:-1] + ["wall_seconds=10000"])
+    trainer = VisualRLTrainer(config, resume=True, progress=False, clock=lambda: float(next(ticks)))
+    try:
+        entry = trainer.run()
+    finally:
+        trainer.close()
+    assert trainer.state["interactions"] == 64 and entry.step == 64
+    with pytest.raises(ValueError, match="wall_seconds=0 invalid; valid: a positive number or null"):
+        VisualRLConfig(wall_seconds=0)
+    with pytest.raises(ValueError, match="network.conv_lstm_kernel=4"):
+        VisualRLConfig.from_preset("quick", ["network.conv_lstm_kernel=4"])
+    cpu = VisualRLConfig.from_preset("cpu", ["method=no_teacher"])
+    assert cpu.network.conv_lstm_channels == 32 and cpu.wall_seconds is not None and cpu.use_attention

@@ -38,6 +38,7 @@ Example:
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -56,12 +57,13 @@ from sb3_avt.envs.constants import MAX_DISTRACTORS
 from sb3_avt.policies.fast_recurrent import FastRecurrentPPO
 from sb3_avt.policies.meta import meta_policy_kwargs
 from sb3_avt.policies.visual import VALID_IMAGE_SIZES, VisualTrackerPolicy
+from sb3_avt.policies.visual_config import VisualNetConfig
 from sb3_avt.pool.zoo import STRATEGIES, Entry, Zoo
 from sb3_avt.selfplay.algorithm import SelfPlayPPO
+from sb3_avt.selfplay.callbacks import phase_callbacks
 from sb3_avt.selfplay.config import PPOConfig
 from sb3_avt.selfplay.normalize import restore_normalizers
 from sb3_avt.selfplay.opponents import PoolOpponents
-from sb3_avt.selfplay.trainer import _Budget
 from sb3_avt.selfplay.vec_env import FixedOpponents, OpponentSource, SelfPlayVecEnv, recent_stats
 
 #: The methods, and the folder names of their run and output pool.
@@ -107,6 +109,11 @@ class VisualRLConfig:
         renderer: ``"auto"``, ``"tiny"`` (CPU) or ``"egl"`` (GPU).
         attention: keep the recurrent attention branch; ``None``: off for SARL / AD-VAT, on for
             ``no_teacher``.
+        network: the sizes of the tracker's recurrent core (the student's ``student.*`` keys, so a
+            baseline can have the same network as the student; the defaults are the paper's).
+        wall_seconds: also stop the tracker's learning once the run has used this much wall clock,
+            summed over its attempts (``null``: ``interactions`` alone); for comparisons at equal
+            compute. ``state.json`` and the pool entry record the wall and CPU seconds used.
         phase_interactions: AD-VAT: tracker game steps per phase.
         target_phase_interactions: AD-VAT: target game steps per phase.
         checkpoint_every: game steps (all phases) between checkpoints.
@@ -133,6 +140,8 @@ class VisualRLConfig:
     num_distractors: int = 2
     renderer: str = "auto"
     attention: bool | None = None
+    network: VisualNetConfig = field(default_factory=VisualNetConfig)
+    wall_seconds: float | None = None
     phase_interactions: int = 50_000
     target_phase_interactions: int = 50_000
     checkpoint_every: int = 50_000
@@ -176,6 +185,13 @@ class VisualRLConfig:
             raise ValueError(f"device={self.device!r} invalid; valid: {list(DEVICES)}")
         if self.wandb not in ("offline", "online", "disabled"):
             raise ValueError(f"wandb={self.wandb!r} invalid; valid: 'offline', 'online', 'disabled'")
+        if self.wall_seconds is not None and (
+            isinstance(self.wall_seconds, bool)
+            or not isinstance(self.wall_seconds, int | float)
+            or not self.wall_seconds > 0
+        ):
+            raise ValueError(f"wall_seconds={self.wall_seconds!r} invalid; valid: a positive number or null")
+        self.network.validate("network")
         self.tracker.validate("tracker")
         self.target.validate("target")
         self.env_config()  # validates scene, max_steps, renderer
@@ -238,13 +254,15 @@ class VisualRLTrainer:
         resume: continue from the run folder's last checkpoint (``ValueError`` if there is none).
         progress: show a progress bar over the tracker's interactions.
         log: called with a dict of figures at every checkpoint (e.g. wandb's ``log``).
+        clock: wall-clock seconds for ``wall_seconds`` (``time.monotonic``; a test passes a fake one).
 
     Attributes:
         models: ``"tracker"`` (a ``FastRecurrentPPO`` with the visual policy) and, for AD-VAT,
             ``"target"`` (a ``SelfPlayPPO`` meta policy).
         envs: the matching single-learner games (:class:`~sb3_avt.selfplay.vec_env.SelfPlayVecEnv`).
         state: ``interactions`` (tracker), ``target_interactions``, ``game_steps``, ``phase``,
-            ``phase_done`` and the reward normalisers.
+            ``phase_done``, ``wall_seconds`` and ``cpu_seconds`` (this process's, all attempts) and
+            the reward normalisers.
     """
 
     def __init__(
@@ -253,22 +271,35 @@ class VisualRLTrainer:
         resume: bool = False,
         progress: bool = True,
         log: Callable[[dict], None] | None = None,
+        clock: Callable[[], float] = time.monotonic,
     ) -> None:
         self.config = config
         self.run_dir = config.run_path
+        self.clock = clock
         self.progress = progress
         self.log = log
         configure_torch(config.threads)
-        fresh = {"interactions": 0, "target_interactions": 0, "game_steps": 0, "phase": 0, "phase_done": 0}
+        fresh = {
+            "interactions": 0,
+            "target_interactions": 0,
+            "game_steps": 0,
+            "phase": 0,
+            "phase_done": 0,
+            "wall_seconds": 0.0,
+            "cpu_seconds": 0.0,
+        }
         self.state = open_run_state(
             self.run_dir,
             resume,
             fresh,
             f"{config.method} training",
             config=config,
-            budget_keys=("interactions",),
+            budget_keys=("interactions", "wall_seconds"),
             ignored=("wandb",),
         )
+        for key in ("wall_seconds", "cpu_seconds"):  # a run from before the wall-clock budget
+            self.state.setdefault(key, 0.0)
+        self._since = (self.clock(), time.process_time())
         self.checkpoints = Zoo.create(self.run_dir / "checkpoint")
         set_random_seed(config.seed + self.state["game_steps"])
         self.roles: tuple[str, ...] = ("tracker", "target") if config.adversarial else ("tracker",)
@@ -317,7 +348,7 @@ class VisualRLTrainer:
             return FastRecurrentPPO(
                 VisualTrackerPolicy,
                 self.envs[role],
-                policy_kwargs={"attention": self.config.use_attention},
+                policy_kwargs={"attention": self.config.use_attention, **self.config.network.policy_kwargs()},
                 **common,
             )
         return SelfPlayPPO(
@@ -337,7 +368,22 @@ class VisualRLTrainer:
     def _stats(self) -> dict[str, float]:
         return recent_stats([self.envs["tracker"]])
 
+    def _account_time(self) -> None:
+        """Add the wall and CPU seconds since the last call to the run state."""
+        wall, cpu = self.clock(), time.process_time()
+        self.state["wall_seconds"] += wall - self._since[0]
+        self.state["cpu_seconds"] += cpu - self._since[1]
+        self._since = (wall, cpu)
+
+    def seconds_left(self) -> float | None:
+        """Wall-clock seconds left to the run's ``wall_seconds`` budget (``None``: no such budget)."""
+        if self.config.wall_seconds is None:
+            return None
+        self._account_time()
+        return self.config.wall_seconds - self.state["wall_seconds"]
+
     def _checkpoint(self) -> None:
+        self._account_time()
         self.state["normalizers"] = {r: n.state_dict() for r, n in self.normalizers.items()}
         save_run_checkpoint(self.checkpoints, self.models, self.state["game_steps"], self.state, self.run_dir)
 
@@ -384,27 +430,36 @@ class VisualRLTrainer:
         )
         try:
             while self.state["interactions"] < total:
+                seconds = self.seconds_left()
+                if seconds is not None and seconds <= 0:
+                    break  # the wall-clock budget is spent
                 role = self.roles[self.state["phase"] % len(self.roles)]
                 budget = self._budget(role)
                 if budget > 0:
+                    before = self.state["phase_done"]
                     bar.set_description(f"{self.config.method} [{role}]")
                     env, model = self.envs[role], self.models[role]
                     env.opponents = self._opponents(role)
                     model._last_obs = None  # restart the games with this phase's opponents
                     model.learn(
                         total_timesteps=10**12,
-                        callback=_Budget(
+                        callback=phase_callbacks(
                             env,
                             budget,
                             self._counter(role),
                             bar if role == "tracker" else None,
                             self.log,
                             f"{role}/",
+                            seconds=seconds,
+                            clock=self.clock,
                         ),
                         reset_num_timesteps=False,
                         tb_log_name=f"{self.config.slug}_{role}",
                         progress_bar=False,
                     )
+                    if self.state["phase_done"] - before < budget:  # stopped by the wall clock
+                        self._checkpoint()  # mid-phase: a resume with more time continues the phase
+                        break
                 self.state["phase"] += 1
                 self.state["phase_done"] = 0
                 self._checkpoint()
@@ -421,6 +476,9 @@ class VisualRLTrainer:
             "attention": self.config.use_attention,
             "interactions": self.state["interactions"],
             "game_steps": self.state["game_steps"],
+            "wall_seconds": round(self.state["wall_seconds"], 1),
+            "cpu_seconds": round(self.state["cpu_seconds"], 1),
+            "wall_seconds_budget": self.config.wall_seconds,
             **self._stats(),
         }
         run = run_id(self.state)

@@ -7,6 +7,7 @@
 method: sarl
 seed: 0
 interactions: 2000000
+wall_seconds: null       # a wall-clock budget in seconds as well (the cpu preset: the student run's)
 num_games: 8
 image_size: 120
 augment: true
@@ -15,6 +16,7 @@ max_steps: 500
 num_distractors: 2
 renderer: auto
 attention: null          # null: off for SARL / AD-VAT (as in the paper), on for no_teacher
+network: {lstm_hidden_size: 256, conv_lstm_channels: 128, conv_lstm_kernel: 5, attention_channels: 16, feature_channels: 16}
 phase_interactions: 50000
 target_phase_interactions: 50000
 checkpoint_every: 50000

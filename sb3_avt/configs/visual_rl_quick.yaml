@@ -4,6 +4,7 @@
 method: sarl
 seed: 0
 interactions: 384
+wall_seconds: null       # a wall-clock budget in seconds as well (the cpu preset: the student run's)
 num_games: 2
 image_size: 115
 augment: true
@@ -12,6 +13,7 @@ max_steps: 200
 num_distractors: 2
 renderer: auto
 attention: null          # null: off for SARL / AD-VAT (as in the paper), on for no_teacher
+network: {lstm_hidden_size: 256, conv_lstm_channels: 128, conv_lstm_kernel: 5, attention_channels: 16, feature_channels: 16}
 phase_interactions: 128
 target_phase_interactions: 128
 checkpoint_every: 128

@@ -10,6 +10,7 @@ from sb3_avt.distill.beta import BetaSchedule, make_beta
 from sb3_avt.envs.config import EnvConfig
 from sb3_avt.measure.runner import Setting
 from sb3_avt.policies.visual import VALID_IMAGE_SIZES
+from sb3_avt.policies.visual_config import VisualNetConfig
 from sb3_avt.pool.zoo import STRATEGIES
 
 DEVICES = ("auto", "cpu", "cuda")
@@ -176,24 +177,17 @@ class LearnerConfig:
 
 
 @dataclass(frozen=True)
-class StudentConfig:
+class StudentConfig(VisualNetConfig):
     """The student network (:class:`~sb3_avt.policies.visual.VisualTrackerPolicy`); defaults: the paper's.
+
+    The sizes are :class:`~sb3_avt.policies.visual_config.VisualNetConfig`'s (the visual RL
+    baselines take the same ones, as ``network``).
 
     Attributes:
         attention: keep the ConvLSTM recurrent attention branch (False: the ablation).
-        lstm_hidden_size: units of the final LSTM (the paper: 256).
-        conv_lstm_channels: hidden channels of the ConvLSTM (the paper: 128).
-        conv_lstm_kernel: its kernel size, odd (the paper: 5).
-        attention_channels: channels of the attention conv, a divisor of 128 (the paper: 16).
-        feature_channels: channels of the C1x1 before the LayerNorm (the paper: 16).
     """
 
     attention: bool = True
-    lstm_hidden_size: int = 256
-    conv_lstm_channels: int = 128
-    conv_lstm_kernel: int = 5
-    attention_channels: int = 16
-    feature_channels: int = 16
 
 
 @dataclass(frozen=True)
@@ -241,21 +235,7 @@ class DistillConfig:
                 f"game.image_size={game.image_size!r}: the student's network takes image sides "
                 f"{VALID_IMAGE_SIZES[0]}..{VALID_IMAGE_SIZES[-1]} (the paper uses 120)"
             )
-        st = self.student
-        _positive(
-            st,
-            "lstm_hidden_size",
-            "conv_lstm_channels",
-            "conv_lstm_kernel",
-            "attention_channels",
-            "feature_channels",
-            where="student",
-        )
-        if st.conv_lstm_kernel % 2 == 0 or 128 % st.attention_channels:
-            raise ValueError(
-                f"student.conv_lstm_kernel={st.conv_lstm_kernel!r} (valid: odd) or student.attention_channels="
-                f"{st.attention_channels!r} (valid: a divisor of 128) invalid"
-            )
+        self.student.validate("student")
         game.env_config()  # validates scene, distractors, max_steps, renderer
         _positive(self, "total_steps", "checkpoint_every", "log_every", "threads", "eval_episodes")
         _positive(

@@ -40,14 +40,9 @@ def resolve_device(device: str) -> th.device:
 
 def student_policy_kwargs(config: DistillConfig) -> dict[str, Any]:
     """``policy_kwargs`` of the student (critic detached: DAgger trains the actor only)."""
-    st = config.student
     return {
-        "attention": st.attention,
-        "lstm_hidden_size": st.lstm_hidden_size,
-        "conv_lstm_channels": st.conv_lstm_channels,
-        "conv_lstm_kernel": st.conv_lstm_kernel,
-        "attention_channels": st.attention_channels,
-        "feature_channels": st.feature_channels,
+        "attention": config.student.attention,
+        **config.student.policy_kwargs(),
         "detach_critic": True,
         "optimizer_kwargs": {"eps": config.learner.adam_eps},
     }

@@ -54,9 +54,9 @@ from sb3_avt.evaluation.adversarial_curves import (
 from sb3_avt.evaluation.batched import evaluate_batched
 from sb3_avt.pool.zoo import Entry, Zoo, ZooError
 from sb3_avt.selfplay.algorithm import SelfPlayPPO
+from sb3_avt.selfplay.callbacks import phase_callbacks
 from sb3_avt.selfplay.config import PPOConfig
 from sb3_avt.selfplay.normalize import ReturnNormalizer
-from sb3_avt.selfplay.trainer import _Budget
 from sb3_avt.selfplay.vec_env import FixedOpponents, SelfPlayVecEnv
 
 #: The roles that learn against the frozen tracker.
@@ -337,7 +337,7 @@ class AdversarialTest:
             first = self._interactions
             model.learn(
                 total_timesteps=10**12,
-                callback=_Budget(env, budget, self._on_interactions, bar),
+                callback=phase_callbacks(env, budget, self._on_interactions, bar),
                 reset_num_timesteps=False,
                 progress_bar=False,
             )

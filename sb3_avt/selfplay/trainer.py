@@ -19,7 +19,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.utils import set_random_seed
 from tqdm.auto import tqdm
 
@@ -32,55 +31,16 @@ from sb3_avt.common.run_state import (
     run_id,
     save_run_checkpoint,
 )
-from sb3_avt.common.sb3_logging import attach
 from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.envs.single_agent import ROLES
 from sb3_avt.policies.meta import meta_policy_kwargs
 from sb3_avt.pool.zoo import Zoo, ZooError
 from sb3_avt.selfplay.algorithm import SelfPlayPPO
+from sb3_avt.selfplay.callbacks import phase_callbacks
 from sb3_avt.selfplay.config import MetaConfig
 from sb3_avt.selfplay.normalize import ReturnNormalizer, restore_normalizers
 from sb3_avt.selfplay.opponents import PoolOpponents
 from sb3_avt.selfplay.vec_env import FixedOpponents, SelfPlayVecEnv, recent_stats
-
-
-class _Budget(BaseCallback):
-    """Counts game steps of one phase, stops at its budget, fires the snapshot hook, logs curriculum stats."""
-
-    def __init__(
-        self,
-        env: SelfPlayVecEnv,
-        budget: int,
-        on_interactions: Callable[[int], None],
-        bar: tqdm | None,
-        log: Callable[[dict], None] | None = None,
-        prefix: str = "",
-    ):
-        super().__init__()
-        self.env = env
-        self.budget = budget
-        self.on_interactions = on_interactions
-        self.bar = bar
-        self.log = log
-        self.prefix = prefix
-        self.done = 0
-
-    def _on_training_start(self) -> None:
-        attach(self.logger, self.log, self.prefix)  # SB3's records to wandb too (see sb3_logging)
-
-    def _on_step(self) -> bool:
-        n = len(self.env.games)
-        self.done += n
-        if self.bar is not None:
-            self.bar.update(n)
-        self.on_interactions(n)
-        return self.done < self.budget
-
-    def _on_rollout_end(self) -> None:
-        stats = list(self.env.episode_stats)
-        if stats:
-            for key in ("tracker_return", "length", "success", "distractors_in_view"):
-                self.logger.record(f"selfplay/{key}", float(np.mean([s[key] for s in stats])))
 
 
 class AlternatingSelfPlay:
@@ -246,7 +206,7 @@ class AlternatingSelfPlay:
                 env, model = self.envs[role], self.models[role]
                 env.opponents = self._opponents(role)
                 model._last_obs = None  # restart the games with this phase's opponents
-                callback = _Budget(env, budget, self._on_interactions, bar, self.log, f"{role}/")
+                callback = phase_callbacks(env, budget, self._on_interactions, bar, self.log, f"{role}/")
                 model.learn(
                     total_timesteps=10**12,
                     callback=callback,
@@ -370,7 +330,9 @@ class TrackerFinetuner:
         try:
             remaining = total - self.state["interactions"]
             if remaining > 0:
-                callback = _Budget(self.env, remaining, self._on_interactions, bar, self.log, "finetune/")
+                callback = phase_callbacks(
+                    self.env, remaining, self._on_interactions, bar, self.log, "finetune/"
+                )
                 self.model.learn(
                     total_timesteps=10**12,
                     callback=callback,
