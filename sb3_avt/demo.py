@@ -20,11 +20,11 @@ import imageio.v2 as imageio
 import numpy as np
 import torch as th
 
-from sb3_avt.common.actors import Actor, SB3Actor
+from sb3_avt.common.actors import Actor
 from sb3_avt.common.config_io import write_file_atomic
 from sb3_avt.envs import parallel_env
 from sb3_avt.envs.topdown import plot_episode
-from sb3_avt.evaluation.trackers import observation_of, student_entry
+from sb3_avt.evaluation.trackers import resolve_tracker
 from sb3_avt.measure.metrics import EpisodeAccumulator
 from sb3_avt.policies.follower import PrivilegedFollower
 from sb3_avt.pool.shipped import resolve_pool
@@ -43,15 +43,12 @@ def demo_tracker(kind: str, zoo: str | Path, image_size: int) -> tuple[str, Acto
         raise ValueError(f"unknown demo tracker {kind!r}; valid: {list(TRACKERS)}")
     if kind != "follower":
         try:
-            pool = Zoo.open(resolve_pool(zoo))
-            entry = student_entry(pool, ())
+            t = resolve_tracker("student", Zoo.open(resolve_pool(zoo)))
         except ZooError:
             if kind == "student":
                 raise
         else:
-            policy = pool.load_policy(entry)
-            _, side = observation_of(policy.observation_space)
-            return f"student ({pool.root.as_posix()}/{entry.file})", SB3Actor(policy), side
+            return f"student ({t.description})", t.make(0), t.image_size
     return "privileged follower", PrivilegedFollower(), image_size
 
 

@@ -27,29 +27,20 @@ import argparse
 from pathlib import Path
 from typing import Any, NamedTuple
 
-import numpy as np
-
-from sb3_avt.common.actors import RandomActor, SB3Actor
 from sb3_avt.common.cli import add_evaluation_arguments, command_line, int_in, positive_int
 from sb3_avt.common.config_io import git_revision
 from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.envs.config import MAX_IMAGE_SIZE, OBSERVATIONS, RENDERERS, EnvConfig
-from sb3_avt.envs.constants import MAX_STEPS, MIN_IMAGE_SIZE, NUM_ACTIONS, VISIBILITY_RULES
+from sb3_avt.envs.constants import MAX_STEPS, MIN_IMAGE_SIZE, VISIBILITY_RULES
 from sb3_avt.envs.scenes import SCENES
 from sb3_avt.evaluation.report import print_table, save_results
-from sb3_avt.evaluation.trackers import (
-    STUDENT_ABLATIONS,
-    TRACKER_KINDS,
-    entry_method,
-    observation_of,
-    tracker_entry,
-)
+from sb3_avt.evaluation.trackers import ALGORITHMS, STUDENT_ABLATIONS, TRACKER_KINDS, resolve_tracker
 from sb3_avt.evaluation.videos import add_video_arguments, write_failure_videos
 from sb3_avt.measure.runner import EvaluationResult, Setting, evaluate_settings
-from sb3_avt.policies.follower import PrivilegedFollower
+from sb3_avt.pool.shipped import resolve_pool
+from sb3_avt.pool.zoo import Zoo
 
 TRACKERS = ("follower", "random")
-ALGOS = ("auto", "ppo", "recurrent_ppo")
 DEFAULT_SETTINGS = ("nav-0", "nav-1", "nav-2", "nav-3", "nav-4")
 
 
@@ -81,7 +72,10 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--ablation", action="append", choices=STUDENT_ABLATIONS, default=[], help="with --zoo")
     p.add_argument(
-        "--algo", choices=ALGOS, default="auto", help="class of --model; auto reads it from its policy"
+        "--algo",
+        choices=list(ALGORITHMS),
+        default="auto",
+        help="class of --model; auto reads it from its policy",
     )
     p.add_argument(
         "--deterministic", action="store_true", help="--model or --zoo takes its most likely action"
@@ -114,24 +108,6 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def load_model(path: Path, algo: str = "auto") -> tuple[Any, str]:
-    """The policy of the SB3 ``.zip`` at ``path`` on the CPU, never unpickled, and its algorithm's name.
-
-    Raises:
-        ValueError: a missing file, a ``ZooError`` for a file the safe loader refuses, or an ``algo``
-            that does not fit the policy (a recurrent policy is RecurrentPPO's).
-    """
-    if not path.is_file():
-        raise ValueError(f"--model {path}: no such file")
-    from sb3_avt.pool.untrusted import load_untrusted_policy, sb3_algorithm
-
-    policy = load_untrusted_policy(path, device="cpu")
-    name = sb3_algorithm(policy)
-    if algo != "auto" and {"ppo": "PPO", "recurrent_ppo": "RecurrentPPO"}[algo] != name:
-        raise ValueError(f"--algo {algo}: {path} holds a {type(policy).__name__}, a {name} policy")
-    return policy, name
-
-
 class BuiltTracker(NamedTuple):
     """A tracker to evaluate: the actor, its description, what it observes, and its method if known."""
 
@@ -143,27 +119,27 @@ class BuiltTracker(NamedTuple):
 
 
 def build_tracker(args: argparse.Namespace) -> BuiltTracker:
-    """The tracker of the parsed arguments (``ValueError``, e.g. a ``ZooError``, for a bad pool)."""
-    if args.zoo is not None:
-        from sb3_avt.pool.shipped import resolve_pool
-        from sb3_avt.pool.zoo import Zoo
+    """The tracker of the parsed arguments (:func:`~sb3_avt.evaluation.trackers.resolve_tracker`).
 
+    Raises:
+        ValueError: a missing ``--model`` file, a bad pool (``ZooError``), an ``--algo`` that does
+            not fit the file.
+    """
+    zoo = None
+    if args.zoo is not None:
         configure_torch(args.threads)
         zoo = Zoo.open(resolve_pool(args.zoo))
         zoo.verify()  # a bad entry fails here, before any episode
-        entry = tracker_entry(zoo, args.pool_tracker, args.ablation)
-        policy = zoo.load_policy(entry)
-        actor = SB3Actor(policy, deterministic=args.deterministic)
-        observation, size = observation_of(policy.observation_space)
-        return BuiltTracker(actor, f"{args.zoo}/{entry.file}", observation, size, entry_method(entry))
-    if args.model is not None:
+        name = args.pool_tracker
+    elif args.model is not None:
         configure_torch(args.threads)
-        policy, algorithm = load_model(args.model, args.algo)
-        actor = SB3Actor(policy, deterministic=args.deterministic)
-        return BuiltTracker(actor, f"{algorithm} {args.model}", *observation_of(policy.observation_space))
-    if args.tracker == "follower":
-        return BuiltTracker(PrivilegedFollower(), "privileged follower", "state", 120)
-    return BuiltTracker(RandomActor(np.random.default_rng(args.seed), NUM_ACTIONS), "random", "state", 120)
+        if not args.model.is_file():
+            raise ValueError(f"--model {args.model}: no such file")
+        name = str(args.model)
+    else:
+        name = args.tracker
+    t = resolve_tracker(name, zoo, ablations=args.ablation, deterministic=args.deterministic, algo=args.algo)
+    return BuiltTracker(t.make(args.seed), t.description, t.observation, t.image_size, t.method)
 
 
 def main(argv: list[str] | None = None) -> dict[str, EvaluationResult]:

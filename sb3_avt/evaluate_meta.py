@@ -16,23 +16,19 @@ tracker, so it can run while the tracker is still being fine-tuned), ``--parts r
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from sb3_avt.common.cli import add_evaluation_arguments, command_line, positive_int
-from sb3_avt.common.config_io import write_atomic
 from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.envs.constants import VISIBILITY_RULES
 from sb3_avt.evaluation.meta import (
     curriculum,
     meta_tracker_entry,
     meta_tracker_table,
-    plot_curriculum,
     sb3_tracker,
 )
+from sb3_avt.evaluation.meta_report import curriculum_steps, merge_curriculum, write_report
 from sb3_avt.evaluation.report import markdown_table, write_json
 from sb3_avt.policies.follower import PrivilegedFollower
 from sb3_avt.pool.shipped import resolve_pool
@@ -40,63 +36,6 @@ from sb3_avt.pool.zoo import Zoo
 
 PARTS = ("table", "curriculum", "report")
 CURRICULUM_TRACKERS = {"meta": "meta tracker", "follower": "privileged follower"}
-
-
-def _curriculum_steps(zoo: Zoo, points: int) -> list[int]:
-    steps = sorted({e.step for e in zoo.entries("target")} & {e.step for e in zoo.entries("distractor")})
-    if len(steps) <= points:
-        return steps
-    picks = np.unique(np.round(np.linspace(0, len(steps) - 1, points)).astype(int))
-    return [steps[k] for k in picks]
-
-
-def _read(path: Path) -> dict[str, Any] | None:
-    return json.loads(path.read_text()) if path.exists() else None
-
-
-def _merge_curriculum(path: Path, rows: list[dict[str, Any]], meta: dict[str, Any]) -> None:
-    """Add rows to ``curriculum.json``, replacing rows of the same (step, tracker)."""
-    old = _read(path) or {"rows": [], "commands": []}
-    keys = {(r["step"], r["tracker"]) for r in rows}
-    kept = [r for r in old["rows"] if (r["step"], r["tracker"]) not in keys]
-    merged = sorted(kept + rows, key=lambda r: (r["tracker"], r["step"]))
-    write_json(path, {**meta, "rows": merged, "commands": [*old.get("commands", []), meta["command"]]})
-
-
-def write_report(out: Path, zoo_path: str) -> str:
-    """``README.md`` and ``curriculum.png`` from the JSON files present in ``out``."""
-    text = ["# Meta stage results", "", f"Pool: `{zoo_path}`. Actions sampled from the policies.", ""]
-    table = _read(out / "meta_tracker.json")
-    if table is not None:
-        text += [
-            "## The meta tracker",
-            "",
-            f"`{table['command']}`: tracker `{table['tracker']}`, {table['episodes']} episodes per setting; "
-            "Meta-x teams drawn uniformly from the whole pool per episode.",
-            "",
-            markdown_table(table["rows"]),
-            "",
-        ]
-    cur = _read(out / "curriculum.json")
-    if cur is not None:
-        fig = plot_curriculum(cur["rows"], title="Curriculum: pool snapshot teams (target + 2 distractors)")
-        fig.savefig(out / "curriculum.png", dpi=110)
-        text += [
-            f"## Curriculum: snapshot teams of the pool (Meta-2, {cur['episodes']} episodes each)",
-            "",
-            "Made by " + "; ".join(f"`{c}`" for c in cur["commands"]) + ".",
-            "",
-            "![curriculum](curriculum.png)",
-            "",
-        ]
-        by_tracker: dict[str, dict[str, Any]] = {}
-        for r in cur["rows"]:
-            by_tracker.setdefault(r["tracker"], {})[f"{r['step']:,}"] = r
-        for name, rows in by_tracker.items():
-            text += [f"### {name}", "", markdown_table(rows, label="snapshot step"), ""]
-    report = "\n".join(text)
-    write_atomic(out / "README.md", report)
-    return report
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -167,7 +106,7 @@ def main(argv: list[str] | None = None) -> dict:
             CURRICULUM_TRACKERS[k]: (tracker if k == "meta" else PrivilegedFollower())
             for k in args.curriculum_trackers
         }
-        steps = _curriculum_steps(zoo, args.curriculum_points)
+        steps = curriculum_steps(zoo, args.curriculum_points)
         rows = curriculum(trackers, zoo, steps, args.curriculum_episodes, seed=args.seed, progress=progress)
         meta = {
             "episodes": args.curriculum_episodes,
@@ -175,7 +114,7 @@ def main(argv: list[str] | None = None) -> dict:
             "seed": args.seed,
             "command": command,
         }
-        _merge_curriculum(args.out / "curriculum.json", rows, meta)
+        merge_curriculum(args.out / "curriculum.json", rows, meta)
         result["curriculum"] = rows
     if "report" in args.parts:
         print(write_report(args.out, args.zoo))

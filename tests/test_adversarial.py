@@ -11,7 +11,6 @@ import pytest
 import torch as th
 
 from sb3_avt.adversarial_test import main as adversarial_main
-from sb3_avt.adversarial_test import resolve_tracker
 from sb3_avt.common.actors import CallableActor, RandomActor, SB3Actor
 from sb3_avt.envs import EnvConfig
 from sb3_avt.envs.constants import NUM_ACTIONS
@@ -26,6 +25,7 @@ from sb3_avt.evaluation.adversarial import (
     one_per_agent,
     run_seeds,
 )
+from sb3_avt.evaluation.trackers import resolve_tracker
 from sb3_avt.policies.meta import meta_policy_kwargs
 from sb3_avt.pool.zoo import Zoo, ZooError
 from sb3_avt.selfplay.algorithm import SelfPlayPPO
@@ -228,7 +228,7 @@ def test_empty_pool_and_bad_tracker_names(tmp_path: Path, zoo: Zoo) -> None:
     with pytest.raises(ZooError, match="has no tracker"):
         resolve_tracker("meta", empty)
     with pytest.raises(
-        ValueError, match="unknown tracker 'teacher'; valid: meta, student, follower, random, csrt"
+        ValueError, match="unknown tracker 'teacher'; valid: meta, student, latest, follower, random, csrt"
     ):
         resolve_tracker("teacher", zoo)
     with pytest.raises(ValueError, match="no such file"):
@@ -274,9 +274,9 @@ def test_two_stage_tracker_is_tested_from_its_tuned_gains(tmp_path: Path, zoo: Z
 
     gains = tmp_path / "gains.json"
     with pytest.raises(ValueError, match="no gains file"):
-        resolve_tracker("kcf", zoo, gains)
+        resolve_tracker("kcf", zoo, gains=gains)
     save_gains(gains, "kcf", BoxController(p_linear=0.5, p_angular=90.0))
-    tracker = resolve_tracker("kcf", zoo, gains)
+    tracker = resolve_tracker("kcf", zoo, gains=gains)
     assert (tracker.label, tracker.observation, tracker.image_size) == ("KCF + box controller", "image", 120)
     actor = tracker.make(0)
     assert actor.prototype.controller.p_linear == 0.5

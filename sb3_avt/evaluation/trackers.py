@@ -6,17 +6,32 @@ with ``metrics["ablations"]`` naming the paper's ablation a run made, empty for 
 and the visual RL baselines' trackers (``metrics["method"]``: ``sarl``, ``sarl+``, ``advat``,
 ``advat+``, ``no_teacher``). These helpers pick one by kind and say which row of the paper's
 tables its results fill (a key of :data:`sb3_avt.evaluation.paper.METHODS`).
+
+:func:`resolve_tracker` is the one way every stage that runs a tracker (``evaluate``,
+``adversarial_test``, ``demo``) turns a tracker's name into a :class:`ResolvedTracker`: a pool's
+``meta`` / ``student`` / ``latest`` tracker, the privileged ``follower``, ``random``, a two-stage
+baseline (``csrt``, ``kcf``, ``mil``), or the path of an SB3 ``.zip`` (read from plain data and
+tensors only, never unpickled).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
+import numpy as np
 from gymnasium import spaces
 
+from sb3_avt.baselines.box_controller import load_gains
+from sb3_avt.baselines.two_stage import PASSIVE_TRACKERS, TwoStageTrackers
+from sb3_avt.common.actors import Actor, RandomActor, SB3Actor
+from sb3_avt.envs.constants import NUM_ACTIONS
 from sb3_avt.evaluation.meta import meta_tracker_entry
 from sb3_avt.evaluation.paper import method_of
+from sb3_avt.policies.follower import PrivilegedFollower
+from sb3_avt.pool.untrusted import load_untrusted_policy, sb3_algorithm
 from sb3_avt.pool.zoo import Entry, Zoo, ZooError
 
 #: ``meta``: the fine-tuned meta tracker (else the latest self-play tracker); ``student``: the latest
@@ -110,3 +125,117 @@ def describe(zoo: Zoo, entry: Entry) -> dict[str, Any]:
         "step": entry.step,
         "tracker_metrics": {k: entry.metrics[k] for k in keep if k in (entry.metrics or {})},
     }
+
+
+#: The tracker names :func:`resolve_tracker` knows (besides the path of an SB3 ``.zip``); the first
+#: three read a pool.
+TRACKER_NAMES = ("meta", "student", "latest", "follower", "random", *PASSIVE_TRACKERS)
+#: Their labels in tables and plots.
+LABELS = {
+    "meta": "meta tracker",
+    "student": "student",
+    "latest": "latest tracker",
+    "follower": "privileged follower",
+    "random": "random",
+    **{name: f"{name.upper()} + box controller" for name in PASSIVE_TRACKERS},
+}
+#: Where ``python -m sb3_avt.baselines.tune`` writes the two-stage trackers' gains.
+DEFAULT_GAINS = Path("results/baselines/gains.json")
+#: ``algo`` of :func:`resolve_tracker` for a ``.zip``: the SB3 algorithm the file must hold.
+ALGORITHMS = {"auto": None, "ppo": "PPO", "recurrent_ppo": "RecurrentPPO"}
+
+
+@dataclass(frozen=True)
+class ResolvedTracker:
+    """A tracker ready to run: a label, what was loaded, an actor per seed, and what it observes.
+
+    Attributes:
+        label: its name in tables and plots (``"meta tracker"``, a ``.zip``'s stem).
+        description: what was loaded (a pool entry's path, an SB3 file and its algorithm, ...).
+        make: a fresh actor for one seed (``random`` draws from it; the others ignore it).
+        observation: the env's ``observation`` it needs (``"state"``, ``"image"`` or ``"both"``).
+        image_size: the image side it reads.
+        method: the paper's method key of a pool entry (:func:`entry_method`), else ``None``.
+    """
+
+    label: str
+    description: str
+    make: Callable[[int], Actor]
+    observation: str = "state"
+    image_size: int = 120
+    method: str | None = None
+
+
+def resolve_tracker(
+    name: str,
+    zoo: Zoo | None = None,
+    *,
+    ablations: Sequence[str] = (),
+    deterministic: bool = False,
+    gains: str | Path = DEFAULT_GAINS,
+    algo: str = "auto",
+) -> ResolvedTracker:
+    """The tracker called ``name``: one of :data:`TRACKER_NAMES` or the path of an SB3 ``.zip``.
+
+    Args:
+        name: ``meta``, ``student`` (``ablations`` picks an ablation's), ``latest`` (of ``zoo``),
+            ``follower``, ``random``, ``csrt`` / ``kcf`` / ``mil`` (the two-stage baselines with the
+            tuned ``gains``; each game gets its own passive tracker, initialised on the target's true
+            box in the first frame), or a ``.zip`` (PPO or RecurrentPPO; ``algo`` may insist on one).
+        zoo: the pool of ``meta``, ``student`` and ``latest``.
+        deterministic: SB3 policies take their most likely action.
+
+    Raises:
+        ValueError: an unknown name, a missing file or pool, an ``algo`` the file does not hold;
+            ``ZooError`` when the pool lacks the tracker, or for a ``.zip`` the safe loader refuses.
+    """
+    if name in ("meta", "student", "latest"):
+        if zoo is None:
+            raise ValueError(f"tracker {name!r} is a pool's: give the pool (--zoo)")
+        entry = tracker_entry(zoo, name, ablations)
+        policy = zoo.load_policy(entry)
+        observation, size = observation_of(policy.observation_space)
+        return ResolvedTracker(
+            LABELS[name],
+            f"{zoo.root.as_posix()}/{entry.file}",
+            lambda seed: SB3Actor(policy, deterministic=deterministic),
+            observation,
+            size,
+            entry_method(entry),
+        )
+    if name == "follower":
+        return ResolvedTracker(LABELS[name], "privileged follower", lambda seed: PrivilegedFollower())
+    if name == "random":
+        return ResolvedTracker(
+            LABELS[name], "uniform random", lambda seed: RandomActor(np.random.default_rng(seed), NUM_ACTIONS)
+        )
+    if name in PASSIVE_TRACKERS:
+        controller, params = load_gains(gains, name)
+        return ResolvedTracker(
+            LABELS[name],
+            f"two-stage {name} + box controller (gains: {Path(gains).as_posix()})",
+            lambda seed: TwoStageTrackers(name, controller, params),
+            "image",
+            120,
+        )
+    path = Path(name)
+    if not path.is_file():
+        if path.suffix == ".zip":
+            raise ValueError(f"tracker {name!r}: no such file")
+        raise ValueError(
+            f"unknown tracker {name!r}; valid: {', '.join(TRACKER_NAMES)} or a path to an SB3 .zip"
+        )
+    if algo not in ALGORITHMS:
+        raise ValueError(f"algo={algo!r} unknown; valid: {list(ALGORITHMS)}")
+    policy = load_untrusted_policy(path, device="cpu")
+    algorithm = sb3_algorithm(policy)
+    if ALGORITHMS[algo] not in (None, algorithm):
+        raise ValueError(f"--algo {algo}: {path} holds a {type(policy).__name__}, a {algorithm} policy")
+    observation, size = observation_of(policy.observation_space)
+    return ResolvedTracker(
+        path.stem,
+        f"{algorithm} {path}",
+        lambda seed: SB3Actor(policy, deterministic=deterministic),
+        observation,
+        size,
+    )
