@@ -26,6 +26,8 @@ from tqdm.auto import tqdm
 from sb3_avt.common.sb3_logging import attach
 from sb3_avt.selfplay.vec_env import SelfPlayVecEnv
 
+# (a RaySelfPlayVecEnv has the same num_games and episode_stats: sb3_avt.selfplay.ray_vec_env)
+
 __all__ = [
     "CountSteps",
     "LogEpisodeStats",
@@ -162,7 +164,7 @@ def phase_callbacks(
 ) -> CallbackList:
     """The callbacks of one learning phase: count, stop at ``budget`` game steps (or after ``seconds``
     of ``clock``), advance ``bar``, forward the logger to ``log``, record the games' episode figures."""
-    games = len(env.games)
+    games = env.num_games
     callbacks: list[BaseCallback] = [CountSteps(on_interactions, games), StopAfterSteps(budget, games)]
     if seconds is not None:
         callbacks.append(StopAfterSeconds(seconds, clock))

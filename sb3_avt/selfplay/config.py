@@ -72,6 +72,10 @@ class SelfPlayConfig:
         num_games: games run side by side.
         strategy: how the tracker's opponents are drawn from the pool each episode.
         normalize_reward: one running reward normaliser per role.
+        backend: ``"local"`` (the games in this process) or ``"ray"`` (``ray_actors`` Ray actors,
+            ``num_games`` games each: :mod:`sb3_avt.selfplay.ray_vec_env`; ``pip install 'sb3_avt[ray]'``).
+        ray_actors: actors of the Ray backend (so ``ray_actors x num_games`` games in all).
+        ray_address: the Ray cluster to join (``null``: ``RAY_ADDRESS``, else a local instance).
     """
 
     total_interactions: int = 2_000_000
@@ -81,6 +85,12 @@ class SelfPlayConfig:
     num_games: int = 8
     strategy: str = "mostly_latest"
     normalize_reward: bool = True
+    backend: str = "local"
+    ray_actors: int = 2
+    ray_address: str | None = None
+
+
+BACKENDS = ("local", "ray")
 
 
 @dataclass(frozen=True)
@@ -138,7 +148,9 @@ class MetaConfig:
         bad = [r for r in sp.order if r not in ROLES]
         if bad or not sp.order:
             raise ValueError(f"selfplay.order {list(sp.order)} invalid; valid roles: {list(ROLES)}")
-        for name in ("total_interactions", "phase_interactions", "snapshot_every", "num_games"):
+        if sp.backend not in BACKENDS:
+            raise ValueError(f"selfplay.backend={sp.backend!r} unknown; valid: {list(BACKENDS)}")
+        for name in ("total_interactions", "phase_interactions", "snapshot_every", "num_games", "ray_actors"):
             if getattr(sp, name) < 1:
                 raise ValueError(f"selfplay.{name}={getattr(sp, name)!r} invalid; valid: a positive int")
         for where, strategy in (

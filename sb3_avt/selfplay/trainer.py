@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from stable_baselines3.common.utils import set_random_seed
@@ -41,6 +41,9 @@ from sb3_avt.selfplay.config import MetaConfig
 from sb3_avt.selfplay.normalize import ReturnNormalizer, restore_normalizers
 from sb3_avt.selfplay.opponents import PoolOpponents
 from sb3_avt.selfplay.vec_env import FixedOpponents, SelfPlayVecEnv, recent_stats
+
+if TYPE_CHECKING:
+    from sb3_avt.selfplay.ray_vec_env import RaySelfPlayVecEnv
 
 
 class AlternatingSelfPlay:
@@ -72,7 +75,8 @@ class AlternatingSelfPlay:
             "self-play",
             config=config,
             budget_keys=("selfplay.total_interactions",),
-            ignored=("wandb", "finetune"),  # fine-tuning keeps its own config in run_dir/finetune
+            # fine-tuning keeps its own config in run_dir/finetune; where the games run may change
+            ignored=("wandb", "finetune", "selfplay.backend", "selfplay.ray_address"),
         )
         self.run_id = run_id(self.state)
         self.pool = Zoo.create(config.zoo)
@@ -86,18 +90,13 @@ class AlternatingSelfPlay:
         self.checkpoints = Zoo.create(self.run_dir / "checkpoint")
         set_random_seed(config.seed + self.state["interactions"])
         self.normalizers = restore_normalizers({r: config.ppo(r).gamma for r in ROLES}, self.state)
-        game = config.game.env_config()
-        self.envs = {
-            role: SelfPlayVecEnv(
-                game,
-                role,
-                FixedOpponents({}),
-                num_games=config.selfplay.num_games,
-                seed=config.seed * 1000 + k + self.state["interactions"],
-                normalizer=self.normalizers[role] if config.selfplay.normalize_reward else None,
-            )
-            for k, role in enumerate(ROLES)
-        }
+        self.envs = {}
+        try:
+            for k, role in enumerate(ROLES):
+                self.envs[role] = self._env(role, config.seed * 1000 + k + self.state["interactions"])
+        except BaseException:
+            self.close()
+            raise
         self.models = {role: self._model(role, resume) for role in ROLES}
         if not resume:
             save_run_info(self.run_dir, config, config.seed)
@@ -113,6 +112,29 @@ class AlternatingSelfPlay:
                     run=self.run_id,
                 )
             self._checkpoint()
+
+    def _env(self, role: str, seed: int) -> SelfPlayVecEnv | RaySelfPlayVecEnv:
+        """The learner ``role``'s games: in this process, or on Ray actors (``selfplay.backend``)."""
+        sp, game = self.config.selfplay, self.config.game.env_config()
+        normalizer = self.normalizers[role] if sp.normalize_reward else None
+        if sp.backend == "local":
+            return SelfPlayVecEnv(
+                game, role, FixedOpponents({}), num_games=sp.num_games, seed=seed, normalizer=normalizer
+            )
+        from sb3_avt.selfplay.ray_vec_env import RaySelfPlayVecEnv
+
+        return RaySelfPlayVecEnv(
+            game,
+            role,
+            FixedOpponents({}),
+            num_actors=sp.ray_actors,
+            games_per_actor=sp.num_games,
+            seed=seed,
+            normalizer=normalizer,
+            ray_address=sp.ray_address,
+            # Three learners' games, of which one steps at a time: each actor reserves a third of a CPU.
+            num_cpus=1.0 / len(ROLES),
+        )
 
     def _model(self, role: str, resume: bool) -> SelfPlayPPO:
         ppo = self.config.ppo(role)
@@ -222,7 +244,7 @@ class AlternatingSelfPlay:
         return dict(self.state)
 
     def close(self) -> None:
-        for env in self.envs.values():
+        for env in reversed(list(self.envs.values())):  # the first Ray VecEnv started Ray: last out
             env.close()
 
 

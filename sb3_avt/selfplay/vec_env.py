@@ -161,6 +161,11 @@ class SelfPlayVecEnv(VecEnv):
         self.keep_records = False
         self._actions: np.ndarray | None = None
 
+    @property
+    def num_games(self) -> int:
+        """Games stepped side by side (a vectorised step is one step of each)."""
+        return len(self.games)
+
     # -- helpers -----------------------------------------------------------------------------------
     def _slot(self, g: int, j: int) -> int:
         return g * len(self.slot_agents) + j
