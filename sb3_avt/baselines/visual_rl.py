@@ -52,6 +52,7 @@ from sb3_avt.common.actors import SB3Actor
 from sb3_avt.common.config_io import apply_overrides, build, load_preset, save_run_info, to_dict
 from sb3_avt.common.run_state import open_run_state, resume_model, run_id, save_run_checkpoint
 from sb3_avt.common.torch_setup import configure_torch
+from sb3_avt.common.validate import require_positive_ints
 from sb3_avt.envs.config import EnvConfig
 from sb3_avt.envs.constants import MAX_DISTRACTORS
 from sb3_avt.policies.fast_recurrent import FastRecurrentPPO
@@ -166,17 +167,15 @@ class VisualRLConfig:
                 f"image_size={self.image_size!r}: the visual network takes image sides "
                 f"{VALID_IMAGE_SIZES[0]}..{VALID_IMAGE_SIZES[-1]} (the paper uses 120)"
             )
-        for name in (
+        require_positive_ints(
+            self,
             "interactions",
             "num_games",
             "phase_interactions",
             "target_phase_interactions",
             "checkpoint_every",
             "threads",
-        ):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name}={value!r} invalid; valid: a positive int")
+        )
         if not 0 <= self.num_distractors <= MAX_DISTRACTORS:
             raise ValueError(f"num_distractors={self.num_distractors!r} invalid; valid: 0..{MAX_DISTRACTORS}")
         if self.strategy not in STRATEGIES:

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from sb3_avt.common.config_io import apply_overrides, build, load_preset
+from sb3_avt.common.validate import require_positive_ints
 from sb3_avt.distill.beta import BetaSchedule, make_beta
 from sb3_avt.envs.config import EnvConfig
 from sb3_avt.measure.runner import Setting
@@ -237,11 +238,13 @@ class DistillConfig:
             )
         self.student.validate("student")
         game.env_config()  # validates scene, distractors, max_steps, renderer
-        _positive(self, "total_steps", "checkpoint_every", "log_every", "threads", "eval_episodes")
-        _positive(
+        require_positive_ints(
+            self, "total_steps", "checkpoint_every", "log_every", "threads", "eval_episodes"
+        )
+        require_positive_ints(
             self.sampler, "games_per_sampler", "publish_every", "queue_size", "threads", where="sampler"
         )
-        _positive(self.learner, "batch_size", "window", "buffer_episodes", where="learner")
+        require_positive_ints(self.learner, "batch_size", "window", "buffer_episodes", where="learner")
         if self.eval_every < 0 or self.sampler.num_samplers < 0 or self.learner.learning_starts < 0:
             raise ValueError("eval_every, sampler.num_samplers and learner.learning_starts must be >= 0")
         if not 0 <= self.sampler.navigator_games <= self.sampler.games_per_sampler:
@@ -362,11 +365,3 @@ class DistillConfig:
 def _phase_game(game: DistillGameConfig, phase: CurriculumPhase) -> DistillGameConfig:
     changes = {"num_distractors": phase.num_distractors, "augment": phase.augment}
     return replace(game, **{k: v for k, v in changes.items() if v is not None})
-
-
-def _positive(obj: Any, *names: str, where: str = "") -> None:
-    for name in names:
-        value = getattr(obj, name)
-        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            label = f"{where}.{name}" if where else name
-            raise ValueError(f"{label}={value!r} invalid; valid: a positive int")

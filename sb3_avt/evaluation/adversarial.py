@@ -40,6 +40,7 @@ from tqdm.auto import tqdm
 from sb3_avt.common.actors import Actor, SB3Actor
 from sb3_avt.common.config_io import apply_overrides, build, load_preset
 from sb3_avt.common.torch_setup import configure_torch
+from sb3_avt.common.validate import require_positive_ints
 from sb3_avt.envs.config import OBSERVATIONS, EnvConfig
 from sb3_avt.envs.constants import MAX_DISTRACTORS, MAX_STEPS
 from sb3_avt.evaluation.adversarial_curves import (
@@ -113,10 +114,7 @@ class AdversarialConfig:
             "eval_every",
             "eval_episodes",
         )
-        for name in (*positive, "threads"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name}={value!r} invalid; valid: a positive int")
+        require_positive_ints(self, *positive, "threads")
         seeds = tuple(self.seeds)
         if (
             not seeds

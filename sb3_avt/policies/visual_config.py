@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+from sb3_avt.common.validate import require_positive_ints
 from sb3_avt.policies.visual import MAP_CHANNELS
 
 __all__ = ["VisualNetConfig"]
@@ -35,16 +36,15 @@ class VisualNetConfig:
 
     def validate(self, where: str) -> None:
         """``ValueError`` naming ``<where>.<key>`` for a size the network cannot take."""
-        for name in (
+        require_positive_ints(
+            self,
             "lstm_hidden_size",
             "conv_lstm_channels",
             "conv_lstm_kernel",
             "attention_channels",
             "feature_channels",
-        ):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{where}.{name}={value!r} invalid; valid: a positive int")
+            where=where,
+        )
         if self.conv_lstm_kernel % 2 == 0 or MAP_CHANNELS % self.attention_channels:
             raise ValueError(
                 f"{where}.conv_lstm_kernel={self.conv_lstm_kernel!r} (valid: odd) or {where}.attention_channels="

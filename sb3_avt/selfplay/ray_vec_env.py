@@ -35,6 +35,7 @@ from stable_baselines3.common.vec_env import VecEnv
 
 from sb3_avt.common.actors import SB3Actor
 from sb3_avt.common.ray_setup import import_ray, start_ray
+from sb3_avt.common.validate import is_positive_int
 from sb3_avt.envs.config import EnvConfig
 from sb3_avt.pool.portable import policy_from_message, policy_message
 from sb3_avt.pool.zoo import Zoo
@@ -163,7 +164,7 @@ class RaySelfPlayVecEnv(VecEnv):
         num_cpus: float = 1.0,
     ) -> None:
         for name, value in (("num_actors", num_actors), ("games_per_actor", games_per_actor)):
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            if not is_positive_int(value):
                 raise ValueError(f"{name}={value!r} invalid; valid: a positive int")
         probe = SelfPlayVecEnv(config, learner, FixedOpponents({}), num_games=1, seed=seed)  # validates
         try:
