@@ -228,6 +228,17 @@ def test_budget_extensions_are_accepted_and_recorded(tmp_path: Path) -> None:
     _one_line(e)
 
 
+def test_a_key_added_since_the_run_began_is_no_change_at_its_default(tmp_path: Path) -> None:
+    """A run saved before ``budget.every`` existed resumes with it at its default, not otherwise."""
+    run_dir = _saved_run(tmp_path)
+    saved = yaml.safe_load((run_dir / "config.yaml").read_text())
+    del saved["budget"]["every"], saved["gamma"]
+    (run_dir / "config.yaml").write_text(yaml.safe_dump(saved, sort_keys=False))
+    assert resume_config(run_dir, _Config(), argv=["a"]) == {}
+    with pytest.raises(ValueError, match=r"budget.every None -> 5"):
+        resume_config(run_dir, dataclasses.replace(_Config(), budget=_Budget(total=100, every=5)))
+
+
 def test_self_play_resume_refuses_a_change_and_records_an_extension(tmp_path: Path, tiny_meta) -> None:
     config = tiny_meta(tmp_path, total=300)
     AlternatingSelfPlay(config, progress=False).close()

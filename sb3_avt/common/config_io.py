@@ -200,8 +200,9 @@ def resume_config(
     """Check a resumed run's ``config`` against its saved ``config.yaml``; record the resume.
 
     A resume continues the run that was configured: any changed key is refused, except the budget
-    keys in ``budget_keys`` (dotted, e.g. ``"selfplay.total_interactions"``), which may grow, and the
-    keys or sections in ``ignored``, which this stage does not use. Accepted budget changes are
+    keys in ``budget_keys`` (dotted, e.g. ``"selfplay.total_interactions"``), which may grow, the
+    keys or sections in ``ignored``, which this stage does not use, and keys the saved config lacks
+    (added to the config class since the run began) whose value is the class's default. Accepted budget changes are
     written to ``config.yaml``; every resume is appended to ``run.json``'s ``"resumes"`` (command,
     git revision and the budget changes). Returns the budget changes, ``{key: (old, new)}``.
 
@@ -221,7 +222,12 @@ def resume_config(
     if not isinstance(saved, dict):
         raise ValueError(f"--resume: {path} must hold a mapping, got {type(saved).__name__}")
     new = to_dict(config)
-    changed = {k: v for k, v in _changes(saved, new).items() if not _under(k, ignored)}
+    defaults = _defaults(config)
+    changed = {
+        k: v
+        for k, v in _changes(saved, new).items()
+        if not _under(k, ignored) and not _added_at_default(saved, defaults, k, v[1])
+    }
     budget = {
         k: (old, value) for k, (old, value) in changed.items() if k in budget_keys and _grows(old, value)
     }
@@ -262,6 +268,32 @@ def _changes(old: Any, new: Any, prefix: str = "") -> dict[str, tuple[Any, Any]]
     for key in [*old, *(k for k in new if k not in old)]:
         out.update(_changes(old.get(key), new.get(key), f"{prefix}.{key}" if prefix else str(key)))
     return out
+
+
+_MISSING = object()
+
+
+def _at(tree: Any, key: str) -> Any:
+    """The value at dotted ``key`` of nested dicts, or ``_MISSING``."""
+    for part in key.split("."):
+        if not isinstance(tree, dict) or part not in tree:
+            return _MISSING
+        tree = tree[part]
+    return tree
+
+
+def _defaults(config: Any) -> dict[str, Any]:
+    """The config class's defaults as a nested dict (empty when the class has required fields)."""
+    try:
+        return to_dict(type(config)())
+    except (TypeError, ValueError):
+        return {}
+
+
+def _added_at_default(saved: Any, defaults: dict[str, Any], key: str, value: Any) -> bool:
+    """Whether ``key`` is absent from the saved config (added to the config class since the run
+    began) and ``value`` is its default: the run ran with that behaviour, so it is no change."""
+    return _at(saved, key) is _MISSING and _at(defaults, key) is not _MISSING and _at(defaults, key) == value
 
 
 def _under(key: str, sections: Sequence[str]) -> bool:
