@@ -111,3 +111,27 @@ def test_several_runs_are_one_line_each(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main([*runs, "--labels", "only-one", "--tags", "train/kl"])
     assert "--labels gives 1 names for 2 run folders" in capsys.readouterr().err
+
+
+def test_runs_of_two_stages_compared_on_wall_clock_through_tag_alternatives(tmp_path):
+    """A distillation logs ``episode_pool/success``, an RL baseline ``selfplay/success``: ``a|b``
+    puts both in one panel; ``wall`` measures minutes from each run's first event."""
+    student, baseline = tmp_path / "student", tmp_path / "baseline"
+    for run, tag in ((student, "episode_pool/success"), (baseline, "selfplay/success")):
+        writer = SummaryWriter(str(run / "tb"))
+        for s in range(5):
+            writer.add_scalar(tag, s / 4, s * 100, walltime=1000.0 + 60.0 * s)
+        writer.close()
+    wanted = "episode_pool/success|selfplay/success"
+    for run in (student, baseline):
+        xs, values = read_series(run, [wanted], x="wall")[wanted][""]
+        assert np.allclose(values, np.arange(5) / 4)
+        assert np.all(np.diff(xs) > 0.99) and 0 <= xs[0] < 1  # a minute apart, from the first event
+        steps, _ = read_series(run, [wanted])[wanted][""]
+        assert steps.tolist() == [0, 100, 200, 300, 400]
+    with pytest.raises(ValueError, match="x='hours'"):
+        read_series(student, [wanted], x="hours")
+    with pytest.raises(ValueError, match=r"tags \['a\|b'\] were not logged"):
+        read_series(student, ["a|b"])
+    out = main([str(student), str(baseline), "--tags", wanted, "--x", "wall", "--out", str(tmp_path / "w.png")])
+    assert out.read_bytes()[:8] == PNG_MAGIC

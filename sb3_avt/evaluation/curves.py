@@ -4,12 +4,19 @@
     python -m sb3_avt.evaluation.curves runs/distill --tags train/kl episode/success --window 20
     python -m sb3_avt.evaluation.curves runs/distill --tags train/kl --x train/updates
     python -m sb3_avt.evaluation.curves runs/a runs/b --labels first second --tags train/kl --x train/updates
+    python -m sb3_avt.evaluation.curves runs/distill_cpu runs/baselines_cpu/no_teacher \
+        --labels student "w/o teacher-student" --tags "episode_pool/success|selfplay/success" --x wall
 
 Every stage logs to ``<run_dir>/tb``; tensorboard shows those curves live. This draws chosen
 scalars (default: the distillation's KL, training-game success, return and episode length) against
 the logged step, each with a moving average over ``window`` points, one panel per tag. Event files
 in sub-folders of ``tb`` are separate series (SB3 logs each self-play role to its own folder, e.g.
 ``tb/tracker_1`` and ``tb/target_1``): one line per series, never merged into one.
+
+Runs of different stages log the same quantity under different tags: ``"a|b"`` draws whichever of
+``a`` and ``b`` a run logged (the first found), in one panel. ``--x wall`` draws against minutes of
+wall clock since the run's first logged point (a resumed run's pause included), the axis on which
+runs at equal compute are compared.
 
     python -m sb3_avt.train_meta ... && python -m sb3_avt.evaluation.curves runs/meta \
         --tags rollout/ep_rew_mean train/entropy_loss
@@ -40,42 +47,52 @@ def series_name(run_dir: str | Path, event_file: Path) -> str:
 
 
 def read_series(
-    run_dir: str | Path, tags: Sequence[str]
+    run_dir: str | Path, tags: Sequence[str], x: str = "step"
 ) -> dict[str, dict[str, tuple[np.ndarray, np.ndarray]]]:
-    """``{tag: {series: (steps, values)}}`` of every logged point under ``<run_dir>/tb``, each
+    """``{tag: {series: (xs, values)}}`` of every logged point under ``<run_dir>/tb``, each
     series (see :func:`series_name`) in the order its points were written (a resumed run's event
     files too). Points may share a step: the distillation logs its post-collection updates at the
-    last collected step.
+    last collected step. A tag ``"a|b"`` is read as the first of ``a``, ``b`` that the run logged.
+
+    ``x``: ``"step"`` (the logged step) or ``"wall"`` (minutes since the run's first logged point).
 
     Raises:
-        ValueError: no event files, or a tag that none of them logged (the message lists the tags found).
+        ValueError: no event files, an unknown ``x``, or a tag that none of them logged (the message
+            lists the tags found).
     """
+    if x not in ("step", "wall"):
+        raise ValueError(f"x={x!r} invalid; valid: 'step', 'wall'")
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
     files = sorted((Path(run_dir) / "tb").glob("**/events.out.tfevents.*"))
     if not files:
         raise ValueError(f"no tensorboard events under {Path(run_dir) / 'tb'}")
-    points: dict[str, dict[str, list[tuple[float, int, float]]]] = {t: {} for t in tags}
-    found: set[str] = set()
+    loaded = []
     for path in files:
         events = EventAccumulator(str(path), size_guidance={"scalars": 0})
         events.Reload()
-        logged = set(events.Tags().get("scalars", []))
-        found |= logged
-        name = series_name(run_dir, path)
-        for tag in logged & set(tags):
-            points[tag].setdefault(name, []).extend(
-                (e.wall_time, e.step, e.value) for e in events.Scalars(tag)
-            )
-    missing = [t for t in tags if not points[t]]
+        loaded.append((series_name(run_dir, path), events, set(events.Tags().get("scalars", []))))
+    found = set().union(*(logged for _, _, logged in loaded))
+    chosen = {tag: next((t for t in tag.split("|") if t in found), None) for tag in tags}
+    missing = [tag for tag, t in chosen.items() if t is None]
     if missing:
         raise ValueError(f"tags {missing} were not logged in {run_dir}; logged: {sorted(found)}")
+    points: dict[str, dict[str, list[tuple[float, int, float]]]] = {t: {} for t in tags}
+    for name, events, logged in loaded:
+        for tag in tags:
+            if chosen[tag] in logged:
+                points[tag].setdefault(name, []).extend(
+                    (e.wall_time, e.step, e.value) for e in events.Scalars(chosen[tag])
+                )
+    first_points = (p[0] for by_series in points.values() for pts in by_series.values() for p in pts)
+    start = min(min(events.FirstEventTimestamp() for _, events, _ in loaded), min(first_points))
     out: dict[str, dict[str, tuple[np.ndarray, np.ndarray]]] = {}
     for tag, by_series in points.items():
         out[tag] = {}
         for name in sorted(by_series):
             items = sorted(by_series[name], key=lambda p: (p[0], p[1]))
-            out[tag][name] = (np.array([p[1] for p in items]), np.array([p[2] for p in items]))
+            xs = [p[1] for p in items] if x == "step" else [(p[0] - start) / 60.0 for p in items]
+            out[tag][name] = (np.array(xs), np.array([p[2] for p in items]))
     return out
 
 
@@ -148,8 +165,8 @@ def plot_curves(
 
 def _read(run_dir: Path, tags: list[str], x: str) -> dict[str, dict[str, tuple[np.ndarray, np.ndarray]]]:
     """``{tag: {series: curve}}`` of one run, against ``x`` (``"step"`` or a tag)."""
-    if x == "step":
-        return read_series(run_dir, tags)
+    if x in ("step", "wall"):
+        return read_series(run_dir, tags, x)
     drawn = against(read_scalars(run_dir, tags), read_scalars(run_dir, [x])[x][1])
     return {tag: {"": curve} for tag, curve in drawn.items()}
 
@@ -168,7 +185,11 @@ def main(argv: list[str] | None = None) -> Path:
     parser.add_argument("--tags", nargs="+", default=list(DISTILL_TAGS), help="scalars to draw")
     parser.add_argument("--window", type=int, default=20, help="moving-average points (default: 20)")
     parser.add_argument("--title", default="", help="the figure's title")
-    parser.add_argument("--x", default="step", help="x axis: step (default) or a tag, e.g. train/updates")
+    parser.add_argument(
+        "--x",
+        default="step",
+        help="x axis: step (default), wall (minutes since the run's first point) or a tag, e.g. train/updates",
+    )
     parser.add_argument("--out", type=Path, help="the PNG (default: <first run_dir>/curves.png)")
     args = parser.parse_args(argv)
     if args.window < 1:
@@ -195,7 +216,8 @@ def main(argv: list[str] | None = None) -> Path:
         }
     out = args.out or args.run_dir[0] / "curves.png"
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig = plot_curves(scalars, args.window, args.title, xlabel=args.x)
+    xlabel = "minutes of wall clock" if args.x == "wall" else args.x
+    fig = plot_curves(scalars, args.window, args.title, xlabel=xlabel)
     tmp = out.with_name(f".{out.name}.tmp.png")
     fig.savefig(tmp, dpi=110)
     plt.close(fig)
