@@ -6,6 +6,7 @@
     python -m sb3_avt.adversarial_test --combine results/adversarial results/adversarial_two_stage \
         --out results/adversarial_all                                   # one plot of both runs
     python -m sb3_avt.adversarial_test --preset quick --out results/adversarial_quick   # seconds
+    python -m sb3_avt.adversarial_test --tracker meta --tracker kcf --backend ray   # seeds as Ray tasks
 
 The target and distractors start from the pool's latest meta policies and learn for
 ``interactions`` (default 100K) in alternating phases, one run per seed (default 0 1 2); the
@@ -20,7 +21,9 @@ camera; the adversaries always learn from the grounded state.
 Writes to ``--out``: ``adversarial.json`` (config, command, every seed's curve, the binned mean and
 SEM), ``adversarial.png`` (the tracker's reward curve, mean and SEM over seeds, one line per
 tracker) and ``README.md`` (start vs final reward per tracker). The JSON is rewritten after each
-seed, so an interrupted run keeps what it finished.
+seed, so an interrupted run keeps what it finished. ``--backend ray`` runs every seed of every
+tracker as a Ray task at once (on this machine, or the cluster at ``--ray-address``); each seed's
+curve is the one a local run gives.
 """
 
 from __future__ import annotations
@@ -30,9 +33,10 @@ import json
 from pathlib import Path
 from typing import Any
 
-from sb3_avt.common.cli import add_config_arguments, command_line, load_config
+from sb3_avt.common.cli import add_backend_arguments, add_config_arguments, command_line, load_config
 from sb3_avt.evaluation.adversarial import AdversarialConfig
 from sb3_avt.evaluation.adversarial_results import RESULTS, combine, new_payload, run_trackers, write_report
+from sb3_avt.evaluation.ray_tasks import RaySeedTasks
 from sb3_avt.evaluation.report import write_json
 from sb3_avt.evaluation.trackers import DEFAULT_GAINS, TRACKER_NAMES, resolve_tracker
 from sb3_avt.pool.shipped import resolve_pool
@@ -63,6 +67,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--interactions", type=int, help="adversarial learning interactions per seed")
     parser.add_argument("--seeds", type=int, nargs="+", help="one run per seed")
     parser.add_argument("--out", type=Path, default=Path("results/adversarial"), help="output folder")
+    add_backend_arguments(parser, "seeds (the config's threads each)")
     parser.add_argument(
         "--combine",
         type=Path,
@@ -94,10 +99,11 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         for name in names:
             tracker = resolve_tracker(name, zoo, gains=args.gains)
             trackers[tracker.label] = tracker
-    except ValueError as e:  # ZooError is a ValueError
+        tasks = RaySeedTasks(zoo.root, args.ray_address) if args.backend == "ray" else None
+    except (ValueError, ImportError) as e:  # ZooError is a ValueError
         parser.error(str(e))
     payload = new_payload(command_line("sb3_avt.adversarial_test", argv), str(args.zoo), config)
-    print(run_trackers(trackers, zoo, config, payload, args.out, progress=not args.no_progress))
+    print(run_trackers(trackers, zoo, config, payload, args.out, not args.no_progress, tasks))
     return payload
 
 

@@ -34,7 +34,7 @@ import sys
 from pathlib import Path
 
 from sb3_avt.common.actors import SB3Actor
-from sb3_avt.common.cli import add_evaluation_arguments, command_line, positive_int
+from sb3_avt.common.cli import add_backend_arguments, add_evaluation_arguments, command_line, positive_int
 from sb3_avt.common.config_io import git_revision
 from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.envs.constants import MAX_STEPS, VISIBILITY_RULES
@@ -97,16 +97,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--redo", action="store_true", help="evaluate again the settings the output files already hold"
     )
-    p.add_argument(
-        "--backend",
-        choices=("local", "ray"),
-        default="local",
-        help="local: the columns one after another in this process; ray: each column a Ray task "
-        "(one CPU each; pip install 'sb3_avt[ray]'), the files written here as they finish",
-    )
-    p.add_argument(
-        "--ray-address", help="the Ray cluster to join with --backend ray (default: RAY_ADDRESS, else local)"
-    )
+    add_backend_arguments(p, "columns (a CPU each)")
     p.add_argument("--threads", type=positive_int, default=1, help="torch threads")
     return p
 

@@ -25,7 +25,7 @@ from sb3_avt.evaluation.adversarial import (
     one_per_agent,
     run_seeds,
 )
-from sb3_avt.evaluation.trackers import resolve_tracker
+from sb3_avt.evaluation.trackers import resolve_tracker, resolve_tracker_spec
 from sb3_avt.policies.meta import meta_policy_kwargs
 from sb3_avt.pool.zoo import Zoo, ZooError
 from sb3_avt.selfplay.algorithm import SelfPlayPPO
@@ -400,3 +400,52 @@ def test_combine_puts_runs_of_one_config_in_one_plot(tmp_path: Path, zoo: Zoo, c
     with pytest.raises(SystemExit):
         adversarial_main(["--combine", str(tmp_path / "nothing"), "--out", str(tmp_path / "x")])
     assert not (tmp_path / "x").exists()
+
+
+def test_seeds_as_ray_tasks_give_the_local_curves(tmp_path: Path, zoo: Zoo) -> None:
+    """``--backend ray``: every seed of every tracker a Ray task that loads the tracker from its
+    spec; each seed's curve is the local run's, the payload lists trackers and seeds in order."""
+    pytest.importorskip("ray")
+    overrides = [x for o in TINY[2:] for x in ("--set", o)]
+    args = [
+        "--preset",
+        "quick",
+        "--zoo",
+        str(zoo.root),
+        "--tracker",
+        "meta",
+        "--tracker",
+        "follower",
+        "--interactions",
+        "100",
+        "--seeds",
+        "3",
+        "1",
+        "--no-progress",
+        *overrides,
+    ]
+    local = adversarial_main([*args, "--out", str(tmp_path / "local")])
+    remote = adversarial_main([*args, "--out", str(tmp_path / "ray"), "--backend", "ray"])
+    assert list(remote["trackers"]) == list(local["trackers"]) == ["meta tracker", "privileged follower"]
+    for label, result in local["trackers"].items():
+        got = remote["trackers"][label]
+        assert [c["seed"] for c in got["curves"]] == [3, 1]
+        for mine, theirs in zip(got["curves"], result["curves"], strict=True):
+            for key in ("interactions", "returns", "success", "train_interactions", "train_returns", "phases"):
+                assert mine[key] == theirs[key], (label, mine["seed"], key)
+    saved = json.loads((tmp_path / "ray" / "adversarial.json").read_text())
+    assert saved["trackers"].keys() == remote["trackers"].keys() and "--backend ray" in saved["command"]
+    import ray
+
+    assert not ray.is_initialized()  # the local instance it started is shut down
+
+
+def test_a_tracker_spec_loads_the_same_tracker_in_another_process(zoo: Zoo) -> None:
+    tracker = resolve_tracker("meta", zoo)
+    assert tracker.spec is not None and tracker.spec["zoo"] == zoo.root.resolve().as_posix()
+    again = resolve_tracker_spec(json.loads(json.dumps(tracker.spec)))  # plain data
+    assert (again.label, again.description, again.observation) == (
+        tracker.label,
+        tracker.description,
+        tracker.observation,
+    )

@@ -79,6 +79,21 @@ def add_evaluation_arguments(
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
+def add_backend_arguments(parser: argparse.ArgumentParser, jobs: str) -> None:
+    """``--backend local|ray`` and ``--ray-address``, declared once for the stages whose ``jobs``
+    (e.g. "columns", "seeds") can run as Ray tasks."""
+    parser.add_argument(
+        "--backend",
+        choices=("local", "ray"),
+        default="local",
+        help=f"local: the {jobs} one after another in this process; ray: each a Ray task "
+        "(pip install 'sb3_avt[ray]'), the files written here as they finish",
+    )
+    parser.add_argument(
+        "--ray-address", help="the Ray cluster to join with --backend ray (default: RAY_ADDRESS, else local)"
+    )
+
+
 def positive_int(text: str) -> int:
     """An argparse ``type``: an int ``>= 1`` (``--threads``, ``--episodes``, ``--max-steps``)."""
     return int_in(1, None)(text)

@@ -12,9 +12,10 @@ from __future__ import annotations
 import json
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from tqdm.auto import tqdm
 
 from sb3_avt.common.config_io import git_revision, to_dict, write_atomic
 from sb3_avt.common.tables import value_se
@@ -29,6 +30,9 @@ from sb3_avt.evaluation.adversarial_curves import (
 from sb3_avt.evaluation.report import write_json
 from sb3_avt.evaluation.trackers import ResolvedTracker
 from sb3_avt.pool.zoo import Zoo
+
+if TYPE_CHECKING:
+    from sb3_avt.evaluation.ray_tasks import RaySeedTasks
 
 __all__ = ["PLOT", "REPORT", "RESULTS", "combine", "new_payload", "run_trackers", "write_report"]
 
@@ -139,33 +143,25 @@ def _tracker_result(
     return result
 
 
-def _run_tracker(
-    label: str,
-    tracker: ResolvedTracker,
-    zoo: Zoo,
-    config: AdversarialConfig,
-    payload: dict[str, Any],
-    out: Path,
-    progress: bool,
-) -> None:
-    """Every seed of one tracker; ``payload`` is updated and written to ``out`` after each seed."""
-    curves: list[AdversarialCurve] = []
+class _Saver:
+    """Keeps each tracker's finished seeds and rewrites the payload at ``out`` after each one."""
 
-    def save(curve: AdversarialCurve) -> None:
+    def __init__(
+        self, trackers: Mapping[str, ResolvedTracker], config: AdversarialConfig, payload: dict, out: Path
+    ) -> None:
+        self.trackers, self.config, self.payload, self.out = trackers, config, payload, out
+        self.curves: dict[str, list[AdversarialCurve]] = {label: [] for label in trackers}
+
+    def save(self, label: str, curve: AdversarialCurve) -> None:
+        curves = self.curves[label]
         curves.append(curve)
-        payload["trackers"][label] = _tracker_result(tracker, curves, config)
-        write_json(out / RESULTS, payload)
-
-    run_seeds(
-        tracker.make,
-        zoo,
-        config,
-        tracker.observation,
-        tracker.image_size,
-        progress=progress,
-        desc=label,
-        on_curve=save,
-    )
+        curves.sort(key=lambda c: self.config.seeds.index(c.seed))  # Ray tasks finish in any order
+        done = {k: _tracker_result(self.trackers[k], c, self.config) for k, c in self.curves.items() if c}
+        self.payload["trackers"] = {  # in the trackers' order, whichever finished first
+            **{k: v for k, v in self.payload["trackers"].items() if k not in done},
+            **done,
+        }
+        write_json(self.out / RESULTS, self.payload)
 
 
 def combine(folders: list[Path], command: str) -> dict[str, Any]:
@@ -225,9 +221,35 @@ def run_trackers(
     payload: dict[str, Any],
     out: Path,
     progress: bool = True,
+    seed_tasks: RaySeedTasks | None = None,
 ) -> str:
-    """Every seed of every tracker, ``payload`` written to ``out`` after each; returns the README."""
+    """Every seed of every tracker, ``payload`` written to ``out`` after each; returns the README.
+
+    ``seed_tasks``: run the seeds as Ray tasks, all at once, instead of one after another here
+    (the trackers are sent as their :attr:`~ResolvedTracker.spec`); the files are written here.
+    """
     out.mkdir(parents=True, exist_ok=True)
+    saver = _Saver(trackers, config, payload, out)
+    if seed_tasks is not None:
+        specs = {label: tracker.spec for label, tracker in trackers.items()}
+        unsendable = [label for label, spec in specs.items() if spec is None]
+        if unsendable:
+            raise ValueError(f"tracker {unsendable[0]!r} has no spec: give trackers from resolve_tracker")
+        total = len(trackers) * len(config.seeds)
+        with tqdm(total=total, desc="adversarial seeds (Ray)", unit="seed", disable=not progress) as bar:
+            for label, curve in seed_tasks.run(specs, config):
+                saver.save(label, curve)
+                bar.update()
+        return write_report(out, payload)
     for label, tracker in trackers.items():
-        _run_tracker(label, tracker, zoo, config, payload, out, progress)
+        run_seeds(
+            tracker.make,
+            zoo,
+            config,
+            tracker.observation,
+            tracker.image_size,
+            progress=progress,
+            desc=label,
+            on_curve=lambda curve, label=label: saver.save(label, curve),
+        )
     return write_report(out, payload)

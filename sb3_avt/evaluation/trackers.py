@@ -17,7 +17,7 @@ tensors only, never unpickled).
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -156,6 +156,9 @@ class ResolvedTracker:
         observation: the env's ``observation`` it needs (``"state"``, ``"image"`` or ``"both"``).
         image_size: the image side it reads.
         method: the paper's method key of a pool entry (:func:`entry_method`), else ``None``.
+        spec: plain data that :func:`resolve_tracker_spec` turns into this tracker again in another
+            process (the name, the pool's and files' absolute paths and the options), so that a
+            Ray task can load it itself instead of receiving a pickled policy.
     """
 
     label: str
@@ -164,6 +167,14 @@ class ResolvedTracker:
     observation: str = "state"
     image_size: int = 120
     method: str | None = None
+    spec: dict[str, Any] | None = None
+
+
+def resolve_tracker_spec(spec: dict[str, Any]) -> ResolvedTracker:
+    """The tracker of a :attr:`ResolvedTracker.spec`, loaded in this process (e.g. a Ray worker)."""
+    options = dict(spec)
+    zoo = options.pop("zoo")
+    return resolve_tracker(options.pop("name"), Zoo.open(zoo) if zoo is not None else None, **options)
 
 
 def resolve_tracker(
@@ -189,6 +200,22 @@ def resolve_tracker(
         ValueError: an unknown name, a missing file or pool, an ``algo`` the file does not hold;
             ``ZooError`` when the pool lacks the tracker, or for a ``.zip`` the safe loader refuses.
     """
+    tracker = _resolve(name, zoo, ablations, deterministic, gains, algo)
+    path = Path(name)
+    spec = {
+        "name": path.resolve().as_posix() if path.suffix == ".zip" else name,
+        "zoo": None if zoo is None else zoo.root.resolve().as_posix(),
+        "ablations": list(ablations),
+        "deterministic": bool(deterministic),
+        "gains": Path(gains).resolve().as_posix(),
+        "algo": algo,
+    }
+    return replace(tracker, spec=spec)
+
+
+def _resolve(
+    name: str, zoo: Zoo | None, ablations: Sequence[str], deterministic: bool, gains: str | Path, algo: str
+) -> ResolvedTracker:
     if name in ("meta", "student", "latest"):
         if zoo is None:
             raise ValueError(f"tracker {name!r} is a pool's: give the pool (--zoo)")
