@@ -23,7 +23,9 @@ Writes ``<out>/<method>_<scene>.json`` per scene (rewritten after every setting;
 same tracker and rules skips the settings it holds and adds the others, ``--redo`` evaluates all
 again; run one process per scene file), with the method the report files the rows under: ``ours``,
 ``no_curriculum``, ``no_attention``, ``sarl``, ``sarl_plus``, ... taken from the entry's metrics,
-or ``--method`` (any other name makes rows of their own, e.g. a pilot run at a smaller budget).
+or ``--method`` (any other name makes rows of their own). ``--budget LABEL`` files them as the
+method trained at a budget other than the paper's: rows of their own in the method's tables, named
+with the label (``w/o teacher-student learning, cpu budget (77 min)``), beside the paper's row.
 Then ``python -m sb3_avt.report --results results`` lays them beside the paper's figures.
 """
 
@@ -38,7 +40,7 @@ from sb3_avt.common.cli import add_backend_arguments, add_evaluation_arguments, 
 from sb3_avt.common.config_io import git_revision
 from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.envs.constants import MAX_STEPS, VISIBILITY_RULES
-from sb3_avt.evaluation.paper import PAPER_TABLES, method
+from sb3_avt.evaluation.paper import PAPER_TABLES, budget_key, method
 from sb3_avt.evaluation.ray_tasks import RayColumnTasks
 from sb3_avt.evaluation.report import markdown_table
 from sb3_avt.evaluation.tables import check_opponents, evaluate_columns, results_path, table_columns
@@ -88,6 +90,11 @@ def _parser() -> argparse.ArgumentParser:
         "method's columns between processes writing different --out folders",
     )
     p.add_argument("--method", help="the method key the rows are filed under (default: from the entry)")
+    p.add_argument(
+        "--budget",
+        help="the budget it was trained at, when not the paper's (e.g. 'cpu budget (77 min)'): its rows "
+        "are the method's, labelled with it, and never stand in for the paper's row",
+    )
     add_evaluation_arguments(p, Path("results/student"))
     p.add_argument(
         "--max-steps", type=int, default=MAX_STEPS, help="episode limit (default: 500, the paper's)"
@@ -133,6 +140,8 @@ def main(argv: list[str] | None = None) -> dict:
                     f"--step {args.step}: the tracker there is not a student; drop --step or pick a student's step"
                 )
         key = args.method or entry_method(entry)
+        if args.budget is not None:
+            key = budget_key(key, args.budget)
         tables = args.tables or list(method(key).expected) or ["simple_room"]
         columns = table_columns(tables)
         if args.columns:

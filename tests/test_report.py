@@ -23,6 +23,8 @@ from sb3_avt.evaluation.paper import (
     SIMPLE_ROOM,
     TRANSFER,
     Figures,
+    budget_key,
+    method,
     method_of,
     paper_normalised_reward,
     scene_of,
@@ -137,6 +139,43 @@ def test_comparison_rows_and_normalised_reward():
     assert rows["CSRT + box controller (two-stage)"][4] == "not measured"
     assert rows["ATOM (paper only)"][4] == "-"
     assert normalised_curves(measured) == {"teacher": [(4, 1.0)], "ours": [(4, 0.5)]}
+
+
+def test_a_run_at_a_smaller_budget_is_its_methods_row_with_the_budget_beside_the_papers():
+    """Issue 18: "w/o teacher-student" at the cpu budget sits in the ablation table under its own
+    label; the paper's row stays "not measured"; SARL+ at that budget goes in the end-to-end rows."""
+    key = budget_key("no_teacher", "cpu budget (77 min)")
+    assert key == "no_teacher_student|cpu budget (77 min)"
+    assert method_of({"method": key}) == key and method_of({"method": "no_teacher | cpu budget (77 min)"}) == key
+    m = method(key)
+    assert (m.name, m.group, m.paper, m.expected) == (
+        "w/o teacher-student learning, cpu budget (77 min)",
+        "ablation",
+        None,
+        ("ablation",),
+    )
+    sarl = budget_key("sarl+", "cpu budget (77 min)")
+    measured = measured_index(
+        [
+            Measured("teacher", "simple_room", "nav-4", _summary(300.0)),
+            Measured(key, "simple_room", "nav-4", _summary(60.0)),
+            Measured(sarl, "simple_room", "nav-4", _summary(30.0)),
+        ]
+    )
+    ablation = [r[0] for r in comparison_rows(ABLATION, "Nav-4", measured)]
+    assert ablation.index("w/o teacher-student learning, cpu budget (77 min)") > ablation.index(
+        "w/o recurrent attention"
+    )
+    rows = {r[0]: r for r in comparison_rows(ABLATION, "Nav-4", measured)}
+    assert rows["w/o teacher-student learning"][4] == "not measured"  # the paper's row at its budget
+    assert rows["w/o teacher-student learning, cpu budget (77 min)"][4] == "60"
+    assert rows["w/o teacher-student learning, cpu budget (77 min)"][-1] == "0.20"
+    assert "SARL+ (with 2 random distractors), cpu budget (77 min)" not in rows  # not an ablation
+    room = {r[0]: r for r in comparison_rows(SIMPLE_ROOM, "Nav-4", measured)}
+    assert room["SARL+ (with 2 random distractors), cpu budget (77 min)"][4] == "30"
+    assert room["SARL+ (with 2 random distractors)"][4] == "not measured"
+    with pytest.raises(ValueError, match=re.escape("budget 'a|b' invalid")):
+        budget_key("sarl", "a|b")
 
 
 def _hand_made_results(root: Path) -> None:

@@ -20,6 +20,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from sb3_avt.common.tables import markdown_table, value_se
 from sb3_avt.evaluation.paper import (  # noqa: E402
+    BUDGET_SEP,
     METHODS,
     NOT_MEASURED,
     PAPER_TABLES,
@@ -125,7 +126,7 @@ def table_methods(
     order = list(METHODS)
     extra = sorted(
         (k for k in ours if method(k).paper not in table.rows and method(k).group in table.groups),
-        key=lambda k: (order.index(k) if k in order else len(order), k),
+        key=lambda k: (order.index(base) if (base := k.partition(BUDGET_SEP)[0]) in order else len(order), k),
     )
     # the teacher has no row in the ablation and transfer tables, but normalises the reward there
     rows += [(None, k) for k in extra]

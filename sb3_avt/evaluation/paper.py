@@ -142,7 +142,7 @@ SIMPLE_ROOM = PaperTable(
         "Ours": _row(412, 500, 1.00, 357, 471, 0.88, 303, 438, 0.76, 276, 427, 0.65, 250, 401, 0.54),
         "Teacher": _row(420, 500, 1.00, 413, 500, 1.00, 410, 500, 1.00, 409, 500, 1.00, 407, 500, 1.00),
     },
-    groups=("teacher", "ours", "two-stage", "reference", "other"),
+    groups=("teacher", "ours", "end-to-end", "two-stage", "reference", "other"),
 )
 
 ABLATION = PaperTable(
@@ -174,7 +174,7 @@ TRANSFER = PaperTable(
         "AD-VAT+": _row(89, 245, 0.11, 35, 166, 0.08),
         "Ours": _row(227, 381, 0.51, 186, 331, 0.39),
     },
-    groups=("teacher", "ours", "two-stage", "reference", "other"),
+    groups=("teacher", "ours", "end-to-end", "two-stage", "reference", "other"),
 )
 
 PAPER_TABLES: dict[str, PaperTable] = {t.key: t for t in (SIMPLE_ROOM, ABLATION, TRANSFER)}
@@ -276,9 +276,36 @@ _TOKEN_METHODS = {
 _ZOO_TRACKER = re.compile(r"(^|/)tracker/tracker-\d+")
 
 
+#: Joins a method's key and the budget it was trained at in a results key (:func:`budget_key`).
+BUDGET_SEP = "|"
+
+
+def budget_key(key: str, budget: str) -> str:
+    """The results key of method ``key`` trained at a budget other than the paper's, e.g.
+    ``budget_key("no_teacher_student", "cpu budget (77 min)")``: its rows are that method's, in
+    the tables that list it, labelled with the budget, and never stand in for the paper's row.
+
+    Raises:
+        ValueError: an empty budget, or one holding :data:`BUDGET_SEP`.
+    """
+    budget = " ".join(str(budget).split())
+    if not budget or BUDGET_SEP in budget:
+        raise ValueError(f"budget {budget!r} invalid; valid: a non-empty label without {BUDGET_SEP!r}")
+    return f"{method_of({'method': key})}{BUDGET_SEP}{budget}"
+
+
 def method(key: str) -> Method:
-    """The :class:`Method` of ``key``; an unknown key is a method of group ``"other"`` named by it."""
-    return METHODS.get(key) or Method(key, key, "other")
+    """The :class:`Method` of ``key``; an unknown key is a method of group ``"other"`` named by it.
+
+    A :func:`budget_key` is its method's group and tables, named with the budget, with no paper row.
+    """
+    if key in METHODS:
+        return METHODS[key]
+    base, sep, budget = key.partition(BUDGET_SEP)
+    if sep and base in METHODS:
+        of = METHODS[base]
+        return Method(key, f"{of.name}, {budget}", of.group, None, of.expected)
+    return Method(key, key, "other")
 
 
 def _tokens(text: str) -> list[str]:
@@ -302,7 +329,9 @@ def method_of(metadata: Mapping[str, Any], name: str = "") -> str:
     """
     explicit = str(metadata.get("method") or "").strip()
     if explicit:
-        return _ALIASES.get(explicit.lower(), explicit)
+        base, sep, budget = explicit.partition(BUDGET_SEP)
+        base = _ALIASES.get(base.strip().lower(), base.strip())
+        return f"{base}{sep}{budget.strip()}" if sep else base
     tracker = str(metadata.get("tracker") or "").strip()
     if tracker.lower() in _ALIASES:
         return _ALIASES[tracker.lower()]

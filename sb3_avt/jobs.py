@@ -1,0 +1,44 @@
+"""Run a list of stage runs from a YAML file, one after another here or as Ray tasks on a cluster.
+
+    python -m sb3_avt.jobs experiments/issue18_cpu.yaml                      # one after another
+    python -m sb3_avt.jobs experiments/issue18_cpu.yaml --backend ray --ray-address HEAD:6379
+    python -m sb3_avt.jobs experiments/issue18_cpu.yaml --resume             # rerun what did not succeed
+
+Each job is one ``python -m sb3_avt.<stage> ARGS`` (:mod:`sb3_avt.common.jobs` describes the file);
+its output goes to ``<logs>/<job>.log`` and every job's status, exit code, wall and CPU seconds to
+``<logs>/jobs.json`` (default ``--logs``: ``runs/jobs/<file's stem>``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from sb3_avt.common.cli import add_backend_arguments
+from sb3_avt.common.jobs import JobRunner, JobsConfig, summary
+
+
+def main(argv: list[str] | None = None) -> list:
+    p = argparse.ArgumentParser(
+        prog="python -m sb3_avt.jobs", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    p.add_argument("file", type=Path, help="the jobs file (YAML)")
+    p.add_argument("--logs", type=Path, help="logs and jobs.json (default: runs/jobs/<file's stem>)")
+    p.add_argument("--resume", action="store_true", help="rerun the jobs of --logs that did not succeed")
+    add_backend_arguments(p, "jobs (each holding its cpus)")
+    args = p.parse_args(argv)
+    try:
+        config = JobsConfig.load(args.file)
+        runner = JobRunner(config, args.logs or Path("runs/jobs") / args.file.stem, args.backend, args.ray_address, args.resume)
+    except (ValueError, ImportError) as e:
+        p.error(str(e))
+    results = runner.run(lambda r: print(f"{r.name}: {r.status} ({r.wall_s / 60:.1f} min)", flush=True))
+    print(summary(results))
+    if any(r.status != "ok" for r in results):
+        sys.exit(1)
+    return results
+
+
+if __name__ == "__main__":
+    main()
