@@ -25,6 +25,7 @@ STAGES: dict[str, tuple[str, str]] = {
     "report": ("sb3_avt.report", "regenerate results/README.md from the result files"),
     "curves": ("sb3_avt.evaluation.curves", "tensorboard scalars of runs as a picture"),
     "demo": ("sb3_avt.demo", "a first-person video of the shipped tracker"),
+    "jobs": ("sb3_avt.jobs", "stage runs from a jobs file, in order or as Ray tasks"),
 }
 
 

@@ -57,6 +57,7 @@ STAGES = (
     "evaluate_baselines",
     "evaluate_tracker",
     "adversarial_test",
+    "baselines.tune",
     "report",
 )
 BACKENDS = ("local", "ray")
