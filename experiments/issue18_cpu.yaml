@@ -26,12 +26,12 @@ jobs:
   - name: no_attention
     stage: distill
     args: [--preset, cpu, --set, student.attention=false, --set, run_dir=runs/distill_cpu_no_attention,
-           --no-progress]
+           --set, out_zoo=zoo/ablations_cpu, --no-progress]
     retry_args: [--resume]
     cpus: 2
   - name: no_attention_rows
     stage: evaluate_tracker
-    args: [--zoo, zoo/meta, --tracker, student, --ablation, no_attention, --opponents, zoo/meta,
+    args: [--zoo, zoo/ablations_cpu, --tracker, student, --ablation, no_attention, --opponents, zoo/meta,
            --budget, "cpu preset (52K of 2M DAgger steps)", --seed, "9000000",
            --out, results/ablations_cpu, --no-progress]
     after: [no_attention]
@@ -60,12 +60,12 @@ jobs:
   - name: no_curriculum
     stage: distill
     args: [--preset, cpu, --set, "game.scripted=[target, distractor]",
-           --set, run_dir=runs/distill_cpu_no_curriculum, --no-progress]
+           --set, run_dir=runs/distill_cpu_no_curriculum, --set, out_zoo=zoo/ablations_cpu, --no-progress]
     retry_args: [--resume]
     cpus: 2
   - name: no_curriculum_rows
     stage: evaluate_tracker
-    args: [--zoo, zoo/meta, --tracker, student, --ablation, no_curriculum, --opponents, zoo/meta,
+    args: [--zoo, zoo/ablations_cpu, --tracker, student, --ablation, no_curriculum, --opponents, zoo/meta,
            --budget, "cpu preset (52K of 2M DAgger steps)", --seed, "9000000",
            --out, results/ablations_cpu, --no-progress]
     after: [no_curriculum]

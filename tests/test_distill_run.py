@@ -245,11 +245,14 @@ def test_scripted_opponents_ablation_needs_only_the_teacher(tmp_path, meta_model
         assert episode.length >= 1 and np.isfinite(episode.teacher_probs).all()
     finally:
         sampler.close()
-    entry = main([*tiny(tmp_path, teacher_only, **scripted), "--no-progress"])
+    out_zoo = tmp_path / "ablations"  # an ablation's student in a pool of its own
+    entry = main([*tiny(tmp_path, teacher_only, **scripted, out_zoo=out_zoo), "--no-progress"])
     assert entry.metrics["student"] is True and entry.metrics["ablations"] == [
         "no_curriculum",
         "no_attention",
     ]
+    assert Zoo.open(out_zoo).get("tracker", entry.step).metrics["teacher_pool"] == teacher_only.root.as_posix()
+    assert [e.step for e in Zoo.open(teacher_only.root).entries("tracker")] == [7]  # left as it was
     with pytest.raises(SystemExit):  # the full method needs the pool's teams
         main([*tiny(tmp_path, teacher_only, run_dir=tmp_path / "full"), "--no-progress"])
     assert "no 'target' snapshot" in capsys.readouterr().err

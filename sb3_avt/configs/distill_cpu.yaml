@@ -28,6 +28,7 @@
 #   (DAgger) to the end.
 seed: 0
 zoo: zoo/meta
+out_zoo: null  # the pool the student goes to (null: zoo); e.g. zoo/ablations_cpu for an ablation
 teacher_step: null
 run_dir: runs/distill_cpu
 total_steps: 52000

@@ -6,6 +6,7 @@
 # steps per update). A GPU learner (device auto) is assumed; the samplers run on the CPUs.
 seed: 0
 zoo: zoo/meta
+out_zoo: null  # the pool the student goes to (null: zoo); e.g. zoo/ablations_cpu for an ablation
 teacher_step: null
 run_dir: runs/distill
 total_steps: 2000000

@@ -2,6 +2,7 @@
 # short episodes, small batches. It exercises the whole pipeline; it does not make a good student.
 seed: 0
 zoo: zoo/meta_quick
+out_zoo: null  # the pool the student goes to (null: zoo); e.g. zoo/ablations_cpu for an ablation
 teacher_step: null
 run_dir: runs/distill_quick
 total_steps: 4000

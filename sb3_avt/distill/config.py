@@ -198,7 +198,10 @@ class DistillConfig:
     Attributes:
         seed: seeds games, pool draws, samplers and the learner.
         zoo: the pool of stage 1: teacher (its meta tracker) and target-distractor teams; the final
-            student is added to it as role ``"tracker"`` with ``metrics["student"] = True``.
+            student is added to it as role ``"tracker"`` with ``metrics["student"] = True``, unless
+            ``out_zoo`` names another pool.
+        out_zoo: the pool the final student goes to (created if missing); ``None``: ``zoo``. An
+            ablation's student can go to a pool of its own and leave the shipped pool as it is.
         teacher_step: the pool step of the teacher; ``None``: the fine-tuned meta tracker.
         run_dir: checkpoints, resolved config, tensorboard and wandb files.
         total_steps: env steps to collect (the SPEC: 2M).
@@ -213,6 +216,7 @@ class DistillConfig:
 
     seed: int = 0
     zoo: str = "zoo/meta"
+    out_zoo: str | None = None
     teacher_step: int | None = None
     run_dir: str = "runs/distill"
     total_steps: int = 2_000_000

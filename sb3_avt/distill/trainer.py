@@ -324,12 +324,14 @@ class DaggerTrainer:
 
     def _add_to_pool(self) -> Entry:
         # Never replace an entry of another run (a meta tracker, a snapshot, another run's student).
-        step = self.pool.free_step("tracker", self.teacher.step + self.steps, run_id(self.state))
+        out = self.pool if self.config.out_zoo is None else Zoo.create(self.config.out_zoo)
+        step = out.free_step("tracker", self.teacher.step + self.steps, run_id(self.state))
         recent = self._recent
         metrics: dict[str, Any] = {
             "student": True,
             "ablations": list(self.config.ablations),
             "teacher_step": self.teacher.step,
+            "teacher_pool": Path(self.config.zoo).as_posix(),
             "distill_steps": self.steps,
             "updates": self.learner.updates,
             "recent_kl": self._last.get("train/kl"),
@@ -337,7 +339,7 @@ class DaggerTrainer:
         for key in ("return", "success", "length"):
             values = [r[key] for r in recent if key in r]
             metrics[f"recent_{key}"] = float(np.mean(values)) if values else None
-        return self.pool.add(
+        return out.add(
             "tracker",
             self.model,
             step,
