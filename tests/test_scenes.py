@@ -79,3 +79,15 @@ def test_augmentation_changes_the_room_between_episodes():
         images.append(obs["tracker"].astype(np.int32))
     env.close()
     assert all(np.abs(images[0] - im).mean() > 5 for im in images[1:])
+
+
+def test_the_pose_bound_covers_every_scene() -> None:
+    """``MAX_RHO_OBS`` bounds ``rho / 2.5``: no two players in any scene are farther apart."""
+    import math
+
+    from sb3_avt.envs.constants import MAX_RHO_OBS, RHO_OBS_SCALE
+    from sb3_avt.envs.scenes import SCENES
+
+    for name, scene in SCENES.items():
+        diagonal = math.hypot(2 * scene.half_x, 2 * scene.half_y)
+        assert diagonal * RHO_OBS_SCALE < MAX_RHO_OBS, name

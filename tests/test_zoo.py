@@ -248,6 +248,43 @@ def test_wrong_spaces_are_refused(zoo: Zoo, ppo: PPO) -> None:
         zoo.load(entry, env=SmallEnv())
 
 
+def test_a_checkpoint_saved_before_the_pose_bounds_still_loads(zoo: Zoo, ppo: PPO) -> None:
+    """Issue 16: the poses got finite bounds; the shipped pools were saved with -inf..inf. A saved
+    Box that contains the env's is compatible (the network never reads bounds); narrower is not."""
+    from sb3_avt.pool.zoo_format import space_compatible
+
+    bounded = state_space()
+    assert np.isfinite(bounded["poses"].low).all() and np.isfinite(bounded["poses"].high).all()
+    unbounded = spaces.Dict(
+        {**bounded.spaces, "poses": spaces.Box(-np.inf, np.inf, bounded["poses"].shape, np.float32)}
+    )
+    assert space_compatible(unbounded, bounded) and not space_compatible(bounded, unbounded)
+    narrow = spaces.Dict({**bounded.spaces, "poses": spaces.Box(-0.5, 0.5, bounded["poses"].shape, np.float32)})
+    assert not space_compatible(narrow, bounded)
+    assert not space_compatible(spaces.Dict({"poses": unbounded["poses"]}), bounded)  # keys differ
+
+    class OldEnv(StateEnv):
+        def __init__(self) -> None:
+            super().__init__()
+            self.observation_space = unbounded
+
+    old = PPO("MultiInputPolicy", OldEnv(), n_steps=8, batch_size=8, n_epochs=1, seed=0, policy_kwargs={"net_arch": [8]})
+    entry = zoo.add("distractor", old, step=30)
+    assert space_from_json(entry.observation_space) == unbounded
+    model = zoo.load(entry, env=StateEnv(), expect_observation_space=bounded)  # the env of today
+    assert model.observation_space == bounded
+    policy = zoo.load_policy(entry, expect_observation_space=bounded)
+    obs = StateEnv().observation_space.sample()
+    np.testing.assert_array_equal(policy.predict(obs, deterministic=True)[0], old.predict(obs, deterministic=True)[0])
+
+
+def test_the_shipped_pool_loads_against_todays_env() -> None:
+    shipped = Zoo.open(Path(__file__).parents[1] / "zoo" / "meta")
+    entry = next(e for e in shipped.entries("tracker") if e.metrics.get("meta_tracker"))
+    model = shipped.load(entry, env=StateEnv(), load_optimizer=False)
+    assert model.observation_space == state_space()
+
+
 def _edit_manifest(zoo: Zoo, **changes) -> None:
     data = json.loads(zoo.manifest_path.read_text())
     for entry in data["entries"]:

@@ -3,7 +3,7 @@
 Grounded state of agent ``i`` (a ``gymnasium.spaces.Dict``, fixed shape so SB3 can batch it):
 
 - ``poses``: ``(MAX_AGENTS, 5)`` float32, row ``j`` the pose of agent ``j`` in agent ``i``'s frame,
-  ``(rho / 2.5, cos theta, sin theta, cos phi, sin phi)``, rows in the fixed order tracker, target,
+  ``(rho / 2.5, cos theta, sin theta, cos phi, sin phi)`` (bounds: :func:`pose_bounds`), rows in the fixed order tracker, target,
   distractor_0..3. The row of ``i`` itself is ``(0, 1, 0, 1, 0)``; rows of absent distractors are 0.
   The order is how a policy knows which entry is the target (row 1) and which is itself.
 - ``mask``: ``(MAX_AGENTS,)`` float32, 1 for agents present this episode (always a prefix).
@@ -20,15 +20,25 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
-from sb3_avt.envs.constants import MAX_AGENTS, NUM_ACTIONS, POSE_FEATURES, RHO_OBS_SCALE
+from sb3_avt.envs.constants import MAX_AGENTS, MAX_RHO_OBS, NUM_ACTIONS, POSE_FEATURES, RHO_OBS_SCALE
 from sb3_avt.envs.dynamics import wrap_angle
+
+
+def pose_bounds() -> tuple[np.ndarray, np.ndarray]:
+    """``(low, high)`` of the ``poses`` rows: ``rho / 2.5`` in ``[0, MAX_RHO_OBS]``, cosines and sines
+    in ``[-1, 1]``. Pools saved before these bounds (``-inf..inf``) still load: a checkpoint's Box
+    that contains the env's is compatible (:func:`sb3_avt.pool.zoo_format.space_compatible`)."""
+    low = np.tile(np.array([0.0, -1.0, -1.0, -1.0, -1.0], dtype=np.float32), (MAX_AGENTS, 1))
+    high = np.tile(np.array([MAX_RHO_OBS, 1.0, 1.0, 1.0, 1.0], dtype=np.float32), (MAX_AGENTS, 1))
+    return low, high
 
 
 def state_space() -> spaces.Dict:
     """The grounded-state observation space (same for every role)."""
+    low, high = pose_bounds()
     return spaces.Dict(
         {
-            "poses": spaces.Box(-np.inf, np.inf, shape=(MAX_AGENTS, POSE_FEATURES), dtype=np.float32),
+            "poses": spaces.Box(low, high, shape=(MAX_AGENTS, POSE_FEATURES), dtype=np.float32),
             "mask": spaces.Box(0.0, 1.0, shape=(MAX_AGENTS,), dtype=np.float32),
             "tracker_action": spaces.Box(0.0, 1.0, shape=(NUM_ACTIONS,), dtype=np.float32),
         }

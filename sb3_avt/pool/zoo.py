@@ -86,6 +86,7 @@ from sb3_avt.pool.zoo_format import (  # noqa: F401 - re-exported
     policy_bytes,
     register_algorithm,
     register_class,
+    space_compatible,
     space_from_json,
     space_to_json,
 )
@@ -634,7 +635,7 @@ class Zoo:
         except (KeyError, TypeError, ValueError) as e:
             raise ZooError(f"checkpoint {where}: bad space description in the manifest: {e}") from e
         for side, saved, expected in (("observation", obs, expect_obs), ("action", act, expect_act)):
-            if expected is not None and saved != expected:
+            if expected is not None and not space_compatible(saved, expected):
                 raise ZooError(f"checkpoint {where} has {side} space {saved}, but {expected} is {what}")
         return obs, act
 

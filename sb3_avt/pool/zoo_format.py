@@ -237,6 +237,32 @@ def space_to_json(space: spaces.Space) -> dict[str, Any]:
     raise ZooError(f"space {space} ({type(space).__name__}) cannot be described in a manifest")
 
 
+def space_compatible(saved: spaces.Space, expected: spaces.Space) -> bool:
+    """Whether a checkpoint of observation (or action) space ``saved`` fits ``expected``: equal, or
+    of the same structure (Dict keys, Tuple length) with every Box of the same shape and dtype and
+    bounds that contain the expected Box's. A network does not read a Box's bounds; a checkpoint
+    saved with wider ones (the grounded state's ``-inf..inf`` before its poses were bounded) was
+    trained on observations inside the narrower ones too."""
+    if saved == expected:
+        return True
+    if isinstance(saved, spaces.Dict) and isinstance(expected, spaces.Dict):
+        return list(saved.spaces) == list(expected.spaces) and all(
+            space_compatible(saved[k], expected[k]) for k in saved.spaces
+        )
+    if isinstance(saved, spaces.Tuple) and isinstance(expected, spaces.Tuple):
+        return len(saved.spaces) == len(expected.spaces) and all(
+            space_compatible(a, b) for a, b in zip(saved.spaces, expected.spaces, strict=True)
+        )
+    if isinstance(saved, spaces.Box) and isinstance(expected, spaces.Box):
+        return (
+            saved.shape == expected.shape
+            and saved.dtype == expected.dtype
+            and bool(np.all(saved.low <= expected.low))
+            and bool(np.all(saved.high >= expected.high))
+        )
+    return False
+
+
 def space_from_json(d: Mapping[str, Any]) -> spaces.Space:
     """Inverse of :func:`space_to_json`; refuses (``ZooError``) a malformed or oversized description."""
     try:
