@@ -31,7 +31,7 @@ from sb3_avt.common.cli import add_evaluation_arguments, command_line, int_in, p
 from sb3_avt.common.config_io import git_revision
 from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.envs.config import MAX_IMAGE_SIZE, OBSERVATIONS, RENDERERS, EnvConfig
-from sb3_avt.envs.constants import MAX_STEPS, MIN_IMAGE_SIZE, VISIBILITY_RULES
+from sb3_avt.envs.constants import COLLISION_RULES, MAX_STEPS, MIN_IMAGE_SIZE, VISIBILITY_RULES
 from sb3_avt.envs.scenes import SCENES
 from sb3_avt.evaluation.report import print_table, save_results
 from sb3_avt.evaluation.trackers import ALGORITHMS, STUDENT_ABLATIONS, TRACKER_KINDS, resolve_tracker
@@ -103,6 +103,12 @@ def _parser() -> argparse.ArgumentParser:
         help="what 'in view' means: rays (default, as trained), pixels (what the image shows) or "
         "cone (the SPEC's: cone and range, occlusion ignored)",
     )
+    p.add_argument(
+        "--collision",
+        choices=COLLISION_RULES,
+        default="contact",
+        help="which contacts are penalised: contact (default, any, as trained) or players (others' bodies only)",
+    )
     p.add_argument("--threads", type=positive_int, default=1, help="torch threads for --model")
     add_video_arguments(p)
     return p
@@ -171,6 +177,7 @@ def main(argv: list[str] | None = None) -> dict[str, EvaluationResult]:
         "max_steps": args.max_steps,
         "renderer": args.renderer,
         "visibility": args.visibility,
+        "collision": args.collision,
     }
     try:
         EnvConfig(**env_kwargs)  # e.g. a model's image size the env cannot render: refused before any episode

@@ -83,6 +83,28 @@ def test_walking_into_a_wall_is_blocked_and_penalised():
     env.close()
 
 
+@pytest.mark.parametrize("rule", ["contact", "players"])
+def test_the_collision_rule_decides_which_contacts_cost_a_point(rule):
+    """``collision="players"`` (issue 14): a wall still stops the tracker but costs nothing; two
+    players touching cost one each under either rule. ``info["collision"]`` is the contact itself."""
+    env = _env(1, collision=rule)
+    half = env.scene.half_x
+    # Tracker pressed against the +x wall facing it, target 2.5 m behind it; distractor far away.
+    env.set_world_poses(np.array([[half - 0.24, 0.0, 0.0], [half - 2.74, 0.0, 0.0], [0.0, -3.0, 0.0]]))
+    _, rewards, _, _, infos = env.step({a: 0 for a in env.agents})  # everyone forward
+    assert infos["tracker"]["collision"]
+    no_penalty = game_rewards(env._d, np.zeros(len(env._d), dtype=bool), -1.0)[0]
+    expected = no_penalty - 1.0 if rule == "contact" else no_penalty
+    assert rewards["tracker"] == pytest.approx(expected)
+    env.set_world_poses(np.array([[0.0, 0.0, 0.0], [2.5, 0.0, 0.0], [2.5, 0.3, 0.0]]))
+    _, rewards, _, _, infos = _noop(env)
+    no_penalty = game_rewards(env._d, np.zeros(len(env._d), dtype=bool), -1.0)[1]
+    assert infos["target"]["collision"] and rewards["target"] == pytest.approx(no_penalty - 1.0)
+    env.close()
+    with pytest.raises(ValueError, match=r"unknown collision rule 'walls'; valid: \['contact', 'players'\]"):
+        parallel_env(collision="walls")
+
+
 def test_smoothing_filter_and_speed_scale():
     env = _env(0)
     env.set_world_poses(np.array([[0.0, 0.0, 0.0], [2.5, 0.0, 0.0]]))

@@ -310,3 +310,17 @@ def test_finetune_and_evaluate_meta_on_a_tiny_pool(tmp_path, tiny_meta):
     assert {r["step"] for r in result["curriculum"]} == {0, 200}
     for name in ("meta_tracker.json", "curriculum.json", "curriculum.png", "README.md"):
         assert (out / name).exists()
+
+
+def test_the_teachers_levers_are_config_switches_with_todays_defaults():
+    """Issue 14: the collision rule and the fine-tuning's GAE lambda; the defaults are the rules
+    and settings the shipped pool was trained with."""
+    today = MetaConfig.from_preset("paper")
+    assert today.game.env_config().collision == "contact" and "gae_lambda" not in today.finetune.overrides()
+    lever = MetaConfig.from_preset("paper", ["game.collision=players", "finetune.gae_lambda=0.9"])
+    assert lever.game.env_config().collision == "players"
+    assert lever.finetune.overrides() == {"learning_rate": 0.0005, "gamma": 0.99, "gae_lambda": 0.9}
+    with pytest.raises(ValueError, match="unknown collision rule 'walls'"):
+        MetaConfig.from_preset("paper", ["game.collision=walls"])
+    with pytest.raises(ValueError, match="finetune.gae_lambda=1.5 invalid"):
+        MetaConfig.from_preset("paper", ["finetune.gae_lambda=1.5"])

@@ -10,6 +10,7 @@ game:
   scene: simple_room
   num_distractors: [0, 4]
   max_steps: 500
+  collision: contact  # contact: any contact is penalised; players: only other players (issue 14)
 selfplay:
   total_interactions: 2000000
   phase_interactions: 100000
@@ -34,6 +35,7 @@ finetune:
   # setting, same pool): SR Nav-0..4 0.97/0.93/0.87/0.80/0.78 -> 0.99/0.98/0.94/0.88/0.85, Meta-2
   # 0.73 -> 0.77, at a lower AR (the tracker keeps ~3.2 m instead of 2.5); 0.995 was worse.
   gamma: 0.99
+  gae_lambda: null  # null keeps the tracker's own (0.95)
   ent_coef: null  # null keeps the tracker's own entropy bonus
   num_games: 8
   navigator_games: 0  # games whose target and distractors are the scripted Nav-x walkers

@@ -7,6 +7,7 @@ game:
   scene: simple_room
   num_distractors: [0, 2]
   max_steps: 500
+  collision: contact  # contact: any contact is penalised; players: only other players (issue 14)
 selfplay:
   total_interactions: 120000
   phase_interactions: 30000
@@ -26,6 +27,7 @@ finetune:
   learning_rate: 0.0005
   strategy: uniform
   gamma: null  # null keeps the tracker's own discount
+  gae_lambda: null  # null keeps the tracker's own (0.95)
   ent_coef: null  # null keeps the tracker's own entropy bonus
   num_games: 8
   navigator_games: 0  # games whose target and distractors are the scripted Nav-x walkers

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from sb3_avt.envs.constants import MAX_DISTRACTORS, MAX_STEPS, MIN_IMAGE_SIZE, VISIBILITY_RULES
+from sb3_avt.envs.constants import COLLISION_RULES, MAX_DISTRACTORS, MAX_STEPS, MIN_IMAGE_SIZE, VISIBILITY_RULES
 from sb3_avt.envs.scenes import get_scene
 
 OBSERVATIONS = ("state", "image", "both")
@@ -35,6 +35,10 @@ class EnvConfig:
             the rendered image shows) or ``"cone"`` (cone and range only, as the SPEC and the
             reference define it; see :data:`~sb3_avt.envs.constants.VISIBILITY_RULES`). Spawning
             always uses the rays, so every rule starts from the same layouts.
+        collision: which contacts cost the collision penalty: ``"contact"`` (the default, the rule
+            every pool here was trained with: any contact, walls and obstacles included) or
+            ``"players"`` (another player's body only, as in the reference environment); a contact
+            blocks the move either way (see :data:`~sb3_avt.envs.constants.COLLISION_RULES`).
     """
 
     scene: str = "simple_room"
@@ -46,6 +50,7 @@ class EnvConfig:
     scripted: tuple[str, ...] = field(default_factory=tuple)
     renderer: str = "auto"
     visibility: str = "rays"
+    collision: str = "contact"
 
     def __post_init__(self) -> None:
         if isinstance(self.scripted, str | bytes):  # tuple("target") would be its letters
@@ -86,6 +91,8 @@ class EnvConfig:
             raise ValueError(f"unknown renderer {self.renderer!r}; valid: {list(RENDERERS)}")
         if self.visibility not in VISIBILITY_RULES:
             raise ValueError(f"unknown visibility rule {self.visibility!r}; valid: {list(VISIBILITY_RULES)}")
+        if self.collision not in COLLISION_RULES:
+            raise ValueError(f"unknown collision rule {self.collision!r}; valid: {list(COLLISION_RULES)}")
         if not isinstance(self.augment, bool):
             raise ValueError(f"augment={self.augment!r} invalid; valid: True or False")
         del scene

@@ -53,6 +53,11 @@ THETA_STAR = 0.0
 THETA_MAX = math.radians(45.0)
 #: Collision penalty, per agent and step.
 COLLISION_PENALTY = -1.0
+#: Which contacts cost ``COLLISION_PENALTY`` (every contact blocks the move either way):
+#: ``"contact"`` (a player's body touching anything: another player, a wall, an obstacle; the rule
+#: every pool here was trained with) or ``"players"`` (only another player's body, as the reference
+#: environment counts collisions, against other players only; walls and obstacles just stop).
+COLLISION_RULES = ("contact", "players")
 
 #: Camera: horizontal field of view and visibility range.
 FOV_DEG = 90.0

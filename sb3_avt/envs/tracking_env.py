@@ -276,7 +276,7 @@ class TrackingParallelEnv(ParallelEnv):
 
         proposal = integrate(self.poses, velocity)
         self.world.place(proposal, active)
-        collided = self.world.contacts(active)
+        collided, with_player = self.world.contacts(active)
         if collided.any():
             # A body that ran into something keeps its new heading but not its new position.
             proposal[collided, :2] = self.poses[collided, :2]
@@ -287,7 +287,8 @@ class TrackingParallelEnv(ParallelEnv):
         self._measure()
         self._lost = 0 if self._visible[1] else self._lost + 1
 
-        r = game_rewards(self._d, collided, COLLISION_PENALTY)
+        penalised = collided if self.config.collision == "contact" else with_player
+        r = game_rewards(self._d, penalised, COLLISION_PENALTY)
         rewards = {a: float(r[self._index[a]]) for a in self.agents}
         terminated = self._lost >= LOST_STEPS
         truncated = not terminated and self._step >= self.config.max_steps

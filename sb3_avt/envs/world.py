@@ -253,20 +253,23 @@ class World:
                     body, (100.0 + 5.0 * k, 100.0, -20.0), (0, 0, 0, 1), physicsClientId=c
                 )
 
-    def contacts(self, active: int) -> np.ndarray:
-        """Boolean per active player: is its body in contact with another player, a wall or an obstacle."""
+    def contacts(self, active: int) -> tuple[np.ndarray, np.ndarray]:
+        """Booleans per active player: is its body in contact with anything (another player, a wall
+        or an obstacle), and is it in contact with another player."""
         c = self.client
         pb.performCollisionDetection(physicsClientId=c)
         hit = np.zeros(active, dtype=bool)
+        by_player = np.zeros(active, dtype=bool)
         index = self._player_index
         for point in pb.getContactPoints(physicsClientId=c):
             if point[8] > _CONTACT_DEPTH:
                 continue
-            for body in (point[1], point[2]):
-                k = index.get(body)
+            a, b = index.get(point[1]), index.get(point[2])
+            for k, other in ((a, b), (b, a)):
                 if k is not None and k < active:
                     hit[k] = True
-        return hit
+                    by_player[k] |= other is not None
+        return hit, by_player
 
     def visible(self, poses: np.ndarray, rho: np.ndarray, theta: np.ndarray, active: int) -> np.ndarray:
         """Which active players the tracker (row 0) sees: inside the 90-degree cone and the 7 m range,

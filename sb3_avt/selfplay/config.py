@@ -19,6 +19,7 @@ class GameConfig:
     num_distractors: tuple[int, int] = (0, 4)
     max_steps: int = 500
     augment: bool = False
+    collision: str = "contact"  # which contacts are penalised: contact (any) or players (EnvConfig)
 
     def env_config(self, scripted: tuple[str, ...] = ()) -> EnvConfig:
         return EnvConfig(
@@ -28,6 +29,7 @@ class GameConfig:
             max_steps=self.max_steps,
             augment=self.augment,
             scripted=scripted,
+            collision=self.collision,
         )
 
 
@@ -97,8 +99,8 @@ BACKENDS = ("local", "ray")
 class FinetuneConfig:
     """Fine-tuning the meta tracker against opponents drawn from the whole pool.
 
-    ``gamma`` and ``ent_coef`` (optional) replace the discount and the entropy bonus the tracker
-    was trained with; ``None`` keeps them. ``navigator_games`` of the ``num_games`` games have their
+    ``gamma``, ``gae_lambda`` and ``ent_coef`` (optional) replace the discount, the GAE lambda and
+    the entropy bonus the tracker was trained with; ``None`` keeps them. ``navigator_games`` of the ``num_games`` games have their
     target and distractors driven by the scripted navigator (the Nav-x walkers) instead of by pool
     teams; 0, the SPEC's fine-tuning, uses pool teams only.
     """
@@ -108,12 +110,14 @@ class FinetuneConfig:
     strategy: str = "uniform"
     num_games: int = 8
     gamma: float | None = None
+    gae_lambda: float | None = None
     ent_coef: float | None = None
     navigator_games: int = 0
 
     def overrides(self) -> dict[str, float]:
         """The RecurrentPPO arguments that replace the loaded tracker's (learning rate included)."""
-        extra = {k: getattr(self, k) for k in ("gamma", "ent_coef") if getattr(self, k) is not None}
+        names = ("gamma", "gae_lambda", "ent_coef")
+        extra = {k: getattr(self, k) for k in names if getattr(self, k) is not None}
         return {"learning_rate": self.learning_rate, **extra}
 
 
@@ -166,6 +170,9 @@ class MetaConfig:
             raise ValueError(f"finetune.gamma={g!r} invalid; valid: null or 0 < gamma < 1")
         if ent is not None and not ent >= 0:
             raise ValueError(f"finetune.ent_coef={ent!r} invalid; valid: null or >= 0")
+        lam = self.finetune.gae_lambda
+        if lam is not None and not 0 < lam <= 1:
+            raise ValueError(f"finetune.gae_lambda={lam!r} invalid; valid: null or 0 < gae_lambda <= 1")
         ft = self.finetune
         if ft.num_games < 1:
             raise ValueError(f"finetune.num_games={ft.num_games!r} invalid; valid: a positive int")
