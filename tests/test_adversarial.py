@@ -300,30 +300,19 @@ def test_two_stage_tracker_is_tested_from_its_tuned_gains(tmp_path: Path, zoo: Z
     assert all(len(a) == 1 for a in starts) and set(actor.trackers) <= {a for s in starts for a in s}
 
 
+def _meta_and_follower(zoo: Zoo, interactions: int, seeds: tuple[int, ...]) -> list[str]:
+    """The command line of a tiny test of the meta tracker and the follower."""
+    overrides = [x for o in TINY[2:] for x in ("--set", o)]
+    trackers = ["--tracker", "meta", "--tracker", "follower"]
+    return [
+        *("--preset", "quick", "--zoo", str(zoo.root), *trackers, "--interactions", str(interactions)),
+        *("--seeds", *map(str, seeds), "--no-progress", *overrides),
+    ]
+
+
 def test_cli_end_to_end_writes_json_plot_and_readme(tmp_path: Path, zoo: Zoo) -> None:
     out = tmp_path / "results"
-    overrides = [x for o in TINY[2:] for x in ("--set", o)]
-    payload = adversarial_main(
-        [
-            "--preset",
-            "quick",
-            "--zoo",
-            str(zoo.root),
-            "--tracker",
-            "meta",
-            "--tracker",
-            "follower",
-            "--interactions",
-            "200",
-            "--seeds",
-            "0",
-            "1",
-            "--out",
-            str(out),
-            "--no-progress",
-            *overrides,
-        ]
-    )
+    payload = adversarial_main([*_meta_and_follower(zoo, 200, (0, 1)), "--out", str(out)])
     for name in ("adversarial.json", "adversarial.png", "README.md"):
         assert (out / name).stat().st_size > 0
     saved = json.loads((out / "adversarial.json").read_text())  # plain JSON: no NaN
@@ -406,24 +395,7 @@ def test_seeds_as_ray_tasks_give_the_local_curves(tmp_path: Path, zoo: Zoo) -> N
     """``--backend ray``: every seed of every tracker a Ray task that loads the tracker from its
     spec; each seed's curve is the local run's, the payload lists trackers and seeds in order."""
     pytest.importorskip("ray")
-    overrides = [x for o in TINY[2:] for x in ("--set", o)]
-    args = [
-        "--preset",
-        "quick",
-        "--zoo",
-        str(zoo.root),
-        "--tracker",
-        "meta",
-        "--tracker",
-        "follower",
-        "--interactions",
-        "100",
-        "--seeds",
-        "3",
-        "1",
-        "--no-progress",
-        *overrides,
-    ]
+    args = _meta_and_follower(zoo, 100, (3, 1))
     local = adversarial_main([*args, "--out", str(tmp_path / "local")])
     remote = adversarial_main([*args, "--out", str(tmp_path / "ray"), "--backend", "ray"])
     assert list(remote["trackers"]) == list(local["trackers"]) == ["meta tracker", "privileged follower"]
