@@ -71,8 +71,10 @@ def main(argv: list[str] | None = None) -> None:
     bad = [n for n in args.nodes if n < 1]
     if bad or args.cores < 1 or (args.cores == 1 and 1 in args.nodes):
         p.error(f"--nodes {args.nodes} --cores {args.cores}: valid: nodes >= 1 and at least 2 cores in all")
-    print("| nodes | sampler cores | CPU learner (10,000 updates) | GPU learner (40,000 updates, lower bound) "
-          "| episodes to the learner | parameters to the nodes (GPU learner) |")
+    print(
+        "| nodes | sampler cores | CPU learner (10,000 updates) | GPU learner (40,000 updates, lower bound) "
+        "| episodes to the learner | parameters to the nodes (GPU learner) |"
+    )
     print("|---|---|---|---|---|---|")
     for n in args.nodes:
         r = project(args, n)

@@ -21,7 +21,9 @@ from sb3_avt.common.jobs import JobRunner, JobsConfig, summary
 
 def main(argv: list[str] | None = None) -> list:
     p = argparse.ArgumentParser(
-        prog="python -m sb3_avt.jobs", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+        prog="python -m sb3_avt.jobs",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("file", type=Path, help="the jobs file (YAML)")
     p.add_argument("--logs", type=Path, help="logs and jobs.json (default: runs/jobs/<file's stem>)")
@@ -30,7 +32,13 @@ def main(argv: list[str] | None = None) -> list:
     args = p.parse_args(argv)
     try:
         config = JobsConfig.load(args.file)
-        runner = JobRunner(config, args.logs or Path("runs/jobs") / args.file.stem, args.backend, args.ray_address, args.resume)
+        runner = JobRunner(
+            config,
+            args.logs or Path("runs/jobs") / args.file.stem,
+            args.backend,
+            args.ray_address,
+            args.resume,
+        )
     except (ValueError, ImportError) as e:
         p.error(str(e))
     results = runner.run(lambda r: print(f"{r.name}: {r.status} ({r.wall_s / 60:.1f} min)", flush=True))

@@ -403,7 +403,14 @@ def test_seeds_as_ray_tasks_give_the_local_curves(tmp_path: Path, zoo: Zoo) -> N
         got = remote["trackers"][label]
         assert [c["seed"] for c in got["curves"]] == [3, 1]
         for mine, theirs in zip(got["curves"], result["curves"], strict=True):
-            for key in ("interactions", "returns", "success", "train_interactions", "train_returns", "phases"):
+            for key in (
+                "interactions",
+                "returns",
+                "success",
+                "train_interactions",
+                "train_returns",
+                "phases",
+            ):
                 assert mine[key] == theirs[key], (label, mine["seed"], key)
     saved = json.loads((tmp_path / "ray" / "adversarial.json").read_text())
     assert saved["trackers"].keys() == remote["trackers"].keys() and "--backend ray" in saved["command"]

@@ -133,5 +133,7 @@ def test_runs_of_two_stages_compared_on_wall_clock_through_tag_alternatives(tmp_
         read_series(student, [wanted], x="hours")
     with pytest.raises(ValueError, match=r"tags \['a\|b'\] were not logged"):
         read_series(student, ["a|b"])
-    out = main([str(student), str(baseline), "--tags", wanted, "--x", "wall", "--out", str(tmp_path / "w.png")])
+    out = main(
+        [str(student), str(baseline), "--tags", wanted, "--x", "wall", "--out", str(tmp_path / "w.png")]
+    )
     assert out.read_bytes()[:8] == PNG_MAGIC

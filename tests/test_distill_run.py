@@ -251,7 +251,9 @@ def test_scripted_opponents_ablation_needs_only_the_teacher(tmp_path, meta_model
         "no_curriculum",
         "no_attention",
     ]
-    assert Zoo.open(out_zoo).get("tracker", entry.step).metrics["teacher_pool"] == teacher_only.root.as_posix()
+    assert (
+        Zoo.open(out_zoo).get("tracker", entry.step).metrics["teacher_pool"] == teacher_only.root.as_posix()
+    )
     assert [e.step for e in Zoo.open(teacher_only.root).entries("tracker")] == [7]  # left as it was
     with pytest.raises(SystemExit):  # the full method needs the pool's teams
         main([*tiny(tmp_path, teacher_only, run_dir=tmp_path / "full"), "--no-progress"])

@@ -283,12 +283,12 @@ def test_random_tracker_entry_point():
 
 
 def test_zoo_tracker_honours_deterministic(tiny_pool):
-    from sb3_avt.evaluate import _parser, build_tracker
+    from sb3_avt.evaluation.settings_stage import build_tracker, make_parser
 
     for flag, expected in (([], False), (["--deterministic"], True)):
-        built = build_tracker(_parser().parse_args(["--zoo", str(tiny_pool.root), *flag]))
-        assert built.actor.deterministic is expected and built.observation == "state"
-        assert "tracker-" in built.name and built.method == "teacher"
+        tracker, actor = build_tracker(make_parser().parse_args(["--zoo", str(tiny_pool.root), *flag]))
+        assert actor.deterministic is expected and tracker.observation == "state"
+        assert "tracker-" in tracker.description and tracker.method == "teacher"
 
 
 def test_entry_point_visibility_rule(tmp_path):

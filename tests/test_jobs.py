@@ -11,7 +11,17 @@ import yaml
 from sb3_avt.common.jobs import Job, JobRunner, JobsConfig
 from sb3_avt.jobs import main
 
-EVAL = ["--tracker", "follower", "--settings", "nav-0", "--episodes", "1", "--max-steps", "5", "--no-progress"]
+EVAL = [
+    "--tracker",
+    "follower",
+    "--settings",
+    "nav-0",
+    "--episodes",
+    "1",
+    "--max-steps",
+    "5",
+    "--no-progress",
+]
 
 
 def _file(tmp_path: Path, jobs: list[dict]) -> Path:
@@ -23,7 +33,12 @@ def _file(tmp_path: Path, jobs: list[dict]) -> Path:
 def _jobs(out: Path) -> list[dict]:
     return [
         {"name": "first", "stage": "evaluate", "args": [*EVAL, "--out", str(out / "first.json")]},
-        {"name": "bad", "stage": "evaluate", "args": [*EVAL, "--settings", "nav-9"], "retry_args": ["--seed", "3"]},
+        {
+            "name": "bad",
+            "stage": "evaluate",
+            "args": [*EVAL, "--settings", "nav-9"],
+            "retry_args": ["--seed", "3"],
+        },
         {"name": "after_bad", "stage": "evaluate", "args": EVAL, "after": ["bad"]},
         {"name": "after_first", "stage": "evaluate", "args": [*EVAL, "--seed", "7"], "after": ["first"]},
     ]

@@ -146,7 +146,9 @@ def test_a_run_at_a_smaller_budget_is_its_methods_row_with_the_budget_beside_the
     label; the paper's row stays "not measured"; SARL+ at that budget goes in the end-to-end rows."""
     key = budget_key("no_teacher", "cpu budget (77 min)")
     assert key == "no_teacher_student|cpu budget (77 min)"
-    assert method_of({"method": key}) == key and method_of({"method": "no_teacher | cpu budget (77 min)"}) == key
+    assert (
+        method_of({"method": key}) == key and method_of({"method": "no_teacher | cpu budget (77 min)"}) == key
+    )
     m = method(key)
     assert (m.name, m.group, m.paper, m.expected) == (
         "w/o teacher-student learning, cpu budget (77 min)",
@@ -320,6 +322,25 @@ def test_results_under_the_pixel_rule_are_a_method_of_their_own(tmp_path):
         "| Privileged follower (grounded state, ours only) [pixels visibility] | - | - | - | 300 | 500 | 1.00 |"
         in (report_markdown(found, plot=None))
     )
+
+
+def test_results_under_the_players_collision_rule_are_a_method_of_their_own(tmp_path):
+    records = [EpisodeRecord(300.0, 500, True, None, 0.5, 0, 2, seed=i) for i in range(2)]
+    kwargs = {"visibility": "cone", "collision": "players"}
+    result = EvaluationResult("nav-2", records, summarise(records), {"env_kwargs": kwargs})
+    save_results(
+        {"nav-2": result}, tmp_path / "follower" / "nav.json", {"tracker": "follower", "env_kwargs": kwargs}
+    )
+    default = {"visibility": "rays", "collision": "contact"}
+    save_results(
+        {"nav-2": result},
+        tmp_path / "follower" / "nav_default.json",
+        {"tracker": "follower", "env_kwargs": default},
+    )
+    assert sorted(m.method for m in collect_results(tmp_path).measured) == [
+        "Privileged follower (grounded state, ours only) [cone visibility, players collisions]",
+        "follower",
+    ]
 
 
 def test_the_folders_notes_come_after_the_header(tmp_path):

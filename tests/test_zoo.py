@@ -255,11 +255,14 @@ def test_a_checkpoint_saved_before_the_pose_bounds_still_loads(zoo: Zoo, ppo: PP
 
     bounded = state_space()
     assert np.isfinite(bounded["poses"].low).all() and np.isfinite(bounded["poses"].high).all()
+    assert repr(bounded["poses"]) == "Box(-20.0, 20.0, (6, 5), float32)"  # plain: the untrusted reader parses it
     unbounded = spaces.Dict(
         {**bounded.spaces, "poses": spaces.Box(-np.inf, np.inf, bounded["poses"].shape, np.float32)}
     )
     assert space_compatible(unbounded, bounded) and not space_compatible(bounded, unbounded)
-    narrow = spaces.Dict({**bounded.spaces, "poses": spaces.Box(-0.5, 0.5, bounded["poses"].shape, np.float32)})
+    narrow = spaces.Dict(
+        {**bounded.spaces, "poses": spaces.Box(-0.5, 0.5, bounded["poses"].shape, np.float32)}
+    )
     assert not space_compatible(narrow, bounded)
     assert not space_compatible(spaces.Dict({"poses": unbounded["poses"]}), bounded)  # keys differ
 
@@ -268,14 +271,24 @@ def test_a_checkpoint_saved_before_the_pose_bounds_still_loads(zoo: Zoo, ppo: PP
             super().__init__()
             self.observation_space = unbounded
 
-    old = PPO("MultiInputPolicy", OldEnv(), n_steps=8, batch_size=8, n_epochs=1, seed=0, policy_kwargs={"net_arch": [8]})
+    old = PPO(
+        "MultiInputPolicy",
+        OldEnv(),
+        n_steps=8,
+        batch_size=8,
+        n_epochs=1,
+        seed=0,
+        policy_kwargs={"net_arch": [8]},
+    )
     entry = zoo.add("distractor", old, step=30)
     assert space_from_json(entry.observation_space) == unbounded
     model = zoo.load(entry, env=StateEnv(), expect_observation_space=bounded)  # the env of today
     assert model.observation_space == bounded
     policy = zoo.load_policy(entry, expect_observation_space=bounded)
     obs = StateEnv().observation_space.sample()
-    np.testing.assert_array_equal(policy.predict(obs, deterministic=True)[0], old.predict(obs, deterministic=True)[0])
+    np.testing.assert_array_equal(
+        policy.predict(obs, deterministic=True)[0], old.predict(obs, deterministic=True)[0]
+    )
 
 
 def test_the_shipped_pool_loads_against_todays_env() -> None:

@@ -165,7 +165,9 @@ def run_job(job: Job, cwd: str, log: str, attempt: int = 1) -> JobResult:
     with open(log, "x") as out:  # never over another attempt's log
         out.write(f"$ {' '.join(command)}\n")
         out.flush()
-        code = subprocess.call(command, cwd=cwd, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+        code = subprocess.call(
+            command, cwd=cwd, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL
+        )
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     status = "ok" if code == 0 else "failed"
@@ -297,4 +299,14 @@ def summary(results: Sequence[JobResult]) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["BACKENDS", "RESULTS", "STAGES", "Job", "JobResult", "JobRunner", "JobsConfig", "run_job", "summary"]
+__all__ = [
+    "BACKENDS",
+    "RESULTS",
+    "STAGES",
+    "Job",
+    "JobResult",
+    "JobRunner",
+    "JobsConfig",
+    "run_job",
+    "summary",
+]

@@ -4,7 +4,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from sb3_avt.envs.constants import COLLISION_RULES, MAX_DISTRACTORS, MAX_STEPS, MIN_IMAGE_SIZE, VISIBILITY_RULES
+from sb3_avt.envs.constants import (
+    COLLISION_RULES,
+    MAX_DISTRACTORS,
+    MAX_STEPS,
+    MIN_IMAGE_SIZE,
+    VISIBILITY_RULES,
+)
 from sb3_avt.envs.scenes import get_scene
 
 OBSERVATIONS = ("state", "image", "both")

@@ -75,8 +75,8 @@ VISIBILITY_RULES = ("rays", "pixels", "cone")
 VISIBLE_PIXEL_FRACTION = 20 / 120**2
 #: Scale of rho in the grounded state (ref: 1 / 2.5 m).
 RHO_OBS_SCALE = 1.0 / 2.5
-#: Upper bound of the scaled distance feature ``rho / 2.5`` in the grounded state: 50 m, beyond the
-#: diagonal of every scene (tests/test_observations.py checks it), so the pose rows have finite bounds.
+#: Bound of every pose feature in the grounded state (``-MAX_RHO_OBS..MAX_RHO_OBS``): the scaled
+#: distance ``rho / 2.5`` reaches it at 50 m, beyond the diagonal of every scene (tests/test_scenes.py).
 MAX_RHO_OBS = 20.0
 
 #: Success: the target seen in at least SUCCESS_SEEN of the last SUCCESS_WINDOW steps at the end.

@@ -24,13 +24,15 @@ from sb3_avt.envs.constants import MAX_AGENTS, MAX_RHO_OBS, NUM_ACTIONS, POSE_FE
 from sb3_avt.envs.dynamics import wrap_angle
 
 
-def pose_bounds() -> tuple[np.ndarray, np.ndarray]:
-    """``(low, high)`` of the ``poses`` rows: ``rho / 2.5`` in ``[0, MAX_RHO_OBS]``, cosines and sines
-    in ``[-1, 1]``. Pools saved before these bounds (``-inf..inf``) still load: a checkpoint's Box
-    that contains the env's is compatible (:func:`sb3_avt.pool.zoo_format.space_compatible`)."""
-    low = np.tile(np.array([0.0, -1.0, -1.0, -1.0, -1.0], dtype=np.float32), (MAX_AGENTS, 1))
-    high = np.tile(np.array([MAX_RHO_OBS, 1.0, 1.0, 1.0, 1.0], dtype=np.float32), (MAX_AGENTS, 1))
-    return low, high
+def pose_bounds() -> tuple[float, float]:
+    """``(low, high)`` of every ``poses`` feature: ``-MAX_RHO_OBS..MAX_RHO_OBS``. The distance
+    feature ``rho / 2.5`` lies in ``0..MAX_RHO_OBS`` and the cosines and sines in ``-1..1``; one
+    finite bound for all keeps the space's repr a plain ``Box(-20.0, 20.0, (6, 5), float32)``, which
+    the untrusted-file reader can parse (:mod:`sb3_avt.pool.untrusted`; a Box with per-element
+    bounds is described by its arrays, which it cannot). Pools saved before these bounds
+    (``-inf..inf``) still load: a checkpoint's Box that contains the env's is compatible
+    (:func:`sb3_avt.pool.zoo_format.space_compatible`)."""
+    return -MAX_RHO_OBS, MAX_RHO_OBS
 
 
 def state_space() -> spaces.Dict:

@@ -183,8 +183,9 @@ def _read_results(
 ) -> None:
     results, meta = load_results(path)
     entry.kind, entry.tracker, entry.commands = "results", str(meta.get("tracker", "")), _commands(meta)
+    env_kwargs = meta.get("env_kwargs") or {}
     entry.method = chosen or _under_rule(
-        method_of(meta, name), (meta.get("env_kwargs") or {}).get("visibility")
+        method_of(meta, name), env_kwargs.get("visibility"), env_kwargs.get("collision")
     )
     file_scene = (meta.get("env_kwargs") or {}).get("scene") or meta.get("scene")
     for key, result in results.items():
@@ -196,12 +197,16 @@ def _read_results(
         entry.settings.append(f"{scene}/{setting}")
 
 
-def _under_rule(key: str, visibility: Any) -> str:
-    """Results under another "in view" rule than the default rays are a method of their own (a row
-    labelled with the rule), so that they never stand in for the default rule's row."""
-    if visibility in (None, "rays"):
-        return key
-    return f"{method(key).name} [{visibility} visibility]"
+def _under_rule(key: str, visibility: Any, collision: Any = None) -> str:
+    """Results under another "in view" rule than the default rays, or another collision rule than
+    the default contact, are a method of their own (a row labelled with the rules), so that they
+    never stand in for the default rules' row."""
+    rules = []
+    if visibility not in (None, "rays"):
+        rules.append(f"{visibility} visibility")
+    if collision not in (None, "contact"):
+        rules.append(f"{collision} collisions")
+    return f"{method(key).name} [{', '.join(rules)}]" if rules else key
 
 
 def _read_meta_table(
@@ -209,7 +214,7 @@ def _read_meta_table(
 ) -> None:
     meta = {k: v for k, v in data.items() if k != "rows"}
     entry.kind, entry.tracker, entry.commands = "meta_table", str(meta.get("tracker", "")), _commands(meta)
-    entry.method = chosen or _under_rule(method_of(meta, name), meta.get("visibility"))
+    entry.method = chosen or _under_rule(method_of(meta, name), meta.get("visibility"), meta.get("collision"))
     scene = _scene(data.get("scene"))
     parsed = [(Setting.parse(k).name, dict(s)) for k, s in data["rows"].items()]  # all or nothing
     for setting, summary in parsed:

@@ -33,7 +33,16 @@ from sb3_avt.measure.metrics import EpisodeAccumulator, EpisodeRecord, summarise
 
 SETTING_KINDS = ("nav", "meta")
 #: Env arguments a caller may set; the distractor count and the scripted roles come from the setting.
-ENV_KWARGS = ("scene", "observation", "image_size", "augment", "max_steps", "renderer", "visibility")
+ENV_KWARGS = (
+    "scene",
+    "observation",
+    "image_size",
+    "augment",
+    "max_steps",
+    "renderer",
+    "visibility",
+    "collision",
+)
 OPPONENT_ROLES = ("target", "distractor")
 _SETTING_RE = re.compile(r"^\s*(nav|meta)[-_ ]?(\d+)\s*$", re.IGNORECASE)
 

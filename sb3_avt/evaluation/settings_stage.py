@@ -1,0 +1,211 @@
+"""The ``evaluate`` stage: one tracker in chosen settings (``python -m sb3_avt.evaluate``).
+
+:func:`make_parser` declares its options (``description`` is the entry point's docstring), :func:`build_tracker`
+turns the parsed tracker options into a :class:`~sb3_avt.evaluation.trackers.ResolvedTracker` and its
+actor, and :func:`run` evaluates each setting, prints the table, and saves the JSON after every
+setting (and the failure videos with ``--videos``). The entry point only parses and calls these.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from sb3_avt.common.cli import add_evaluation_arguments, command_line, int_in, positive_int
+from sb3_avt.common.config_io import git_revision
+from sb3_avt.common.torch_setup import configure_torch
+from sb3_avt.envs.config import MAX_IMAGE_SIZE, OBSERVATIONS, RENDERERS, EnvConfig
+from sb3_avt.envs.constants import COLLISION_RULES, MAX_STEPS, MIN_IMAGE_SIZE, VISIBILITY_RULES
+from sb3_avt.envs.scenes import SCENES
+from sb3_avt.evaluation.report import print_table, save_results
+from sb3_avt.evaluation.trackers import (
+    ALGORITHMS,
+    STUDENT_ABLATIONS,
+    TRACKER_KINDS,
+    ResolvedTracker,
+    resolve_tracker,
+)
+from sb3_avt.evaluation.videos import add_video_arguments, write_failure_videos
+from sb3_avt.measure.runner import EvaluationResult, Setting, evaluate_settings
+from sb3_avt.pool.shipped import resolve_pool
+from sb3_avt.pool.zoo import Zoo
+
+TRACKERS = ("follower", "random")
+DEFAULT_SETTINGS = ("nav-0", "nav-1", "nav-2", "nav-3", "nav-4")
+
+
+def make_parser(description: str = __doc__) -> argparse.ArgumentParser:
+    """The ``evaluate`` stage's options, with ``description`` as the ``--help`` text."""
+    p = argparse.ArgumentParser(
+        prog="python -m sb3_avt.evaluate",
+        description=description,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    who = p.add_mutually_exclusive_group()
+    who.add_argument(
+        "--tracker", choices=TRACKERS, default="follower", help="built-in tracker (default: follower)"
+    )
+    who.add_argument(
+        "--model",
+        type=Path,
+        help="an SB3 .zip (model.save); read from plain data and tensors only, never unpickled",
+    )
+    who.add_argument(
+        "--zoo",
+        type=Path,
+        help="a pool folder: evaluate one of its trackers (--pool-tracker), loaded from parameters only",
+    )
+    p.add_argument(
+        "--pool-tracker",
+        choices=TRACKER_KINDS,
+        default="meta",
+        help="with --zoo: meta (default), student (--ablation picks an ablation's) or latest",
+    )
+    p.add_argument("--ablation", action="append", choices=STUDENT_ABLATIONS, default=[], help="with --zoo")
+    p.add_argument(
+        "--algo",
+        choices=list(ALGORITHMS),
+        default="auto",
+        help="class of --model; auto reads it from its policy",
+    )
+    p.add_argument(
+        "--deterministic", action="store_true", help="--model or --zoo takes its most likely action"
+    )
+    p.add_argument(
+        "--settings", nargs="+", default=list(DEFAULT_SETTINGS), help="e.g. nav-0 nav-2 (default: nav-0..4)"
+    )
+    add_evaluation_arguments(p, None, out_help="write the results as JSON here")
+    p.add_argument("--scene", choices=sorted(SCENES), default="simple_room")
+    p.add_argument(
+        "--observation", choices=OBSERVATIONS, help="tracker input (default: state, or the model's)"
+    )
+    p.add_argument(
+        "--image-size",
+        type=int_in(MIN_IMAGE_SIZE, MAX_IMAGE_SIZE),
+        help="image side (default: the model's, else 120, the paper's)",
+    )
+    p.add_argument("--augment", action="store_true", help="randomise textures and light per episode")
+    p.add_argument("--max-steps", type=positive_int, default=MAX_STEPS)
+    p.add_argument("--renderer", choices=RENDERERS, default="auto")
+    p.add_argument(
+        "--visibility",
+        choices=VISIBILITY_RULES,
+        default="rays",
+        help="what 'in view' means: rays (default, as trained), pixels (what the image shows) or "
+        "cone (the SPEC's: cone and range, occlusion ignored)",
+    )
+    p.add_argument(
+        "--collision",
+        choices=COLLISION_RULES,
+        default="contact",
+        help="which contacts are penalised: contact (default, any, as trained) or players (others' bodies only)",
+    )
+    p.add_argument("--threads", type=positive_int, default=1, help="torch threads for --model")
+    add_video_arguments(p)
+    return p
+
+
+def build_tracker(args: argparse.Namespace) -> tuple[ResolvedTracker, Any]:
+    """The tracker of the parsed arguments (:func:`~sb3_avt.evaluation.trackers.resolve_tracker`)
+    and its actor for ``args.seed``.
+
+    Raises:
+        ValueError: a missing ``--model`` file, a bad pool (``ZooError``), an ``--algo`` that does
+            not fit the file.
+    """
+    zoo = None
+    if args.zoo is not None:
+        configure_torch(args.threads)
+        zoo = Zoo.open(resolve_pool(args.zoo))
+        zoo.verify()  # a bad entry fails here, before any episode
+        name = args.pool_tracker
+    elif args.model is not None:
+        configure_torch(args.threads)
+        if not args.model.is_file():
+            raise ValueError(f"--model {args.model}: no such file")
+        name = str(args.model)
+    else:
+        name = args.tracker
+    t = resolve_tracker(name, zoo, ablations=args.ablation, deterministic=args.deterministic, algo=args.algo)
+    return t, t.make(args.seed)
+
+
+def run(
+    parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[str] | None = None
+) -> dict[str, EvaluationResult]:
+    """Check the parsed ``args`` (``parser.error`` on a bad one, before any episode), build the
+    tracker, evaluate each setting, print the table and save the JSON; returns the results."""
+    try:
+        settings = [Setting.parse(s) for s in args.settings]
+    except ValueError as e:
+        parser.error(str(e))
+    meta = [s.name for s in settings if s.kind == "meta"]
+    if meta:
+        parser.error(
+            f"settings {meta} need opponent policies, which this entry point does not load; use "
+            "sb3_avt.measure.runner.evaluate(..., opponents=...) or python -m sb3_avt.evaluate_meta"
+        )
+    try:
+        resolved, tracker = build_tracker(args)
+    except ValueError as e:
+        parser.error(str(e))
+    name, needed, size, method = (
+        resolved.description,
+        resolved.observation,
+        resolved.image_size,
+        resolved.method,
+    )
+    observation = args.observation or needed
+    if args.tracker == "follower" and args.model is None and args.zoo is None and observation == "image":
+        parser.error("the follower reads the grounded state: use --observation state or both")
+    env_kwargs = {
+        "scene": args.scene,
+        "observation": observation,
+        "image_size": args.image_size or size,
+        "augment": args.augment,
+        "max_steps": args.max_steps,
+        "renderer": args.renderer,
+        "visibility": args.visibility,
+        "collision": args.collision,
+    }
+    try:
+        EnvConfig(**env_kwargs)  # e.g. a model's image size the env cannot render: refused before any episode
+    except ValueError as e:
+        parser.error(str(e))
+    metadata = {
+        "command": command_line("sb3_avt.evaluate", argv),
+        "git_revision": git_revision(),
+        "tracker": name,
+        **({"method": method} if method else {}),  # a pool's student is not its teacher
+        "episodes": args.episodes,
+        "seed": args.seed,
+        "env_kwargs": env_kwargs,
+        "deterministic": args.deterministic,
+    }
+    results: dict[str, EvaluationResult] = {}
+
+    def save(result: EvaluationResult) -> None:
+        results[result.setting] = result
+        if args.out is not None:  # after every setting, so a long run keeps what it finished
+            save_results(results, args.out, metadata)
+        if args.videos is not None:
+            entries = write_failure_videos(
+                tracker, result, args.videos, args.videos_per_kind, None, env_kwargs, args.deterministic
+            )
+            print(f"{result.setting}: {len(entries)} failure videos in {args.videos}")
+
+    evaluate_settings(
+        tracker,
+        settings,
+        on_result=save,
+        n_episodes=args.episodes,
+        seed=args.seed,
+        env_kwargs=env_kwargs,
+        deterministic=args.deterministic,
+        progress=not args.no_progress,
+    )
+    print_table(results, title=f"{name}, {args.scene}, {args.episodes} episodes, seed {args.seed}")
+    if args.out is not None:
+        print(f"results written to {args.out}")
+    return results
