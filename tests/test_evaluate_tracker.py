@@ -9,9 +9,10 @@ import torch as th
 
 from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.models import make_student
-from sb3_avt.evaluate_tracker import main, pick_columns
+from sb3_avt.evaluate_tracker import main
 from sb3_avt.evaluation.results_report import collect_results
 from sb3_avt.evaluation.tables import results_path, table_columns
+from sb3_avt.evaluation.tracker_columns_stage import pick_columns
 from sb3_avt.evaluation.trackers import entry_method, observation_of, student_entry, tracker_entry
 from sb3_avt.pool.zoo import Zoo, ZooError
 

@@ -255,7 +255,9 @@ def test_a_checkpoint_saved_before_the_pose_bounds_still_loads(zoo: Zoo, ppo: PP
 
     bounded = state_space()
     assert np.isfinite(bounded["poses"].low).all() and np.isfinite(bounded["poses"].high).all()
-    assert repr(bounded["poses"]) == "Box(-20.0, 20.0, (6, 5), float32)"  # plain: the untrusted reader parses it
+    assert (
+        repr(bounded["poses"]) == "Box(-20.0, 20.0, (6, 5), float32)"
+    )  # plain: the untrusted reader parses it
     unbounded = spaces.Dict(
         {**bounded.spaces, "poses": spaces.Box(-np.inf, np.inf, bounded["poses"].shape, np.float32)}
     )
