@@ -19,57 +19,13 @@ no_attention, csrt, kcf, mil, follower, random).
 
 from __future__ import annotations
 
-import argparse
-from pathlib import Path
-
-from sb3_avt.evaluation.comparison import comparison_markdown
-from sb3_avt.evaluation.paper import PAPER_TABLES
-from sb3_avt.evaluation.results_report import NORMALISED_PLOT, README, CollectedResults, write_report
-
-
-def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
-        prog="python -m sb3_avt.report",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
-    p.add_argument(
-        "--results", type=Path, default=Path("results"), help="the results folder (default: results)"
-    )
-    p.add_argument(
-        "--method",
-        action="append",
-        default=[],
-        metavar="FILE=KEY",
-        help="the method of a results file (path relative to --results), e.g. student/nav.json=ours (repeatable)",
-    )
-    p.add_argument("--quiet", action="store_true", help="do not print the tables")
-    return p
+from sb3_avt.evaluation.report_stage import make_parser, run
+from sb3_avt.evaluation.results_report import CollectedResults
 
 
 def main(argv: list[str] | None = None) -> CollectedResults:
-    """Parse, collect the results, write the README and the plot, print the tables."""
-    parser = _parser()
-    args = parser.parse_args(argv)
-    methods = {}
-    for item in args.method:
-        name, sep, key = item.partition("=")
-        if not sep or not name or not key:
-            parser.error(f"--method {item!r}: valid: FILE=KEY, e.g. student/nav.json=ours")
-        methods[name] = key
-    if not args.results.is_dir():
-        parser.error(f"--results {args.results}: no such folder")
-    _, found = write_report(args.results, methods)
-    if not args.quiet:
-        index = found.index()
-        for table in PAPER_TABLES.values():
-            print(f"## {table.title}\n")
-            print(comparison_markdown(table, index))
-    print(
-        f"read {len(found.files)} JSON files ({len(found.skipped)} skipped); wrote "
-        f"{args.results / README} and {args.results / NORMALISED_PLOT}"
-    )
-    return found
+    parser = make_parser(__doc__)
+    return run(parser, parser.parse_args(argv), argv)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,118 @@
+"""The ``evaluate_meta`` stage: the meta tracker's table, the curriculum and the report of ``results/meta``.
+
+:func:`make_parser` declares its options (``description``: the entry point's docstring, which
+explains them); :func:`run` checks them and runs the chosen parts. ``python -m sb3_avt.evaluate_meta``
+only parses and calls these.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from sb3_avt.common.cli import add_evaluation_arguments, command_line, positive_int
+from sb3_avt.common.torch_setup import configure_torch
+from sb3_avt.envs.constants import VISIBILITY_RULES
+from sb3_avt.evaluation.meta import (
+    curriculum,
+    meta_tracker_entry,
+    meta_tracker_table,
+    sb3_tracker,
+)
+from sb3_avt.evaluation.meta_report import curriculum_steps, merge_curriculum, write_report
+from sb3_avt.evaluation.report import markdown_table, write_json
+from sb3_avt.policies.follower import PrivilegedFollower
+from sb3_avt.pool.shipped import resolve_pool
+from sb3_avt.pool.zoo import Zoo
+
+PARTS = ("table", "curriculum", "report")
+CURRICULUM_TRACKERS = {"meta": "meta tracker", "follower": "privileged follower"}
+
+
+def make_parser(description: str = __doc__) -> argparse.ArgumentParser:
+    """The ``evaluate_meta`` stage's options, with ``description`` as the ``--help`` text."""
+    parser = argparse.ArgumentParser(
+        prog="python -m sb3_avt.evaluate_meta",
+        description=description,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("--zoo", default="zoo/meta", help="the pool written by train_meta / finetune_tracker")
+    add_evaluation_arguments(parser, Path("results/meta"))
+    parser.add_argument(
+        "--parts", nargs="+", choices=PARTS, default=list(PARTS), help="what to do (default: all)"
+    )
+    parser.add_argument(
+        "--curriculum-episodes", type=positive_int, default=50, help="episodes per snapshot and tracker"
+    )
+    parser.add_argument(
+        "--curriculum-points", type=positive_int, default=9, help="pool snapshots in the curriculum"
+    )
+    parser.add_argument(
+        "--curriculum-trackers",
+        nargs="+",
+        choices=sorted(CURRICULUM_TRACKERS),
+        default=sorted(CURRICULUM_TRACKERS),
+        help="trackers of the curriculum",
+    )
+    parser.add_argument(
+        "--visibility",
+        choices=VISIBILITY_RULES,
+        default="rays",
+        help="the table's 'in view' rule: rays (default, as trained) or pixels (what the image shows)",
+    )
+    parser.add_argument("--threads", type=positive_int, default=1, help="torch threads")
+    return parser
+
+
+def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[str] | None = None) -> dict:
+    """Check the parsed ``args`` (``parser.error`` on a bad one, before any work) and run the stage."""
+    configure_torch(args.threads)
+    command = command_line("sb3_avt.evaluate_meta", argv)
+    progress = not args.no_progress
+    result: dict[str, Any] = {}
+    needs_meta = "table" in args.parts or ("curriculum" in args.parts and "meta" in args.curriculum_trackers)
+    try:
+        zoo = Zoo.open(resolve_pool(args.zoo))
+        zoo.verify()  # a bad entry fails here, before any episode
+        if needs_meta:
+            entry = meta_tracker_entry(zoo)
+            tracker = sb3_tracker(zoo, entry)
+    except ValueError as e:  # ZooError is a ValueError: no pool, no meta tracker
+        parser.error(str(e))
+    if "table" in args.parts:
+        table = meta_tracker_table(
+            tracker, zoo, args.episodes, seed=args.seed, progress=progress, visibility=args.visibility
+        )
+        write_json(
+            args.out / "meta_tracker.json",
+            {
+                "tracker": entry.file,
+                "step": entry.step,
+                "episodes": args.episodes,
+                "seed": args.seed,
+                "visibility": args.visibility,
+                "command": command,
+                "rows": table,
+            },
+        )
+        print(markdown_table(table))
+        result["table"] = table
+    if "curriculum" in args.parts:
+        trackers = {
+            CURRICULUM_TRACKERS[k]: (tracker if k == "meta" else PrivilegedFollower())
+            for k in args.curriculum_trackers
+        }
+        steps = curriculum_steps(zoo, args.curriculum_points)
+        rows = curriculum(trackers, zoo, steps, args.curriculum_episodes, seed=args.seed, progress=progress)
+        meta = {
+            "episodes": args.curriculum_episodes,
+            "num_distractors": 2,
+            "seed": args.seed,
+            "command": command,
+        }
+        merge_curriculum(args.out / "curriculum.json", rows, meta)
+        result["curriculum"] = rows
+    if "report" in args.parts:
+        print(write_report(args.out, args.zoo))
+    return result
