@@ -41,7 +41,10 @@ def main(argv: list[str] | None = None) -> list:
         )
     except (ValueError, ImportError) as e:
         p.error(str(e))
-    results = runner.run(lambda r: print(f"{r.name}: {r.status} ({r.wall_s / 60:.1f} min)", flush=True))
+    try:
+        results = runner.run(lambda r: print(f"{r.name}: {r.status} ({r.wall_s / 60:.1f} min)", flush=True))
+    except ValueError as e:  # a job needing more cpus than the cluster has, before any job starts
+        p.error(str(e))
     print(summary(results))
     if any(r.status != "ok" for r in results):
         sys.exit(1)

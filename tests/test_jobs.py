@@ -86,6 +86,10 @@ def test_jobs_as_ray_tasks_record_the_same_and_leave_no_ray_behind(tmp_path: Pat
     _check(results, logs, out)
     assert json.loads((logs / "jobs.json").read_text())["backend"] == "ray"
     assert not ray.is_initialized()
+    huge = JobsConfig((Job("huge", "evaluate", tuple(EVAL), cpus=10_000),))
+    with pytest.raises(ValueError, match=r"jobs \['huge'\] need more cpus than the Ray cluster has"):
+        JobRunner(huge, tmp_path / "huge", backend="ray").run()
+    assert not ray.is_initialized()
 
 
 @pytest.mark.parametrize(

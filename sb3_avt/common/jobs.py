@@ -269,6 +269,10 @@ class JobRunner:
         ray = self.ray
         started = start_ray(ray, self.address)
         try:
+            total = ray.cluster_resources().get("CPU", 0)
+            big = [j.name for j in self.config.jobs if j.name not in self.done and j.cpus > total]
+            if big:  # its task would wait for ever
+                raise ValueError(f"jobs {big} need more cpus than the Ray cluster has ({total:g})")
             refs: dict[str, Any] = {}
             names: dict[Any, str] = {}
             for job in self.config.jobs:
