@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 import torch as th
+from gymnasium import spaces
 
 from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.models import make_student
@@ -52,6 +54,9 @@ def test_tracker_kinds_pick_their_entries(pool):
     student = pool.load_policy(student_entry(pool))
     assert observation_of(student.observation_space) == ("both", 115)
     assert observation_of(pool.load_policy(tracker_entry(pool, "meta")).observation_space)[0] == "state"
+    # a visual RL baseline's model stores SB3's transposed image space, channels first
+    assert observation_of(spaces.Box(0, 255, (3, 120, 120), np.uint8)) == ("image", 120)
+    assert observation_of(spaces.Box(0, 255, (120, 120, 3), np.uint8)) == ("image", 120)
 
 
 def test_visual_rl_methods_keep_their_key(pool, meta_model, tmp_path):

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 from gymnasium import spaces
+from stable_baselines3.common.preprocessing import is_image_space_channels_first
 
 from sb3_avt.baselines.box_controller import load_gains
 from sb3_avt.baselines.two_stage import PASSIVE_TRACKERS, TwoStageTrackers
@@ -109,12 +110,20 @@ def observation_of(space: spaces.Space) -> tuple[str, int]:
     if isinstance(space, spaces.Dict):
         if "image" not in space.spaces:
             return "state", 120
-        return "both", int(space["image"].shape[0])
+        return "both", _image_side(space["image"])
     if isinstance(space, spaces.Box) and len(space.shape) == 3:
-        return "image", int(space.shape[0])
+        return "image", _image_side(space)
     raise ValueError(
         f"a model observing {space} cannot track here; valid: the grounded state, an image, or both"
     )
+
+
+def _image_side(space: spaces.Box) -> int:
+    """The side of a square image space, channels last (the env's) or first (SB3 transposes image
+    observations for its CNNs, so a model trained on the camera stores ``(3, S, S)``)."""
+    if is_image_space_channels_first(space):
+        return int(space.shape[1])
+    return int(space.shape[0])
 
 
 def describe(zoo: Zoo, entry: Entry) -> dict[str, Any]:
