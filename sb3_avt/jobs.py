@@ -3,6 +3,7 @@
     python -m sb3_avt.jobs experiments/issue18_cpu.yaml                      # one after another
     python -m sb3_avt.jobs experiments/issue18_cpu.yaml --backend ray --ray-address HEAD:6379
     python -m sb3_avt.jobs experiments/issue18_cpu.yaml --resume             # rerun what did not succeed
+    python -m sb3_avt.jobs experiments/issue18_cpu.yaml --skip no_teacher no_teacher_rows   # done already
 
 Each job is one ``python -m sb3_avt.<stage> ARGS`` (:mod:`sb3_avt.common.jobs` describes the file);
 its output goes to ``<logs>/<job>.log`` and every job's status, exit code, wall and CPU seconds to
@@ -28,10 +29,13 @@ def main(argv: list[str] | None = None) -> list:
     p.add_argument("file", type=Path, help="the jobs file (YAML)")
     p.add_argument("--logs", type=Path, help="logs and jobs.json (default: runs/jobs/<file's stem>)")
     p.add_argument("--resume", action="store_true", help="rerun the jobs of --logs that did not succeed")
+    p.add_argument(
+        "--skip", nargs="+", default=[], metavar="JOB", help="leave out these jobs (done elsewhere)"
+    )
     add_backend_arguments(p, "jobs (each holding its cpus)")
     args = p.parse_args(argv)
     try:
-        config = JobsConfig.load(args.file)
+        config = JobsConfig.load(args.file).without(args.skip)
         runner = JobRunner(
             config,
             args.logs or Path("runs/jobs") / args.file.stem,

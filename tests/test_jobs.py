@@ -123,3 +123,13 @@ def test_the_stages_a_job_may_run_are_the_console_scripts_stages() -> None:
         "sb3_avt.demo",  # a video for a person, not a run
         "sb3_avt.evaluation.curves",  # a picture of finished runs
     }
+
+
+def test_skipped_jobs_are_left_out_and_no_longer_waited_for(tmp_path: Path) -> None:
+    config = JobsConfig.load(_file(tmp_path, _jobs(tmp_path / "out")))
+    kept = config.without(["first", "bad"])
+    assert [j.name for j in kept.jobs] == ["after_bad", "after_first"] and all(not j.after for j in kept.jobs)
+    with pytest.raises(ValueError, match="--skip 'nope': not a job of the file"):
+        config.without(["nope"])
+    with pytest.raises(ValueError, match="jobs: empty"):
+        config.without([j.name for j in config.jobs])

@@ -117,6 +117,23 @@ class JobsConfig:
                 )
             seen.add(job.name)
 
+    def without(self, names: Sequence[str]) -> JobsConfig:
+        """These jobs, less ``names`` (done elsewhere: the jobs that come after them no longer wait).
+
+        Raises:
+            ValueError: a name that is not a job, or every job left out.
+        """
+        known = [j.name for j in self.jobs]
+        bad = [n for n in names if n not in known]
+        if bad:
+            raise ValueError(f"--skip {bad[0]!r}: not a job of the file; valid: {known}")
+        kept = [
+            Job(j.name, j.stage, j.args, j.cpus, tuple(a for a in j.after if a not in names), j.retry_args)
+            for j in self.jobs
+            if j.name not in names
+        ]
+        return JobsConfig(tuple(kept))
+
     @classmethod
     def load(cls, path: str | Path) -> JobsConfig:
         """The jobs of a YAML file; ``ValueError`` naming what is wrong."""
