@@ -7,7 +7,9 @@
 # The pool is a copy of zoo/meta without its fine-tuned meta tracker and its student (the 2M
 # self-play snapshots and the curriculum's target-distractor teams every 250K, as shipped), so every
 # lever starts from the same snapshot against the same opponents. Output: runs/lever_<name>/ (the
-# run), results/teacher_levers/<name>_<rule>.json and <name>.time (wall and CPU of the fine-tuning).
+# run and its evaluation files), results/teacher_levers/<name>.time (wall and CPU of the
+# fine-tuning), and the lever's rows in results/teacher_levers/levers.json (summarise_levers.py;
+# kept out of the paper's tables: these trackers are candidates, not the shipped teacher).
 set -eu
 cd "$(dirname "$0")/../.."; source .venv/bin/activate
 NAME=$1; shift
@@ -30,7 +32,8 @@ fi
   --set zoo="$RUN/pool" --set run_dir="$RUN/run" --no-progress "$@" > "$RUN/finetune.log" 2>&1
 for RULE in contact players; do
   python -m sb3_avt.evaluate --zoo "$RUN/pool" --pool-tracker meta --settings nav-0 nav-4 \
-    --episodes 100 --seed 7000000 --collision "$RULE" --no-progress --out "$OUT/${NAME}_$RULE.json" \
+    --episodes 100 --seed 7000000 --collision "$RULE" --no-progress --out "$RUN/eval_$RULE.json" \
     > "$RUN/eval_$RULE.log" 2>&1
 done
+python results/teacher_levers/summarise_levers.py "$NAME" "$RUN" "$*"
 echo "lever $NAME done"

@@ -1,0 +1,57 @@
+"""Add one lever's rows to results/teacher_levers/levers.json (atomically) and rewrite its table.
+
+    python results/teacher_levers/summarise_levers.py NAME RUN_DIR "OVERRIDES"
+
+Reads RUN_DIR/eval_<rule>.json (written by ``python -m sb3_avt.evaluate``) for both collision rules
+and the fine-tuning's time file, and keeps, per lever: the overrides, the tracker file, the commands,
+the wall and CPU seconds of the fine-tuning, and AR / SR / EL / mislead / lost per setting and rule.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).parent
+OUT = HERE / "levers.json"
+
+
+def _time(path: Path) -> dict[str, float]:
+    text = path.read_text()
+    user = float(re.search(r"User time \(seconds\): ([\d.]+)", text).group(1))
+    system = float(re.search(r"System time \(seconds\): ([\d.]+)", text).group(1))
+    h, m, s = ([0] + [float(x) for x in re.search(r"Elapsed .*: ([\d:.]+)", text).group(1).split(":")])[-3:]
+    return {"wall_s": h * 3600 + m * 60 + s, "cpu_s": user + system}
+
+
+def main(name: str, run: str, overrides: str) -> None:
+    levers = json.loads(OUT.read_text()) if OUT.exists() else {}
+    timing = HERE / f"{name}.time"  # none for the shipped meta tracker: it is not fine-tuned here
+    lever: dict = {
+        "overrides": overrides.split(),
+        "fine_tuning": _time(timing) if timing.exists() else None,
+        "rules": {},
+    }
+    for rule in ("contact", "players"):
+        data = json.loads((Path(run) / f"eval_{rule}.json").read_text())
+        meta = data["metadata"]
+        lever["tracker"] = meta["tracker"]
+        lever["rules"][rule] = {
+            "command": meta["command"],
+            "git_revision": meta["git_revision"],
+            "settings": {
+                k: {x: v["summary"].get(x) for x in ("AR", "AR_se", "SR", "SR_se", "EL", "mislead", "lost")}
+                for k, v in data["results"].items()
+            },
+        }
+    levers[name] = lever
+    tmp = OUT.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(levers, indent=2) + "\n")
+    tmp.replace(OUT)
+    print(f"{OUT}: lever {name} written")
+
+
+if __name__ == "__main__":
+    main(*sys.argv[1:4])
