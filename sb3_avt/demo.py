@@ -12,19 +12,15 @@ camera, upscaled), ``top_down.png`` (the room, the paths and the tracker's view 
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
+from sb3_avt.common.cli import stage_parser
 from sb3_avt.evaluation.demo_episode import TRACKERS, run_demo
 from sb3_avt.pool.zoo import ZooError
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(
-        prog="python -m sb3_avt.demo",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+    parser = stage_parser("sb3_avt.demo", __doc__)
     parser.add_argument("--out", type=Path, default=Path("outputs/demo"), help="output folder")
     parser.add_argument("--distractors", type=int, default=2, help="scripted distractors (0..4)")
     parser.add_argument("--seed", type=int, default=0, help="episode seed")

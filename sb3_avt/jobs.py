@@ -12,20 +12,15 @@ its output goes to ``<logs>/<job>.log`` and every job's status, exit code, wall 
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
-from sb3_avt.common.cli import add_backend_arguments
+from sb3_avt.common.cli import add_backend_arguments, stage_parser
 from sb3_avt.common.jobs import JobRunner, JobsConfig, summary
 
 
 def main(argv: list[str] | None = None) -> list:
-    p = argparse.ArgumentParser(
-        prog="python -m sb3_avt.jobs",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+    p = stage_parser("sb3_avt.jobs", __doc__)
     p.add_argument("file", type=Path, help="the jobs file (YAML)")
     p.add_argument("--logs", type=Path, help="logs and jobs.json (default: runs/jobs/<file's stem>)")
     p.add_argument("--resume", action="store_true", help="rerun the jobs of --logs that did not succeed")

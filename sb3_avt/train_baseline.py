@@ -17,21 +17,22 @@ checkpoints, tensorboard logs and wandb offline files; the final tracker goes to
 
 from __future__ import annotations
 
-import argparse
-
 from sb3_avt.baselines.visual_rl import METHODS, VisualRLConfig, VisualRLTrainer
-from sb3_avt.common.cli import add_config_arguments, load_config, resume_command, run_and_close, start_wandb
+from sb3_avt.common.cli import (
+    add_config_arguments,
+    load_config,
+    resume_command,
+    run_and_close,
+    stage_parser,
+    start_wandb,
+)
 from sb3_avt.common.config_io import to_dict
 from sb3_avt.pool.zoo import Entry
 
 
 def main(argv: list[str] | None = None) -> Entry:
     """Parse, build the trainer, run it with wandb around it; returns the output pool's tracker entry."""
-    parser = argparse.ArgumentParser(
-        prog="python -m sb3_avt.train_baseline",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+    parser = stage_parser("sb3_avt.train_baseline", __doc__)
     parser.add_argument(
         "--method", choices=list(METHODS), help="the baseline to train (default: the preset's method)"
     )

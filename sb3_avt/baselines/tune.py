@@ -31,6 +31,7 @@ import numpy as np
 
 from sb3_avt.baselines.box_controller import BoxController, save_gains
 from sb3_avt.baselines.two_stage import PASSIVE_TRACKERS, TwoStageTracker
+from sb3_avt.common.cli import stage_parser
 from sb3_avt.envs import parallel_env
 from sb3_avt.envs.constants import RHO_STAR
 from sb3_avt.measure.runner import evaluate
@@ -136,11 +137,7 @@ def tune_gains(
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
-        prog="python -m sb3_avt.baselines.tune",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+    p = stage_parser("sb3_avt.baselines.tune", __doc__)
     p.add_argument("--tracker", choices=sorted(PASSIVE_TRACKERS), required=True)
     p.add_argument("--episodes", type=int, default=5, help="episodes per grid point (default: 5)")
     p.add_argument("--max-steps", type=int, default=200, help="episode limit while tuning (default: 200)")

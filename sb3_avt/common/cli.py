@@ -79,6 +79,16 @@ def add_evaluation_arguments(
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
+def stage_parser(module: str, description: str | None) -> argparse.ArgumentParser:
+    """The parser of the stage ``python -m <module>``: its ``prog`` names the module and its
+    ``--help`` shows ``description`` (the entry point's docstring, examples included) as written."""
+    return argparse.ArgumentParser(
+        prog=f"python -m {module}",
+        description=description,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+
+
 def add_backend_arguments(parser: argparse.ArgumentParser, jobs: str) -> None:
     """``--backend local|ray`` and ``--ray-address``, declared once for the stages whose ``jobs``
     (e.g. "columns", "seeds") can run as Ray tasks."""

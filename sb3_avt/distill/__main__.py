@@ -19,10 +19,16 @@ checkpoints, tensorboard, wandb offline files) and adds the final student to the
 
 from __future__ import annotations
 
-import argparse
 import sys
 
-from sb3_avt.common.cli import add_config_arguments, load_config, resume_command, run_and_close, start_wandb
+from sb3_avt.common.cli import (
+    add_config_arguments,
+    load_config,
+    resume_command,
+    run_and_close,
+    stage_parser,
+    start_wandb,
+)
 from sb3_avt.common.config_io import to_dict
 from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.trainer import DaggerTrainer, make_evaluator
@@ -31,11 +37,7 @@ from sb3_avt.pool.zoo import Entry, ZooError
 
 def main(argv: list[str] | None = None) -> Entry:
     """Parse, build the trainer (checking pool, teacher and config), run, print the student's entry."""
-    parser = argparse.ArgumentParser(
-        prog="python -m sb3_avt.distill",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+    parser = stage_parser("sb3_avt.distill", __doc__)
     add_config_arguments(parser, example="learner.batch_size=16")
     parser.add_argument(
         "--ray-address",

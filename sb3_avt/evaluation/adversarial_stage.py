@@ -12,7 +12,13 @@ import argparse
 import json
 from pathlib import Path
 
-from sb3_avt.common.cli import add_backend_arguments, add_config_arguments, command_line, load_config
+from sb3_avt.common.cli import (
+    add_backend_arguments,
+    add_config_arguments,
+    command_line,
+    load_config,
+    stage_parser,
+)
 from sb3_avt.evaluation.adversarial import AdversarialConfig
 from sb3_avt.evaluation.adversarial_results import RESULTS, combine, new_payload, run_trackers, write_report
 from sb3_avt.evaluation.ray_tasks import RaySeedTasks
@@ -24,11 +30,7 @@ from sb3_avt.pool.zoo import Zoo
 
 def make_parser(description: str = __doc__) -> argparse.ArgumentParser:
     """The ``adversarial_test`` stage's options, with ``description`` as the ``--help`` text."""
-    parser = argparse.ArgumentParser(
-        prog="python -m sb3_avt.adversarial_test",
-        description=description,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+    parser = stage_parser("sb3_avt.adversarial_test", description)
     parser.add_argument(
         "--tracker",
         dest="trackers",

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from sb3_avt.baselines.box_controller import load_gains
 from sb3_avt.baselines.two_stage import PASSIVE_TRACKERS
-from sb3_avt.common.cli import add_evaluation_arguments
+from sb3_avt.common.cli import add_evaluation_arguments, stage_parser
 from sb3_avt.envs.constants import MAX_STEPS
 from sb3_avt.evaluation.report import print_table
 from sb3_avt.evaluation.trackers import DEFAULT_GAINS
@@ -32,11 +32,7 @@ from sb3_avt.evaluation.videos import add_video_arguments
 
 def make_parser(description: str = __doc__) -> argparse.ArgumentParser:
     """The ``evaluate_baselines`` stage's options, with ``description`` as the ``--help`` text."""
-    p = argparse.ArgumentParser(
-        prog="python -m sb3_avt.evaluate_baselines",
-        description=description,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+    p = stage_parser("sb3_avt.evaluate_baselines", description)
     p.add_argument("--tracker", choices=sorted(PASSIVE_TRACKERS), help="the passive tracker")
     p.add_argument("--suite", choices=SUITES, default="nav")
     p.add_argument(

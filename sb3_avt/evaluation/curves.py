@@ -24,13 +24,14 @@ runs at equal compute are compared.
 
 from __future__ import annotations
 
-import argparse
 import re
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
 import matplotlib
+
+from sb3_avt.common.cli import stage_parser
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -173,11 +174,7 @@ def _read(run_dir: Path, tags: list[str], x: str) -> dict[str, dict[str, tuple[n
 
 def main(argv: list[str] | None = None) -> Path:
     """Parse, read the runs' events, write the picture; returns its path."""
-    parser = argparse.ArgumentParser(
-        prog="python -m sb3_avt.evaluation.curves",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+    parser = stage_parser("sb3_avt.evaluation.curves", __doc__)
     parser.add_argument(
         "run_dir", type=Path, nargs="+", help="run folders (with tb/); several: one line each"
     )

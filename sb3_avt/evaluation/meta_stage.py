@@ -11,7 +11,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from sb3_avt.common.cli import add_evaluation_arguments, command_line, positive_int
+from sb3_avt.common.cli import add_evaluation_arguments, command_line, positive_int, stage_parser
 from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.envs.constants import VISIBILITY_RULES
 from sb3_avt.evaluation.meta import (
@@ -32,11 +32,7 @@ CURRICULUM_TRACKERS = {"meta": "meta tracker", "follower": "privileged follower"
 
 def make_parser(description: str = __doc__) -> argparse.ArgumentParser:
     """The ``evaluate_meta`` stage's options, with ``description`` as the ``--help`` text."""
-    parser = argparse.ArgumentParser(
-        prog="python -m sb3_avt.evaluate_meta",
-        description=description,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+    parser = stage_parser("sb3_avt.evaluate_meta", description)
     parser.add_argument("--zoo", default="zoo/meta", help="the pool written by train_meta / finetune_tracker")
     add_evaluation_arguments(parser, Path("results/meta"))
     parser.add_argument(

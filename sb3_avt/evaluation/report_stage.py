@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from sb3_avt.common.cli import stage_parser
 from sb3_avt.evaluation.comparison import comparison_markdown
 from sb3_avt.evaluation.paper import PAPER_TABLES
 from sb3_avt.evaluation.results_report import NORMALISED_PLOT, README, CollectedResults, write_report
@@ -17,11 +18,7 @@ from sb3_avt.evaluation.results_report import NORMALISED_PLOT, README, Collected
 
 def make_parser(description: str = __doc__) -> argparse.ArgumentParser:
     """The ``report`` stage's options, with ``description`` as the ``--help`` text."""
-    p = argparse.ArgumentParser(
-        prog="python -m sb3_avt.report",
-        description=description,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+    p = stage_parser("sb3_avt.report", description)
     p.add_argument(
         "--results", type=Path, default=Path("results"), help="the results folder (default: results)"
     )

@@ -12,7 +12,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from sb3_avt.common.cli import add_evaluation_arguments, command_line, int_in, positive_int
+from sb3_avt.common.cli import add_evaluation_arguments, command_line, int_in, positive_int, stage_parser
 from sb3_avt.common.config_io import git_revision
 from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.envs.config import MAX_IMAGE_SIZE, OBSERVATIONS, RENDERERS, EnvConfig
@@ -37,11 +37,7 @@ DEFAULT_SETTINGS = ("nav-0", "nav-1", "nav-2", "nav-3", "nav-4")
 
 def make_parser(description: str = __doc__) -> argparse.ArgumentParser:
     """The ``evaluate`` stage's options, with ``description`` as the ``--help`` text."""
-    p = argparse.ArgumentParser(
-        prog="python -m sb3_avt.evaluate",
-        description=description,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+    p = stage_parser("sb3_avt.evaluate", description)
     who = p.add_mutually_exclusive_group()
     who.add_argument(
         "--tracker", choices=TRACKERS, default="follower", help="built-in tracker (default: follower)"

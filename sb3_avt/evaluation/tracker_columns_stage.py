@@ -12,7 +12,13 @@ import argparse
 from pathlib import Path
 
 from sb3_avt.common.actors import SB3Actor
-from sb3_avt.common.cli import add_backend_arguments, add_evaluation_arguments, command_line, positive_int
+from sb3_avt.common.cli import (
+    add_backend_arguments,
+    add_evaluation_arguments,
+    command_line,
+    positive_int,
+    stage_parser,
+)
 from sb3_avt.common.config_io import git_revision
 from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.envs.constants import MAX_STEPS, VISIBILITY_RULES
@@ -34,11 +40,7 @@ from sb3_avt.pool.zoo import Zoo, ZooError
 
 def make_parser(description: str = __doc__) -> argparse.ArgumentParser:
     """The ``evaluate_tracker`` stage's options, with ``description`` as the ``--help`` text."""
-    p = argparse.ArgumentParser(
-        prog="python -m sb3_avt.evaluate_tracker",
-        description=description,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+    p = stage_parser("sb3_avt.evaluate_tracker", description)
     p.add_argument("--zoo", default="zoo/meta", help="the pool holding the tracker (default: zoo/meta)")
     p.add_argument(
         "--tracker", choices=TRACKER_KINDS, default="student", help="which entry (default: student)"
