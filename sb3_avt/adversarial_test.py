@@ -28,7 +28,7 @@ curve is the one a local run gives.
 
 from __future__ import annotations
 
-from sb3_avt.evaluation.adversarial_stage import make_parser, run
+from sb3_avt.stages.adversarial import make_parser, run
 
 
 def main(argv: list[str] | None = None) -> dict:

@@ -23,7 +23,7 @@ STAGES: dict[str, tuple[str, str]] = {
     "evaluate-baselines": ("sb3_avt.evaluate_baselines", "the two-stage baselines' rows"),
     "adversarial-test": ("sb3_avt.adversarial_test", "adversarial testing of trackers"),
     "report": ("sb3_avt.report", "regenerate results/README.md from the result files"),
-    "curves": ("sb3_avt.evaluation.curves", "tensorboard scalars of runs as a picture"),
+    "curves": ("sb3_avt.reporting.curves", "tensorboard scalars of runs as a picture"),
     "demo": ("sb3_avt.demo", "a first-person video of the shipped tracker"),
     "jobs": ("sb3_avt.jobs", "stage runs from a jobs file, in order or as Ray tasks"),
 }

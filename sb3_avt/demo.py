@@ -15,8 +15,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from sb3_avt.common.cli import stage_parser
-from sb3_avt.evaluation.demo_episode import TRACKERS, run_demo
 from sb3_avt.pool.zoo import ZooError
+from sb3_avt.stages.demo import TRACKERS, run_demo
 
 
 def main(argv: list[str] | None = None) -> dict:

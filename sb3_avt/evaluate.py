@@ -23,8 +23,8 @@ opponent policies, which this entry point does not load (call
 
 from __future__ import annotations
 
-from sb3_avt.evaluation.settings_stage import make_parser, run
 from sb3_avt.measure.runner import EvaluationResult
+from sb3_avt.stages.settings import make_parser, run
 
 
 def main(argv: list[str] | None = None) -> dict[str, EvaluationResult]:

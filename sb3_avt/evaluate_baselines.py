@@ -17,7 +17,7 @@ the first lost and mislead episodes of each setting into ``DIR/<tracker>/<scene>
 
 from __future__ import annotations
 
-from sb3_avt.evaluation.baselines_stage import make_parser, run
+from sb3_avt.stages.baselines import make_parser, run
 
 
 def main(argv: list[str] | None = None) -> dict:

@@ -15,7 +15,7 @@ tracker, so it can run while the tracker is still being fine-tuned), ``--parts r
 
 from __future__ import annotations
 
-from sb3_avt.evaluation.meta_stage import make_parser, run
+from sb3_avt.stages.meta import make_parser, run
 
 
 def main(argv: list[str] | None = None) -> dict:

@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import sys
 
-from sb3_avt.evaluation.tracker_columns_stage import make_parser, run
+from sb3_avt.stages.tracker_columns import make_parser, run
 
 
 def main(argv: list[str] | None = None) -> dict:

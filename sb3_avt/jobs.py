@@ -5,7 +5,7 @@
     python -m sb3_avt.jobs experiments/issue18_cpu.yaml --resume             # rerun what did not succeed
     python -m sb3_avt.jobs experiments/issue18_cpu.yaml --skip no_teacher no_teacher_rows   # done already
 
-Each job is one ``python -m sb3_avt.<stage> ARGS`` (:mod:`sb3_avt.common.jobs` describes the file);
+Each job is one ``python -m sb3_avt.<stage> ARGS`` (:mod:`sb3_avt.stages.jobs` describes the file);
 its output goes to ``<logs>/<job>.log`` and every job's status, exit code, wall and CPU seconds to
 ``<logs>/jobs.json`` (default ``--logs``: ``runs/jobs/<file's stem>``).
 """
@@ -16,7 +16,7 @@ import sys
 from pathlib import Path
 
 from sb3_avt.common.cli import add_backend_arguments, stage_parser
-from sb3_avt.common.jobs import JobRunner, JobsConfig, summary
+from sb3_avt.stages.jobs import JobRunner, JobsConfig, summary
 
 
 def main(argv: list[str] | None = None) -> list:

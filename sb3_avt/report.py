@@ -19,8 +19,8 @@ no_attention, csrt, kcf, mil, follower, random).
 
 from __future__ import annotations
 
-from sb3_avt.evaluation.report_stage import make_parser, run
-from sb3_avt.evaluation.results_report import CollectedResults
+from sb3_avt.reporting.results_readme import CollectedResults
+from sb3_avt.stages.report import make_parser, run
 
 
 def main(argv: list[str] | None = None) -> CollectedResults:

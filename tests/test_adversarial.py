@@ -10,11 +10,7 @@ import numpy as np
 import pytest
 import torch as th
 
-from sb3_avt.adversarial_test import main as adversarial_main
-from sb3_avt.common.actors import CallableActor, RandomActor, SB3Actor
-from sb3_avt.envs import EnvConfig
-from sb3_avt.envs.constants import NUM_ACTIONS
-from sb3_avt.evaluation.adversarial import (
+from sb3_avt.adversarial.trainer import (
     AdversarialConfig,
     AdversarialCurve,
     AdversarialTest,
@@ -25,6 +21,10 @@ from sb3_avt.evaluation.adversarial import (
     one_per_agent,
     run_seeds,
 )
+from sb3_avt.adversarial_test import main as adversarial_main
+from sb3_avt.common.actors import CallableActor, RandomActor, SB3Actor
+from sb3_avt.envs import EnvConfig
+from sb3_avt.envs.constants import NUM_ACTIONS
 from sb3_avt.evaluation.trackers import resolve_tracker, resolve_tracker_spec
 from sb3_avt.policies.meta import meta_policy_kwargs
 from sb3_avt.pool.zoo import Zoo, ZooError

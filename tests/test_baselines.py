@@ -227,7 +227,7 @@ def test_tune_grid_and_entry_point(tmp_path):
 # -- evaluation entry point ---------------------------------------------------------------------------
 def test_evaluate_baselines_entry_point(tmp_path):
     from sb3_avt.evaluate_baselines import main
-    from sb3_avt.evaluation.report import load_results
+    from sb3_avt.measure.results import load_results
 
     gains = tmp_path / "gains.json"
     save_gains(gains, "kcf", BoxController(0.0, 90.0, 0.04, 0.5), {"detect_thresh": 0.15})

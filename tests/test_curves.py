@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from torch.utils.tensorboard import SummaryWriter
 
-from sb3_avt.evaluation.curves import main, moving_average, read_scalars, read_series, series_name
+from sb3_avt.reporting.curves import main, moving_average, read_scalars, read_series, series_name
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 

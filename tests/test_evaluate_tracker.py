@@ -12,11 +12,11 @@ from gymnasium import spaces
 from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.models import make_student
 from sb3_avt.evaluate_tracker import main
-from sb3_avt.evaluation.results_report import collect_results
-from sb3_avt.evaluation.tables import results_path, table_columns
-from sb3_avt.evaluation.tracker_columns_stage import pick_columns
+from sb3_avt.evaluation.columns import results_path, table_columns
 from sb3_avt.evaluation.trackers import entry_method, observation_of, student_entry, tracker_entry
 from sb3_avt.pool.zoo import Zoo, ZooError
+from sb3_avt.reporting.results_readme import collect_results
+from sb3_avt.stages.tracker_columns import pick_columns
 
 th.set_num_threads(1)
 
@@ -185,7 +185,7 @@ def test_step_picks_one_of_several_students(pool, tmp_path):
 def test_evaluate_plays_a_pools_student_one_episode_at_a_time(pool, tmp_path, capsys):
     """``evaluate --zoo --pool-tracker student``: the sequential runner (and its videos) for a student."""
     from sb3_avt.evaluate import main as evaluate_main
-    from sb3_avt.evaluation.report import load_results
+    from sb3_avt.measure.results import load_results
 
     out = tmp_path / "student_nav.json"
     args = ["--zoo", str(pool.root), "--settings", "nav-1", "--episodes", "1", "--max-steps", "6"]

@@ -11,10 +11,11 @@ import pytest
 from sb3_avt.common.actors import RandomActor
 from sb3_avt.envs.constants import NUM_ACTIONS
 from sb3_avt.evaluate import main
-from sb3_avt.evaluation.report import format_table, load_results, print_table, save_results
 from sb3_avt.measure.metrics import EpisodeAccumulator, EpisodeRecord, record_episode, summarise
+from sb3_avt.measure.results import load_results, save_results
 from sb3_avt.measure.runner import Setting, as_actor, evaluate, evaluate_settings
 from sb3_avt.policies.follower import PrivilegedFollower
+from sb3_avt.reporting.tables import format_table, print_table
 
 MAX = 500
 
@@ -283,7 +284,7 @@ def test_random_tracker_entry_point():
 
 
 def test_zoo_tracker_honours_deterministic(tiny_pool):
-    from sb3_avt.evaluation.settings_stage import build_tracker, make_parser
+    from sb3_avt.stages.settings import build_tracker, make_parser
 
     for flag, expected in (([], False), (["--deterministic"], True)):
         tracker, actor = build_tracker(make_parser().parse_args(["--zoo", str(tiny_pool.root), *flag]))

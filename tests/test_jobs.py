@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from sb3_avt.common.jobs import Job, JobRunner, JobsConfig
 from sb3_avt.jobs import main
+from sb3_avt.stages.jobs import Job, JobRunner, JobsConfig
 
 EVAL = [
     "--tracker",
@@ -115,13 +115,13 @@ def test_a_bad_jobs_file_is_refused_in_one_line_before_any_job(tmp_path, capsys,
 
 def test_the_stages_a_job_may_run_are_the_console_scripts_stages() -> None:
     from sb3_avt import console
-    from sb3_avt.common.jobs import STAGES
+    from sb3_avt.stages.jobs import STAGES
 
     modules = {module for module, _ in console.STAGES.values()}
     assert {f"sb3_avt.{stage}" for stage in STAGES} == modules - {
         "sb3_avt.jobs",  # jobs do not start jobs
         "sb3_avt.demo",  # a video for a person, not a run
-        "sb3_avt.evaluation.curves",  # a picture of finished runs
+        "sb3_avt.reporting.curves",  # a picture of finished runs
     }
 
 

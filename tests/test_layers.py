@@ -2,9 +2,13 @@
 
 The order, lowest first (the README's layout table shows it):
 
-    common < envs < measure < policies < pool < selfplay < distill, baselines < evaluation < entry scripts
+    common < envs < measure < policies < pool < selfplay < distill, baselines < evaluation
+    < adversarial < reporting < stages < entry scripts
 
-``pool`` is the checkpoint pool (``sb3_avt/pool/``), a layer of its own below self-play. Entry scripts (``sb3_avt/<stage>.py``) are imported by nothing but
+``pool`` is the checkpoint pool (``sb3_avt/pool/``), a layer of its own below self-play. Evaluation
+measures; adversarial testing trains adversaries against trackers it measures with; reporting turns
+the numbers into tables, pictures and READMEs without playing a game; a stage (``sb3_avt/stages/``)
+is what one ``python -m sb3_avt.<stage>`` runs. Entry scripts (``sb3_avt/<stage>.py``) are imported by nothing but
 their own ``__main__``. Imports under ``if TYPE_CHECKING:`` are annotations, not dependencies.
 ``KNOWN`` lists the upward imports not yet removed: the test fails on any other, and on an entry of
 ``KNOWN`` that is gone (so that the list only shrinks).
@@ -16,7 +20,20 @@ import ast
 from pathlib import Path
 
 PACKAGE = Path(__file__).parents[1] / "sb3_avt"
-ORDER = ["common", "envs", "measure", "policies", "pool", "selfplay", "distill", "evaluation", "entry"]
+ORDER = [
+    "common",
+    "envs",
+    "measure",
+    "policies",
+    "pool",
+    "selfplay",
+    "distill",
+    "evaluation",
+    "adversarial",
+    "reporting",
+    "stages",
+    "entry",
+]
 RANK = {**{name: i for i, name in enumerate(ORDER)}, "baselines": ORDER.index("distill"), "registration": 0}
 
 #: Upward imports still to be removed: (importing module, imported module).

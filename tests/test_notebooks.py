@@ -8,8 +8,8 @@ import nbformat
 import pytest
 from nbclient import NotebookClient
 
-from sb3_avt.evaluation.report import save_results, write_json
 from sb3_avt.measure.metrics import EpisodeRecord, summarise
+from sb3_avt.measure.results import save_results, write_json
 from sb3_avt.measure.runner import EvaluationResult
 
 REPO = Path(__file__).resolve().parents[1]

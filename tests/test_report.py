@@ -10,13 +10,6 @@ from pathlib import Path
 
 import pytest
 
-from sb3_avt.evaluation.comparison import (
-    Measured,
-    comparison_rows,
-    measured_index,
-    normalised_curves,
-    normalised_reward,
-)
 from sb3_avt.evaluation.paper import (
     ABLATION,
     PAPER_TABLES,
@@ -29,16 +22,23 @@ from sb3_avt.evaluation.paper import (
     paper_normalised_reward,
     scene_of,
 )
-from sb3_avt.evaluation.report import save_results, write_json
-from sb3_avt.evaluation.results_report import (
+from sb3_avt.measure.metrics import EpisodeRecord, summarise
+from sb3_avt.measure.results import save_results, write_json
+from sb3_avt.measure.runner import EvaluationResult
+from sb3_avt.report import main
+from sb3_avt.reporting.comparison import (
+    Measured,
+    comparison_rows,
+    measured_index,
+    normalised_curves,
+    normalised_reward,
+)
+from sb3_avt.reporting.results_readme import (
     ResultsFileWarning,
     collect_results,
     curriculum_markdown,
     report_markdown,
 )
-from sb3_avt.measure.metrics import EpisodeRecord, summarise
-from sb3_avt.measure.runner import EvaluationResult
-from sb3_avt.report import main
 
 REPO = Path(__file__).resolve().parents[1]
 PAPER_TEX = REPO.parent / "shared" / "paper" / "distraction_robust_avt.tex"
@@ -306,8 +306,8 @@ def test_failure_videos_are_listed_and_kept_out_of_the_tables(tmp_path):
 
 
 def test_results_under_the_pixel_rule_are_a_method_of_their_own(tmp_path):
-    from sb3_avt.evaluation.report import save_results
     from sb3_avt.measure.metrics import EpisodeRecord, summarise
+    from sb3_avt.measure.results import save_results
 
     records = [EpisodeRecord(300.0, 500, True, None, 0.5, 0, 2, seed=i) for i in range(2)]
     result = EvaluationResult("nav-2", records, summarise(records), {"env_kwargs": {"visibility": "pixels"}})
@@ -356,7 +356,7 @@ def test_the_folders_notes_come_after_the_header(tmp_path):
 
 def test_the_shared_cells_and_tables():
     """One 'value ± se' cell and one Markdown table builder serve every report (issue 15)."""
-    from sb3_avt.common.tables import markdown_table, value_se
+    from sb3_avt.reporting.tables import markdown_table, value_se
 
     assert value_se(0.5, "{:.2f}", 0.05) == "0.50 ± 0.05"
     assert value_se(261.4, "{:.0f}") == "261" and value_se(None) == "-"

@@ -5,7 +5,7 @@
 - :func:`curriculum`: for pool snapshots at increasing steps, how often the snapshot team's
   distractors enter the view of given trackers and how those trackers' SR changes (the paper's
   "evolution" figure: Freq should rise, and a privileged hand-written follower's SR should fall,
-  while the meta tracker holds on).
+  while the meta tracker holds on); :func:`curriculum_steps` picks the snapshot steps.
 """
 
 from __future__ import annotations
@@ -13,18 +13,15 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
-from sb3_avt.common.actors import Actor, SB3Actor  # noqa: E402
-from sb3_avt.envs.config import EnvConfig  # noqa: E402
-from sb3_avt.envs.constants import MAX_STEPS  # noqa: E402
-from sb3_avt.evaluation.batched import evaluate_batched  # noqa: E402
-from sb3_avt.measure.metrics import summarise  # noqa: E402
-from sb3_avt.pool.zoo import Entry, Zoo, ZooError  # noqa: E402
-from sb3_avt.selfplay.opponents import PoolOpponents, snapshot_team  # noqa: E402
+from sb3_avt.common.actors import Actor, SB3Actor
+from sb3_avt.envs.config import EnvConfig
+from sb3_avt.envs.constants import MAX_STEPS
+from sb3_avt.evaluation.batched import evaluate_batched
+from sb3_avt.measure.metrics import summarise
+from sb3_avt.pool.zoo import Entry, Zoo, ZooError
+from sb3_avt.selfplay.opponents import PoolOpponents, snapshot_team
 
 NAV = ("target", "distractor")
 
@@ -115,29 +112,17 @@ def curriculum(
     return rows
 
 
-def plot_curriculum(rows: Sequence[Mapping[str, Any]], title: str = "Curriculum of the pool") -> plt.Figure:
-    """Freq and SR against the snapshot step, one line per tracker."""
-    fig, (ax_f, ax_s) = plt.subplots(1, 2, figsize=(10, 4))
-    for name in dict.fromkeys(r["tracker"] for r in rows):
-        mine = [r for r in rows if r["tracker"] == name]
-        x = [r["step"] / 1e6 for r in mine]
-        ax_f.plot(x, [r["Freq"] for r in mine], marker="o", label=name)
-        ax_s.errorbar(
-            x,
-            [r["SR"] for r in mine],
-            yerr=[r.get("SR_se") or 0.0 for r in mine],
-            marker="o",
-            capsize=3,
-            label=name,
-        )
-    ax_f.set_xlabel("pool snapshot (M interactions)")
-    ax_f.set_ylabel("distractors in view per step")
-    ax_s.set_xlabel("pool snapshot (M interactions)")
-    ax_s.set_ylabel("success rate")
-    ax_s.set_ylim(-0.05, 1.05)
-    for ax in (ax_f, ax_s):
-        ax.grid(alpha=0.3)
-        ax.legend()
-    fig.suptitle(title)
-    fig.tight_layout()
-    return fig
+def curriculum_steps(zoo: Zoo, points: int = 9) -> list[int]:
+    """Up to ``points`` snapshot steps with both a target and a distractor, evenly spread over the pool.
+
+    Args:
+        zoo: the pool.
+        points: how many steps at most (the first and the last always among them).
+    """
+    if points < 1:
+        raise ValueError(f"points={points!r} invalid; valid: a positive int")
+    steps = sorted({e.step for e in zoo.entries("target")} & {e.step for e in zoo.entries("distractor")})
+    if len(steps) <= points:
+        return steps
+    picks = np.unique(np.round(np.linspace(0, len(steps) - 1, points)).astype(int))
+    return [steps[k] for k in picks]

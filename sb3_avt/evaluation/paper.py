@@ -10,10 +10,10 @@ from the paper's LaTeX source (``../shared/paper/distraction_robust_avt.tex``):
 - :data:`TRANSFER`: the unseen scenes, Urban City (four distractors) and Parking Lot (two).
 
 Each cell is AR / EL / SR (:class:`Figures`); the paper gives no mislead / lost split, so those
-columns are ours only. A measured result (:class:`~sb3_avt.evaluation.comparison.Measured`) is one tracker in one scene and
+columns are ours only. A measured result (:class:`~sb3_avt.reporting.comparison.Measured`) is one tracker in one scene and
 setting, named by a method key of :data:`METHODS` (``"teacher"``, ``"ours"``, ``"csrt"``, ...);
 :func:`method_of` reads the key from a results file's metadata. Laying our results beside these
-figures is :mod:`sb3_avt.evaluation.comparison`'s work.
+figures is :mod:`sb3_avt.reporting.comparison`'s work.
 
 Example:
     >>> SIMPLE_ROOM.figures("Ours", "Nav-4")
@@ -321,7 +321,7 @@ def method_of(metadata: Mapping[str, Any], name: str = "") -> str:
     names the others), then the words of ``name`` (the file's path inside ``results/``).
 
     Args:
-        metadata: the ``metadata`` of a results file (see :func:`~sb3_avt.evaluation.report.save_results`).
+        metadata: the ``metadata`` of a results file (see :func:`~sb3_avt.measure.results.save_results`).
         name: the file's path, e.g. ``"baselines/csrt_nav.json"``.
 
     Returns:

@@ -1,5 +1,5 @@
-"""Evaluation jobs as Ray tasks: a tracker's table columns (``evaluate_tracker --backend ray``) and
-the adversarial test's seeds (``adversarial_test --backend ray``), one task each.
+"""A tracker's table columns as Ray tasks (``evaluate_tracker --backend ray``), one task a column
+(the adversarial test's seeds: :mod:`sb3_avt.adversarial.ray_tasks`).
 
 Each ``(scene, setting)`` column is an independent job (``num_cpus=1``): the task opens the pool
 at its path (a path every node must see, as for the DAgger samplers), loads the tracker from its
@@ -7,13 +7,6 @@ parameters (never unpickled), draws Meta-x teams from the opponents' pool, and p
 column's episodes with the same seeds as a local run, so a column's rows are the same either way.
 The driver gathers the columns with ``ray.wait`` as they finish and writes every results file
 itself, so the files are never written by two processes at once.
-
-An adversarial seed (:class:`RaySeedTasks`) is one independent run too: the task resolves the
-frozen tracker from its plain-data spec (:attr:`~sb3_avt.evaluation.trackers.ResolvedTracker.spec`:
-a name, absolute paths and options, so no policy is pickled), opens the adversaries' pool at its
-path and returns the seed's curve as plain data; every seed of every tracker is submitted at once.
-A seed's curve is the same on either backend: the run is seeded by the seed alone, and a task
-runs with the config's torch threads as a local run does.
 
 ``ray`` is optional (``pip install 'sb3_avt[ray]'``); ``address`` (or Ray's ``RAY_ADDRESS``) joins
 a running cluster, else a local instance is started and shut down when the jobs are done.
@@ -26,9 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from sb3_avt.common.ray_setup import import_ray, start_ray
-from sb3_avt.evaluation.adversarial import AdversarialConfig
-from sb3_avt.evaluation.adversarial_curves import AdversarialCurve
-from sb3_avt.evaluation.tables import Measured, measure_column
+from sb3_avt.evaluation.columns import Measured, measure_column
 
 
 def _column_task(
@@ -92,63 +83,4 @@ class RayColumnTasks:
                 ray.shutdown()
 
 
-def _seed_task(spec: dict, zoo: str, config: dict, seed: int) -> dict:
-    from sb3_avt.common.config_io import build
-    from sb3_avt.evaluation.adversarial import AdversarialTest
-    from sb3_avt.evaluation.trackers import resolve_tracker_spec
-    from sb3_avt.pool.zoo import Zoo
-
-    tracker = resolve_tracker_spec(spec)
-    test = AdversarialTest(
-        tracker.make(seed),
-        Zoo.open(zoo),
-        build(AdversarialConfig, config),
-        seed,
-        tracker.observation,
-        tracker.image_size,
-    )
-    try:
-        return test.run().to_dict()
-    finally:
-        test.close()
-
-
-class RaySeedTasks:
-    """Adversarial-test seeds as Ray tasks (``num_cpus`` = the config's torch threads).
-
-    Args:
-        zoo: the pool the adversaries start from (a path every node sees).
-        address: the Ray cluster to join (``None``: ``RAY_ADDRESS``, else a local instance).
-    """
-
-    def __init__(self, zoo: str | Path, address: str | None = None) -> None:
-        self.ray = import_ray("--backend ray")
-        self.zoo = Path(zoo).resolve().as_posix()
-        self.address = address
-
-    def run(
-        self, trackers: Mapping[str, dict], config: AdversarialConfig
-    ) -> Iterator[tuple[str, AdversarialCurve]]:
-        """Submit every seed of every tracker (``{label: spec}``) at once; yield ``(label, curve)``
-        as each finishes. A failed task raises here."""
-        from sb3_avt.common.config_io import to_dict
-
-        if not trackers:
-            return
-        ray = self.ray
-        started = start_ray(ray, self.address)
-        try:
-            task = ray.remote(num_cpus=config.threads, max_retries=1)(_seed_task)
-            data = to_dict(config)
-            labels = {
-                task.remote(dict(spec), self.zoo, data, seed): label
-                for label, spec in trackers.items()
-                for seed in config.seeds
-            }
-            pending = list(labels)
-            while pending:
-                ready, pending = ray.wait(pending, num_returns=1)
-                yield labels[ready[0]], AdversarialCurve.from_dict(ray.get(ready[0]))
-        finally:
-            if started:
-                ray.shutdown()
+__all__ = ["RayColumnTasks"]

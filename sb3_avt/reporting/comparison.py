@@ -18,7 +18,6 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from sb3_avt.common.tables import markdown_table, value_se
 from sb3_avt.evaluation.paper import (  # noqa: E402
     BUDGET_SEP,
     METHODS,
@@ -33,6 +32,7 @@ from sb3_avt.evaluation.paper import (  # noqa: E402
     paper_normalised_reward,
 )
 from sb3_avt.measure.runner import Setting  # noqa: E402
+from sb3_avt.reporting.tables import markdown_table, value_se
 
 
 @dataclass(frozen=True)

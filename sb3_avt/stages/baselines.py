@@ -16,7 +16,6 @@ from sb3_avt.baselines.box_controller import load_gains
 from sb3_avt.baselines.two_stage import PASSIVE_TRACKERS
 from sb3_avt.common.cli import add_evaluation_arguments, stage_parser
 from sb3_avt.envs.constants import MAX_STEPS
-from sb3_avt.evaluation.report import print_table
 from sb3_avt.evaluation.trackers import DEFAULT_GAINS
 from sb3_avt.evaluation.two_stage_suite import (
     NAV_SETTINGS,
@@ -25,9 +24,10 @@ from sb3_avt.evaluation.two_stage_suite import (
     replay_videos,
     run_suite,
     suite_runs,
-    write_report,
 )
 from sb3_avt.evaluation.videos import add_video_arguments
+from sb3_avt.reporting.tables import print_table
+from sb3_avt.reporting.two_stage_readme import write_report
 
 
 def make_parser(description: str = __doc__) -> argparse.ArgumentParser:

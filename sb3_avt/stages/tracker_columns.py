@@ -22,10 +22,9 @@ from sb3_avt.common.cli import (
 from sb3_avt.common.config_io import git_revision
 from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.envs.constants import MAX_STEPS, VISIBILITY_RULES
+from sb3_avt.evaluation.columns import check_opponents, evaluate_columns, results_path, table_columns
 from sb3_avt.evaluation.paper import PAPER_TABLES, budget_key, method
 from sb3_avt.evaluation.ray_tasks import RayColumnTasks
-from sb3_avt.evaluation.report import markdown_table
-from sb3_avt.evaluation.tables import check_opponents, evaluate_columns, results_path, table_columns
 from sb3_avt.evaluation.trackers import (
     STUDENT_ABLATIONS,
     TRACKER_KINDS,
@@ -36,6 +35,7 @@ from sb3_avt.evaluation.trackers import (
 )
 from sb3_avt.pool.shipped import resolve_pool
 from sb3_avt.pool.zoo import Zoo, ZooError
+from sb3_avt.reporting.tables import summary_markdown
 
 
 def make_parser(description: str = __doc__) -> argparse.ArgumentParser:
@@ -163,5 +163,5 @@ def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[st
     )
     for scene, table in rows.items():
         print(f"\n{scene} ({results_path(args.out, key, scene)})\n")
-        print(markdown_table(table))
+        print(summary_markdown(table))
     return rows

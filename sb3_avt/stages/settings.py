@@ -18,7 +18,6 @@ from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.envs.config import MAX_IMAGE_SIZE, OBSERVATIONS, RENDERERS, EnvConfig
 from sb3_avt.envs.constants import COLLISION_RULES, MAX_STEPS, MIN_IMAGE_SIZE, VISIBILITY_RULES
 from sb3_avt.envs.scenes import SCENES
-from sb3_avt.evaluation.report import print_table, save_results
 from sb3_avt.evaluation.trackers import (
     ALGORITHMS,
     STUDENT_ABLATIONS,
@@ -27,9 +26,11 @@ from sb3_avt.evaluation.trackers import (
     resolve_tracker,
 )
 from sb3_avt.evaluation.videos import add_video_arguments, write_failure_videos
+from sb3_avt.measure.results import save_results
 from sb3_avt.measure.runner import EvaluationResult, Setting, evaluate_settings
 from sb3_avt.pool.shipped import resolve_pool
 from sb3_avt.pool.zoo import Zoo
+from sb3_avt.reporting.tables import print_table
 
 TRACKERS = ("follower", "random")
 DEFAULT_SETTINGS = ("nav-0", "nav-1", "nav-2", "nav-3", "nav-4")

@@ -1,10 +1,10 @@
 """Training curves of a run folder from its tensorboard events, as a picture for a results folder.
 
-    python -m sb3_avt.evaluation.curves runs/distill --out results/student/training.png
-    python -m sb3_avt.evaluation.curves runs/distill --tags train/kl episode/success --window 20
-    python -m sb3_avt.evaluation.curves runs/distill --tags train/kl --x train/updates
-    python -m sb3_avt.evaluation.curves runs/a runs/b --labels first second --tags train/kl --x train/updates
-    python -m sb3_avt.evaluation.curves runs/distill_cpu runs/baselines_cpu/no_teacher \
+    python -m sb3_avt.reporting.curves runs/distill --out results/student/training.png
+    python -m sb3_avt.reporting.curves runs/distill --tags train/kl episode/success --window 20
+    python -m sb3_avt.reporting.curves runs/distill --tags train/kl --x train/updates
+    python -m sb3_avt.reporting.curves runs/a runs/b --labels first second --tags train/kl --x train/updates
+    python -m sb3_avt.reporting.curves runs/distill_cpu runs/baselines_cpu/no_teacher \
         --labels student "w/o teacher-student" --tags "episode_pool/success|selfplay/success" --x wall
 
 Every stage logs to ``<run_dir>/tb``; tensorboard shows those curves live. This draws chosen
@@ -18,7 +18,7 @@ Runs of different stages log the same quantity under different tags: ``"a|b"`` d
 wall clock since the run's first logged point (a resumed run's pause included), the axis on which
 runs at equal compute are compared.
 
-    python -m sb3_avt.train_meta ... && python -m sb3_avt.evaluation.curves runs/meta \
+    python -m sb3_avt.train_meta ... && python -m sb3_avt.reporting.curves runs/meta \
         --tags rollout/ep_rew_mean train/entropy_loss
 """
 
@@ -174,7 +174,7 @@ def _read(run_dir: Path, tags: list[str], x: str) -> dict[str, dict[str, tuple[n
 
 def main(argv: list[str] | None = None) -> Path:
     """Parse, read the runs' events, write the picture; returns its path."""
-    parser = stage_parser("sb3_avt.evaluation.curves", __doc__)
+    parser = stage_parser("sb3_avt.reporting.curves", __doc__)
     parser.add_argument(
         "run_dir", type=Path, nargs="+", help="run folders (with tb/); several: one line each"
     )

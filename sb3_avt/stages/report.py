@@ -11,9 +11,9 @@ import argparse
 from pathlib import Path
 
 from sb3_avt.common.cli import stage_parser
-from sb3_avt.evaluation.comparison import comparison_markdown
 from sb3_avt.evaluation.paper import PAPER_TABLES
-from sb3_avt.evaluation.results_report import NORMALISED_PLOT, README, CollectedResults, write_report
+from sb3_avt.reporting.comparison import comparison_markdown
+from sb3_avt.reporting.results_readme import NORMALISED_PLOT, README, CollectedResults, write_report
 
 
 def make_parser(description: str = __doc__) -> argparse.ArgumentParser:

@@ -16,15 +16,17 @@ from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.envs.constants import VISIBILITY_RULES
 from sb3_avt.evaluation.meta import (
     curriculum,
+    curriculum_steps,
     meta_tracker_entry,
     meta_tracker_table,
     sb3_tracker,
 )
-from sb3_avt.evaluation.meta_report import curriculum_steps, merge_curriculum, write_report
-from sb3_avt.evaluation.report import markdown_table, write_json
+from sb3_avt.measure.results import write_json
 from sb3_avt.policies.follower import PrivilegedFollower
 from sb3_avt.pool.shipped import resolve_pool
 from sb3_avt.pool.zoo import Zoo
+from sb3_avt.reporting.meta_readme import merge_curriculum, write_report
+from sb3_avt.reporting.tables import summary_markdown
 
 PARTS = ("table", "curriculum", "report")
 CURRICULUM_TRACKERS = {"meta": "meta tracker", "follower": "privileged follower"}
@@ -92,7 +94,7 @@ def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[st
                 "rows": table,
             },
         )
-        print(markdown_table(table))
+        print(summary_markdown(table))
         result["table"] = table
     if "curriculum" in args.parts:
         trackers = {

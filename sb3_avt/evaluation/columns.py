@@ -21,7 +21,7 @@ from sb3_avt.common.actors import Actor
 from sb3_avt.envs.constants import MAX_STEPS
 from sb3_avt.evaluation.meta import meta_tracker_table
 from sb3_avt.evaluation.paper import PAPER_TABLES
-from sb3_avt.evaluation.report import write_json
+from sb3_avt.measure.results import write_json
 from sb3_avt.measure.runner import Setting
 from sb3_avt.pool.zoo import Zoo, ZooError
 

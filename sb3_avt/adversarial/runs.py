@@ -1,9 +1,10 @@
-"""The adversarial test's results: the payload written to ``adversarial.json``, its README and plot.
+"""The adversarial test's runs: the payload written to ``adversarial.json``.
 
-:func:`run_trackers` runs every seed of each frozen tracker (:func:`~sb3_avt.evaluation.adversarial.run_seeds`)
+:func:`run_trackers` runs every seed of each frozen tracker (:func:`~sb3_avt.adversarial.trainer.run_seeds`)
 and rewrites the payload after each seed, so an interrupted run keeps what it finished;
-:func:`write_report` renders ``README.md`` and ``adversarial.png`` from a payload; :func:`combine`
-merges the payloads of several runs of one config and pool into one (for one plot).
+:func:`combine`
+merges the payloads of several runs of one config and pool into one (for one plot);
+:func:`sb3_avt.reporting.adversarial_readme.write_report` renders ``README.md`` and ``adversarial.png``.
 ``python -m sb3_avt.adversarial_test`` parses the command line and calls these.
 """
 
@@ -17,99 +18,23 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from tqdm.auto import tqdm
 
-from sb3_avt.common.config_io import git_revision, to_dict, write_atomic
-from sb3_avt.common.tables import value_se
-from sb3_avt.evaluation.adversarial import AdversarialConfig, run_seeds
-from sb3_avt.evaluation.adversarial_curves import (
+from sb3_avt.adversarial.curves import (
     AdversarialCurve,
-    CurveSummary,
     aggregate,
     curve_grid,
-    plot_curves,
 )
-from sb3_avt.evaluation.report import write_json
+from sb3_avt.adversarial.trainer import AdversarialConfig, run_seeds
+from sb3_avt.common.config_io import git_revision, to_dict
 from sb3_avt.evaluation.trackers import ResolvedTracker
+from sb3_avt.measure.results import write_json
 from sb3_avt.pool.zoo import Zoo
 
 if TYPE_CHECKING:
-    from sb3_avt.evaluation.ray_tasks import RaySeedTasks
+    from sb3_avt.adversarial.ray_tasks import RaySeedTasks
 
-__all__ = ["PLOT", "REPORT", "RESULTS", "combine", "new_payload", "run_trackers", "write_report"]
+__all__ = ["PLOT", "REPORT", "RESULTS", "combine", "new_payload", "run_trackers"]
 
 RESULTS, PLOT, REPORT = "adversarial.json", "adversarial.png", "README.md"
-
-
-def _fmt(mean: float | None, sem: float | None = None, digits: int = 1, n: int | None = None) -> str:
-    return value_se(mean, f"{{:.{digits}f}}", sem)
-
-
-def _mean(values: np.ndarray) -> float | None:
-    return float(np.mean(values)) if len(values) else None
-
-
-def write_report(out: Path, payload: dict[str, Any]) -> str:
-    """``README.md`` and the plot from the results ``payload``; returns the Markdown."""
-    config = payload["config"]
-    summaries = {
-        name: CurveSummary.from_dict(t["summary"]) for name, t in payload["trackers"].items() if t["curves"]
-    }
-    if summaries:
-        title = f"Adversarial testing (target + {config['num_distractors']} distractors)"
-        plot_curves(summaries, title=title).savefig(out / PLOT, dpi=110)
-    lines = [
-        "# Adversarial testing",
-        "",
-        f"`{payload['command']}` (git `{payload['git_revision']}`). The tracker is frozen; the target and "
-        f"{config['num_distractors']} distractors start from the pool `{payload['zoo']}`'s latest meta "
-        f"policies and learn for {config['interactions']:,} interactions in alternating "
-        f"{config['phase_interactions']:,}-interaction phases ({' / '.join(config['order'])}), "
-        f"seeds {config['seeds']}. Each point of the curve: {config['eval_episodes']} episodes per seed against "
-        f"the adversaries as they are then (learning paused), before learning and every "
-        f"{config['eval_every']:,} interactions; start: before learning, final: after "
-        f"{config['interactions']:,}. Rewards are the tracker's episode returns, mean ± SEM over seeds "
-        "(drop: start - final, paired by seed); SR pooled over seeds' episodes; interactions/s: learning "
-        "interactions per second of learning (evaluations excluded).",
-        "",
-        f"![reward curve]({PLOT})",
-        "",
-        "| tracker | start reward | final reward | drop | start SR | final SR | seeds | interactions/s |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
-    for name, t in payload["trackers"].items():
-        if not t["curves"]:
-            continue
-        row = t["table"]
-        lines.append(
-            f"| {name} | {_fmt(**row['start'])} | {_fmt(**row['final'])} | {_fmt(**row['drop'])} | "
-            f"{_fmt(t['success']['start'], digits=2)} | {_fmt(t['success']['final'], digits=2)} | "
-            f"{len(t['curves'])} | {_fmt(t['interactions_per_s'], digits=0)} |"
-        )
-    lines += ["", "Per seed (mean return of the seed's evaluation episodes):", ""]
-    lines += [
-        "| tracker | seed | start reward | final reward | start SR | final SR |",
-        "|---|---|---|---|---|---|",
-    ]
-    for name, t in payload["trackers"].items():
-        for c in t["curves"]:
-            x, y, ok = (np.asarray(c[k]) for k in ("interactions", "returns", "success"))
-            first, last = x == 0, x == config["interactions"]
-            lines.append(
-                f"| {name} | {c['seed']} | {_fmt(_mean(y[first]))} | {_fmt(_mean(y[last]))} | "
-                f"{_fmt(_mean(ok[first]), digits=2)} | {_fmt(_mean(ok[last]), digits=2)} |"
-            )
-    lines += [
-        "",
-        "Trackers: " + "; ".join(f"{n}: `{t['description']}`" for n, t in payload["trackers"].items()),
-    ]
-    if payload.get("combined_from"):
-        lines += ["", "Combined from the runs (same config and pool):", ""]
-        lines += [
-            f"- `{r['folder']}`: `{r['command']}` (git `{r['git_revision']}`)"
-            for r in payload["combined_from"]
-        ]
-    text = "\n".join(lines) + "\n"
-    write_atomic(out / REPORT, text)
-    return text
 
 
 def _success(curves: list[AdversarialCurve], config: AdversarialConfig) -> dict[str, float | None]:
@@ -222,8 +147,8 @@ def run_trackers(
     out: Path,
     progress: bool = True,
     seed_tasks: RaySeedTasks | None = None,
-) -> str:
-    """Every seed of every tracker, ``payload`` written to ``out`` after each; returns the README.
+) -> dict[str, Any]:
+    """Every seed of every tracker, ``payload`` written to ``out`` after each; returns the payload.
 
     ``seed_tasks``: run the seeds as Ray tasks, all at once, instead of one after another here
     (the trackers are sent as their :attr:`~ResolvedTracker.spec`); the files are written here.
@@ -240,7 +165,7 @@ def run_trackers(
             for label, curve in seed_tasks.run(specs, config):
                 saver.save(label, curve)
                 bar.update()
-        return write_report(out, payload)
+        return payload
     for label, tracker in trackers.items():
         run_seeds(
             tracker.make,
@@ -252,4 +177,4 @@ def run_trackers(
             desc=label,
             on_curve=lambda curve, label=label: saver.save(label, curve),
         )
-    return write_report(out, payload)
+    return payload

@@ -1,4 +1,4 @@
-"""The meta stage's results folder: the curriculum's snapshot steps and rows, and its README.
+"""The meta stage's results folder: the curriculum's rows, their plot, and the README.
 
 ``python -m sb3_avt.evaluate_meta`` measures (:mod:`sb3_avt.evaluation.meta`) and writes
 ``meta_tracker.json`` and ``curriculum.json``; :func:`write_report` renders ``README.md`` and
@@ -8,26 +8,48 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-import numpy as np
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
 
 from sb3_avt.common.config_io import write_atomic
-from sb3_avt.evaluation.meta import plot_curriculum
-from sb3_avt.evaluation.report import markdown_table, write_json
-from sb3_avt.pool.zoo import Zoo
+from sb3_avt.measure.results import write_json
+from sb3_avt.reporting.tables import summary_markdown
 
-__all__ = ["curriculum_steps", "merge_curriculum", "write_report"]
+__all__ = ["merge_curriculum", "plot_curriculum", "write_report"]
 
 
-def curriculum_steps(zoo: Zoo, points: int) -> list[int]:
-    """Up to ``points`` pool steps holding both a target and a distractor snapshot, evenly spread."""
-    steps = sorted({e.step for e in zoo.entries("target")} & {e.step for e in zoo.entries("distractor")})
-    if len(steps) <= points:
-        return steps
-    picks = np.unique(np.round(np.linspace(0, len(steps) - 1, points)).astype(int))
-    return [steps[k] for k in picks]
+def plot_curriculum(rows: Sequence[Mapping[str, Any]], title: str = "Curriculum of the pool") -> plt.Figure:
+    """Freq and SR against the snapshot step, one line per tracker."""
+    fig, (ax_f, ax_s) = plt.subplots(1, 2, figsize=(10, 4))
+    for name in dict.fromkeys(r["tracker"] for r in rows):
+        mine = [r for r in rows if r["tracker"] == name]
+        x = [r["step"] / 1e6 for r in mine]
+        ax_f.plot(x, [r["Freq"] for r in mine], marker="o", label=name)
+        ax_s.errorbar(
+            x,
+            [r["SR"] for r in mine],
+            yerr=[r.get("SR_se") or 0.0 for r in mine],
+            marker="o",
+            capsize=3,
+            label=name,
+        )
+    ax_f.set_xlabel("pool snapshot (M interactions)")
+    ax_f.set_ylabel("distractors in view per step")
+    ax_s.set_xlabel("pool snapshot (M interactions)")
+    ax_s.set_ylabel("success rate")
+    ax_s.set_ylim(-0.05, 1.05)
+    for ax in (ax_f, ax_s):
+        ax.grid(alpha=0.3)
+        ax.legend()
+    fig.suptitle(title)
+    fig.tight_layout()
+    return fig
 
 
 def _read(path: Path) -> dict[str, Any] | None:
@@ -54,7 +76,7 @@ def write_report(out: Path, zoo_path: str) -> str:
             f"`{table['command']}`: tracker `{table['tracker']}`, {table['episodes']} episodes per setting; "
             "Meta-x teams drawn uniformly from the whole pool per episode.",
             "",
-            markdown_table(table["rows"]),
+            summary_markdown(table["rows"]),
             "",
         ]
     cur = _read(out / "curriculum.json")
@@ -73,7 +95,7 @@ def write_report(out: Path, zoo_path: str) -> str:
         for r in cur["rows"]:
             by_tracker.setdefault(r["tracker"], {})[f"{r['step']:,}"] = r
         for name, rows in by_tracker.items():
-            text += [f"### {name}", "", markdown_table(rows, label="snapshot step"), ""]
+            text += [f"### {name}", "", summary_markdown(rows, label="snapshot step"), ""]
     report = "\n".join(text)
     write_atomic(out / "README.md", report)
     return report

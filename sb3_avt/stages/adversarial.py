@@ -12,6 +12,9 @@ import argparse
 import json
 from pathlib import Path
 
+from sb3_avt.adversarial.ray_tasks import RaySeedTasks
+from sb3_avt.adversarial.runs import RESULTS, combine, new_payload, run_trackers
+from sb3_avt.adversarial.trainer import AdversarialConfig
 from sb3_avt.common.cli import (
     add_backend_arguments,
     add_config_arguments,
@@ -19,13 +22,11 @@ from sb3_avt.common.cli import (
     load_config,
     stage_parser,
 )
-from sb3_avt.evaluation.adversarial import AdversarialConfig
-from sb3_avt.evaluation.adversarial_results import RESULTS, combine, new_payload, run_trackers, write_report
-from sb3_avt.evaluation.ray_tasks import RaySeedTasks
-from sb3_avt.evaluation.report import write_json
 from sb3_avt.evaluation.trackers import DEFAULT_GAINS, TRACKER_NAMES, resolve_tracker
+from sb3_avt.measure.results import write_json
 from sb3_avt.pool.shipped import resolve_pool
 from sb3_avt.pool.zoo import Zoo
+from sb3_avt.reporting.adversarial_readme import write_report
 
 
 def make_parser(description: str = __doc__) -> argparse.ArgumentParser:
@@ -89,5 +90,6 @@ def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[st
     except (ValueError, ImportError) as e:  # ZooError is a ValueError
         parser.error(str(e))
     payload = new_payload(command_line("sb3_avt.adversarial_test", argv), str(args.zoo), config)
-    print(run_trackers(trackers, zoo, config, payload, args.out, not args.no_progress, tasks))
+    run_trackers(trackers, zoo, config, payload, args.out, not args.no_progress, tasks)
+    print(write_report(args.out, payload))
     return payload

@@ -1,19 +1,23 @@
-"""Tables of evaluation summaries (Markdown, plain text, rich) and JSON results written atomically."""
+"""Cells and Markdown tables, written once for every report of the project, and the tables of
+evaluation summaries (Markdown, plain text, rich).
+
+Example:
+    >>> value_se(0.5, "{:.2f}", 0.05)
+    '0.50 ± 0.05'
+    >>> print(markdown_table(["setting", "SR"], [["Nav-0", "1.00"]]))
+    | setting | SR |
+    |---|---|
+    | Nav-0 | 1.00 |
+"""
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 from typing import Any
 
-from sb3_avt.common.config_io import write_atomic
-from sb3_avt.common.tables import markdown_table as _markdown
-from sb3_avt.common.tables import value_se
-from sb3_avt.measure.runner import EvaluationResult
+from sb3_avt.measure.results import Results
 
-#: Version of the results files written by :func:`save_results`.
-FORMAT_VERSION = 1
+#: The columns of a summary table and their formats.
 COLUMNS = (
     ("AR", "{:.1f}"),
     ("EL", "{:.0f}"),
@@ -23,7 +27,20 @@ COLUMNS = (
     ("Freq", "{:.2f}"),
 )
 
-Results = Mapping[str, EvaluationResult] | Mapping[str, Mapping[str, Any]] | Sequence[EvaluationResult]
+
+def value_se(value: Any, fmt: str = "{:.2f}", se: Any = None, missing: str = "-") -> str:
+    """``value`` formatted with ``fmt``, then `` ± se`` in the same format when ``se`` is given and
+    non-zero; ``missing`` for a value of ``None``."""
+    if value is None:
+        return missing
+    return fmt.format(value) + (" ± " + fmt.format(se) if se else "")
+
+
+def markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    """A Markdown table: the header, the separator and one line per row of cells."""
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+    return "\n".join(lines)
 
 
 def _cell(summary: Mapping[str, Any], key: str, fmt: str) -> str:
@@ -31,7 +48,7 @@ def _cell(summary: Mapping[str, Any], key: str, fmt: str) -> str:
     return value_se(summary.get(key), fmt, se)
 
 
-def markdown_table(
+def summary_markdown(
     rows: Mapping[str, Mapping[str, Any]], label: str = "setting", extra: Sequence[str] = ()
 ) -> str:
     """A Markdown table, one row per key of ``rows`` (each a :func:`~sb3_avt.measure.metrics.summarise` dict)."""
@@ -41,12 +58,7 @@ def markdown_table(
         + [str(s.get(e, "-")) for e in extra]
         for name, s in rows.items()
     ]
-    return _markdown(header, cells)
-
-
-def write_json(path: str | Path, data: Any) -> None:
-    """``data`` as indented JSON at ``path``, atomically."""
-    write_atomic(Path(path), json.dumps(data, indent=2, default=float) + "\n")
+    return markdown_table(header, cells)
 
 
 def _summaries(results: Results) -> dict[str, Mapping[str, Any]]:
@@ -100,28 +112,3 @@ def print_table(results: Results, title: str | None = None) -> None:
     for row in rows:
         table.add_row(*row)
     Console().print(table)
-
-
-def save_results(results: Results, path: str | Path, metadata: Mapping[str, Any] | None = None) -> None:
-    """Write evaluation results and ``metadata`` (command, seed, tracker, ...) to one JSON file, atomically.
-
-    The file holds ``{"format_version": 1, "metadata": {...}, "results": {setting: result}}``, each
-    result as :meth:`~sb3_avt.measure.runner.EvaluationResult.to_dict` gives it.
-    """
-    items = results.values() if isinstance(results, Mapping) else results
-    payload = {
-        "format_version": FORMAT_VERSION,
-        "metadata": dict(metadata or {}),
-        "results": {r.setting: r.to_dict() for r in items},
-    }
-    write_json(path, payload)
-
-
-def load_results(path: str | Path) -> tuple[dict[str, EvaluationResult], dict[str, Any]]:
-    """Results keyed by setting, and the metadata, from a file written by :func:`save_results`."""
-    payload = json.loads(Path(path).read_text())
-    version = payload.get("format_version") if isinstance(payload, dict) else None
-    if version != FORMAT_VERSION:
-        raise ValueError(f"{path}: results format_version {version!r} not supported; valid: {FORMAT_VERSION}")
-    results = {name: EvaluationResult.from_dict(r) for name, r in payload["results"].items()}
-    return results, dict(payload.get("metadata", {}))

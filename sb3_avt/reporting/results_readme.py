@@ -3,8 +3,8 @@
 :func:`collect_results` reads the JSON files under ``results/`` that the stage entry points write
 (it never trains nor evaluates):
 
-- :func:`~sb3_avt.evaluation.report.save_results` files (``python -m sb3_avt.evaluate``, the
-  two-stage baselines, ...): one :class:`~sb3_avt.evaluation.comparison.Measured` per setting;
+- :func:`~sb3_avt.measure.results.save_results` files (``python -m sb3_avt.evaluate``, the
+  two-stage baselines, ...): one :class:`~sb3_avt.reporting.comparison.Measured` per setting;
 - the meta tracker's table of ``python -m sb3_avt.evaluate_meta`` (``meta_tracker.json``,
   ``{"tracker": ..., "rows": {"Nav-0": summary, ...}}``);
 - curriculum files of ``evaluate_meta`` (``curriculum.json``, ``{"rows": [{"step", "tracker", ...}]}``).
@@ -24,28 +24,27 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
 from sb3_avt.common.config_io import write_atomic
-from sb3_avt.common.tables import value_se
-from sb3_avt.evaluation.comparison import (
-    Measured,
-    comparison_markdown,
-    measured_index,
-    plot_normalised_reward,
-    unplaced,
-)
 from sb3_avt.evaluation.paper import (
     PAPER_TABLES,
     method,
     method_of,
     scene_of,
 )
-from sb3_avt.evaluation.report import load_results, markdown_table
+from sb3_avt.measure.results import load_results
 from sb3_avt.measure.runner import Setting
+from sb3_avt.reporting.comparison import (
+    Measured,
+    comparison_markdown,
+    measured_index,
+    plot_normalised_reward,
+    unplaced,
+)
+from sb3_avt.reporting.meta_readme import plot_curriculum
+from sb3_avt.reporting.tables import summary_markdown, value_se
 
 if TYPE_CHECKING:
-    from sb3_avt.pool.zoo import Zoo
+    pass
 
 README = "README.md"
 #: A hand-written note in the results folder that the report shows after its header.
@@ -156,7 +155,7 @@ class CollectedResults:
         return [f for f in self.files if f.kind == "skipped"]
 
     def index(self) -> dict[tuple[str, str, str], Measured]:
-        """:func:`~sb3_avt.evaluation.comparison.measured_index` of :attr:`measured`."""
+        """:func:`~sb3_avt.reporting.comparison.measured_index` of :attr:`measured`."""
         return measured_index(self.measured)
 
 
@@ -321,22 +320,6 @@ def _read_video_index(path: Path, name: str, out: CollectedResults) -> None:
     out.files.append(ResultsFile(name, "videos", settings=list(index)))
 
 
-def curriculum_steps(zoo: Zoo, points: int = 9) -> list[int]:
-    """Up to ``points`` snapshot steps with both a target and a distractor, evenly spread over the pool.
-
-    Args:
-        zoo: the pool.
-        points: how many steps at most (the first and the last always among them).
-    """
-    if points < 1:
-        raise ValueError(f"points={points!r} invalid; valid: a positive int")
-    steps = sorted({e.step for e in zoo.entries("target")} & {e.step for e in zoo.entries("distractor")})
-    if len(steps) <= points:
-        return steps
-    picks = np.unique(np.round(np.linspace(0, len(steps) - 1, points)).astype(int))
-    return [steps[k] for k in picks]
-
-
 def curriculum_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
     """Snapshot by snapshot: each tracker's SR, mislead, lost, and the distractors in its view (Freq).
 
@@ -498,7 +481,7 @@ def report_markdown(found: CollectedResults, plot: str | None = NORMALISED_PLOT)
         text += [
             "## Other results (no counterpart in the paper's tables)",
             "",
-            markdown_table(
+            summary_markdown(
                 {f"{method(m.method).name}, {m.scene}, {m.setting}": m.summary for m in rest},
                 label="method, scene, setting",
             ),
@@ -538,8 +521,6 @@ def write_report(
     found = collect_results(root, methods)
     for cur in found.curricula:
         if cur.plot is None and draw_missing_curriculum and cur.rows:
-            from sb3_avt.evaluation.meta import plot_curriculum  # torch and SB3: only when needed
-
             fig = plot_curriculum(cur.rows)
             target = (root / cur.name).with_suffix(".png")
             fig.savefig(target, dpi=110)
@@ -564,7 +545,6 @@ __all__ = [
     "ResultsFileWarning",
     "collect_results",
     "curriculum_markdown",
-    "curriculum_steps",
     "files_markdown",
     "report_markdown",
     "write_report",

@@ -1,9 +1,9 @@
-"""Reward curves of the adversarial test: one seed's episodes, their grid, mean and SEM over seeds, the plot.
+"""Reward curves of the adversarial test: one seed's episodes, their grid, mean and SEM over seeds.
 
-:class:`AdversarialCurve` holds what one seed of :class:`~sb3_avt.evaluation.adversarial.AdversarialTest`
+:class:`AdversarialCurve` holds what one seed of :class:`~sb3_avt.adversarial.trainer.AdversarialTest`
 recorded. :func:`aggregate` puts the curves of several seeds on a common grid of interactions
 (:func:`curve_grid`, :func:`bin_curve`) and takes the mean and the standard error of the mean over
-seeds per point; :func:`plot_curves` draws a mean line and a shaded SEM band per tracker.
+seeds per point (:func:`sb3_avt.reporting.adversarial_readme.plot_adversarial` draws them).
 """
 
 from __future__ import annotations
@@ -13,13 +13,9 @@ from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from sb3_avt.measure.metrics import mean_se  # noqa: E402
+from sb3_avt.measure.metrics import mean_se
 
 
 @dataclass
@@ -194,26 +190,6 @@ def aggregate(curves: Sequence[AdversarialCurve], grid: Sequence[int] | np.ndarr
     )
 
 
-def plot_curves(summaries: Mapping[str, CurveSummary], title: str = "Adversarial testing") -> plt.Figure:
-    """The tracker's episode return against the adversaries' interactions: a mean line and a shaded
-    SEM band per tracker (``summaries`` maps a tracker's name to its :class:`CurveSummary`)."""
-    if not summaries:
-        raise ValueError("plot_curves() needs at least one tracker's summary")
-    fig, ax = plt.subplots(figsize=(6.5, 4.2))
-    for name, s in summaries.items():
-        x = s.grid / 1e3
-        (line,) = ax.plot(x, s.mean, marker="o", markersize=3, label=f"{name} ({int(s.n.max())} seeds)")
-        sem = np.nan_to_num(s.sem)
-        ax.fill_between(x, s.mean - sem, s.mean + sem, color=line.get_color(), alpha=0.25, linewidth=0)
-    ax.set_xlabel("adversaries' learning interactions (K)")
-    ax.set_ylabel("tracker's episode return")
-    ax.grid(alpha=0.3)
-    ax.legend()
-    ax.set_title(title)
-    fig.tight_layout()
-    return fig
-
-
 __all__ = [
     "AdversarialCurve",
     "CurveSummary",
@@ -221,5 +197,4 @@ __all__ = [
     "bin_curve",
     "curve_grid",
     "mean_sem",
-    "plot_curves",
 ]

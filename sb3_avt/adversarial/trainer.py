@@ -16,8 +16,8 @@ more often than long ones, and the episodes cut off when a phase restarts the ga
 ones, so that average is biased low and not comparable with the point at interaction 0.
 
 The curves of several seeds (:class:`AdversarialCurve`) are put on one grid and averaged with the
-standard error of the mean over seeds (:func:`aggregate`); :func:`plot_curves` draws one mean line
-and SEM band per tracker (both in :mod:`sb3_avt.evaluation.adversarial_curves`, re-exported here).
+standard error of the mean over seeds (:func:`aggregate`, in :mod:`sb3_avt.adversarial.curves`,
+re-exported here); :func:`sb3_avt.reporting.adversarial_readme.plot_adversarial` draws them.
 
 Example:
     >>> config = AdversarialConfig.from_preset("quick")
@@ -37,21 +37,20 @@ from typing import Any
 from stable_baselines3.common.utils import set_random_seed
 from tqdm.auto import tqdm
 
-from sb3_avt.common.actors import Actor, SB3Actor
-from sb3_avt.common.config_io import apply_overrides, build, load_preset
-from sb3_avt.common.torch_setup import configure_torch
-from sb3_avt.common.validate import require_positive_ints
-from sb3_avt.envs.config import OBSERVATIONS, EnvConfig
-from sb3_avt.envs.constants import MAX_DISTRACTORS, MAX_STEPS
-from sb3_avt.evaluation.adversarial_curves import (
+from sb3_avt.adversarial.curves import (
     AdversarialCurve,
     CurveSummary,
     aggregate,
     bin_curve,
     curve_grid,
     mean_sem,
-    plot_curves,
 )
+from sb3_avt.common.actors import Actor, SB3Actor
+from sb3_avt.common.config_io import apply_overrides, build, load_preset
+from sb3_avt.common.torch_setup import configure_torch
+from sb3_avt.common.validate import require_positive_ints
+from sb3_avt.envs.config import OBSERVATIONS, EnvConfig
+from sb3_avt.envs.constants import MAX_DISTRACTORS, MAX_STEPS
 from sb3_avt.evaluation.batched import evaluate_batched
 from sb3_avt.pool.zoo import Entry, Zoo, ZooError
 from sb3_avt.selfplay.algorithm import SelfPlayPPO
@@ -407,6 +406,5 @@ __all__ = [
     "curve_grid",
     "mean_sem",
     "one_per_agent",
-    "plot_curves",
     "run_seeds",
 ]
