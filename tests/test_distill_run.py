@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import multiprocessing
 import os
+import shutil
 import subprocess
 import sys
 import time
@@ -443,3 +444,29 @@ def test_curriculum_phases_rebuild_the_samplers(tmp_path, pool):
 def test_curriculum_rejects_bad_phases(phases, message):
     with pytest.raises(ValueError, match=message):
         DistillConfig.from_preset("quick", [f"curriculum={phases}"])
+
+
+def test_init_student_starts_from_a_pool_students_parameters(tmp_path, pool):
+    root = tmp_path / "pool"
+    shutil.copytree(pool.root, root)
+    first = main([*tiny(tmp_path / "a", pool, zoo=str(root)), "--no-progress"])
+    source = Zoo.open(root).load_policy(first).state_dict()
+
+    def config(name: str, init: int, **extra) -> DistillConfig:
+        args = tiny(tmp_path / name, pool, zoo=str(root), init_student=init, **extra)
+        return DistillConfig.from_preset("quick", args[1::2])
+
+    with pytest.raises(ZooError, match="not a distilled student"):
+        DaggerTrainer(config("b", 150), progress=False)  # the teacher
+    with pytest.raises(ValueError, match=f"init_student={first.step}: parameter"):
+        DaggerTrainer(config("c", first.step, **{"student.attention": True}), progress=False)
+    assert not (tmp_path / "b").exists() and not (tmp_path / "c").exists()  # refused before writing
+    trainer = DaggerTrainer(config("d", first.step), progress=False)
+    try:
+        start = trainer.checkpoints.latest("tracker")  # the run's step-0 checkpoint
+        params = trainer.checkpoints.load_policy(start).state_dict()
+        assert start.step == 0 and params.keys() == source.keys()
+        assert all(th.equal(params[k], source[k]) for k in source)
+        assert trainer.learner.updates == 0 and trainer.steps == 0
+    finally:
+        trainer.close()

@@ -30,6 +30,7 @@ seed: 0
 zoo: zoo/meta
 out_zoo: null  # the pool the student goes to (null: zoo); e.g. zoo/ablations_cpu for an ablation
 teacher_step: null
+init_student: null  # a student's pool step in zoo to start from (parameters only)
 run_dir: runs/distill_cpu
 total_steps: 52000
 checkpoint_every: 5000

@@ -4,6 +4,7 @@ seed: 0
 zoo: zoo/meta_quick
 out_zoo: null  # the pool the student goes to (null: zoo); e.g. zoo/ablations_cpu for an ablation
 teacher_step: null
+init_student: null  # a student's pool step in zoo to start from (parameters only)
 run_dir: runs/distill_quick
 total_steps: 4000
 checkpoint_every: 1000

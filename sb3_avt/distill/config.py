@@ -203,6 +203,9 @@ class DistillConfig:
         out_zoo: the pool the final student goes to (created if missing); ``None``: ``zoo``. An
             ablation's student can go to a pool of its own and leave the shipped pool as it is.
         teacher_step: the pool step of the teacher; ``None``: the fine-tuned meta tracker.
+        init_student: the pool step of a student in ``zoo`` whose parameters the run starts from
+            (its network must have this config's shape); the optimizer and the buffer start empty,
+            and ``total_steps`` and the phases count this run's steps. ``None``: a fresh student.
         run_dir: checkpoints, resolved config, tensorboard and wandb files.
         total_steps: env steps to collect (the SPEC: 2M).
         checkpoint_every: env steps between checkpoints.
@@ -218,6 +221,7 @@ class DistillConfig:
     zoo: str = "zoo/meta"
     out_zoo: str | None = None
     teacher_step: int | None = None
+    init_student: int | None = None
     run_dir: str = "runs/distill"
     total_steps: int = 2_000_000
     checkpoint_every: int = 50_000

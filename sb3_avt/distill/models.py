@@ -75,6 +75,33 @@ def make_student(
     return model
 
 
+def init_from_student(model: RecurrentPPO, zoo: Zoo, step: int) -> Entry:
+    """Copy the parameters of the student at pool ``step`` of ``zoo`` into ``model``'s policy (the
+    optimizer's state is not copied); returns its entry.
+
+    Raises:
+        ZooError: no tracker at ``step``, or it is not a distilled student.
+        ValueError: its network has another shape than ``model``'s (the parameter that differs is named).
+    """
+    entry = zoo.get("tracker", step)
+    if not entry.metrics.get("student"):
+        raise ZooError(
+            f"init_student={step}: pool {zoo.root}'s tracker at step {step} is not a distilled student; "
+            f"valid: {[e.step for e in zoo.entries('tracker') if e.metrics.get('student')]}"
+        )
+    source = zoo.load_policy(entry, device=model.device).state_dict()
+    target = model.policy.state_dict()
+    for name, value in target.items():
+        if name not in source or source[name].shape != value.shape:
+            found = tuple(source[name].shape) if name in source else "missing"
+            raise ValueError(
+                f"init_student={step}: parameter {name} is {found} there and {tuple(value.shape)} in this "
+                "config's student; valid: a student of the same student.* settings"
+            )
+    model.policy.load_state_dict(source, strict=True)
+    return entry
+
+
 def make_student_policy(config: DistillConfig, device: th.device | str = "cpu") -> VisualTrackerPolicy:
     """A bare student policy (the samplers' copy; parameters come from the learner)."""
     policy = VisualTrackerPolicy(

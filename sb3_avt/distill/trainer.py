@@ -47,6 +47,7 @@ from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.learner import DaggerLearner
 from sb3_avt.distill.models import (
     check_pool,
+    init_from_student,
     load_teacher,
     make_student,
     resolve_device,
@@ -138,6 +139,10 @@ class DaggerTrainer:
 
             import_ray()  # not installed: one clear line before anything is written
         fresh = {"steps": 0, "updates": 0, "episodes": 0, "teacher_step": self.teacher.step}
+        start = None if resume else make_student(config, self.device)
+        if start is not None and config.init_student is not None:
+            # before the run folder exists: a wrong step or shape writes nothing
+            init_from_student(start, self.pool, config.init_student)
         self.state = open_run_state(
             self.run_dir,
             resume,
@@ -157,7 +162,7 @@ class DaggerTrainer:
             )
             set_learning_rate(self.model.policy, lr.learning_rate)
         else:
-            self.model = make_student(config, self.device)
+            self.model = start
             save_run_info(self.run_dir, config, config.seed)
         self.student: VisualTrackerPolicy = self.model.policy  # type: ignore[assignment]
         self.learner = DaggerLearner(self.student, lr.flip_prob, lr.flip_burn_in, lr.max_grad_norm)
@@ -332,6 +337,7 @@ class DaggerTrainer:
             "ablations": list(self.config.ablations),
             "teacher_step": self.teacher.step,
             "teacher_pool": Path(self.config.zoo).as_posix(),
+            "init_student": self.config.init_student,
             "distill_steps": self.steps,
             "updates": self.learner.updates,
             "recent_kl": self._last.get("train/kl"),
