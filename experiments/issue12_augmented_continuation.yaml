@@ -14,7 +14,7 @@
 #   python -m sb3_avt.distill --preset experiments/issue12_augmented_continuation.yaml
 seed: 0
 zoo: zoo/meta
-out_zoo: null  # the pool the student goes to (null: zoo); e.g. zoo/ablations_cpu for an ablation
+out_zoo: runs/distill_cpu_augmented_pool  # measured here before it may join zoo/meta
 teacher_step: null
 init_student: 2552178  # the shipped version-3 student
 run_dir: runs/distill_cpu_augmented
