@@ -182,6 +182,29 @@ def test_step_picks_one_of_several_students(pool, tmp_path):
     assert data["tracker"].endswith(pool.get("tracker", 160).file) and "--step 160" in data["command"]
 
 
+def test_the_collision_rule_is_recorded_and_a_rerun_under_another_keeps_nothing(pool, tmp_path):
+    out = tmp_path / "rules"
+    args = [
+        "--zoo",
+        str(pool.root),
+        "--episodes",
+        "1",
+        "--max-steps",
+        "4",
+        "--no-progress",
+        "--out",
+        str(out),
+    ]
+    args += ["--columns", "simple_room:nav-0"]
+    main([*args, "--collision", "players"])
+    path = out / "ours_simple_room.json"
+    data = json.loads(path.read_text())
+    assert data["collision"] == "players" and "--collision players" in data["command"]
+    main(args)  # the trained rule: the players-rule rows are not kept as if they were its own
+    again = json.loads(path.read_text())
+    assert again["collision"] == "contact" and len(again["commands"]) == 1
+
+
 def test_evaluate_plays_a_pools_student_one_episode_at_a_time(pool, tmp_path, capsys):
     """``evaluate --zoo --pool-tracker student``: the sequential runner (and its videos) for a student."""
     from sb3_avt.evaluate import main as evaluate_main

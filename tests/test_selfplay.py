@@ -310,6 +310,13 @@ def test_finetune_and_evaluate_meta_on_a_tiny_pool(tmp_path, tiny_meta):
     assert {r["step"] for r in result["curriculum"]} == {0, 200}
     for name in ("meta_tracker.json", "curriculum.json", "curriculum.png", "README.md"):
         assert (out / name).exists()
+    assert json.loads((out / "meta_tracker.json").read_text())["collision"] == "contact"
+    players = tmp_path / "players"
+    common = ["--zoo", str(tmp_path / "zoo"), "--episodes", "1", "--max-steps", "5", "--no-progress"]
+    evaluate_meta([*common, "--out", str(players), "--parts", "table", "--collision", "players"])
+    table = json.loads((players / "meta_tracker.json").read_text())
+    assert table["collision"] == "players" and table["max_steps"] == 5
+    assert max(r["EL"] for r in table["rows"].values()) <= 5
 
 
 def test_the_teachers_levers_are_config_switches_with_todays_defaults():

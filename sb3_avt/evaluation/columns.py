@@ -69,8 +69,8 @@ def _kept(path: Path, header: Mapping[str, Any]) -> tuple[dict[str, Any], list[s
     if not path.is_file():
         return {}, [], {}
     old = json.loads(path.read_text())
-    same = ("tracker", "method", "episodes", "seed", "visibility", "deterministic", "max_steps")
-    if any(old.get(k) != header.get(k) for k in same):
+    same = ("tracker", "method", "episodes", "seed", "visibility", "deterministic", "max_steps", "collision")
+    if any(old.get(k, DEFAULTS.get(k)) != header.get(k, DEFAULTS.get(k)) for k in same):
         return {}, [], {}
     return (
         dict(old.get("rows") or {}),
@@ -78,6 +78,9 @@ def _kept(path: Path, header: Mapping[str, Any]) -> tuple[dict[str, Any], list[s
         dict(old.get("timing") or {}),
     )
 
+
+#: Rules a file written before they were recorded was measured under.
+DEFAULTS = {"collision": "contact"}
 
 #: a finished column: ``((scene, setting), {row name: summary}, {"seconds", "cpu_seconds"})``
 Measured = tuple[tuple[str, str], dict[str, Any], dict[str, float]]
@@ -98,8 +101,8 @@ def measure_column(
 ) -> tuple[dict[str, Any], dict[str, float]]:
     """One ``(scene, setting)`` column's rows and its wall-clock and process CPU seconds.
 
-    ``options``: ``n_episodes``, ``seed``, ``visibility``, ``observation``, ``image_size`` and
-    ``max_steps``, as :func:`evaluate_columns` takes them.
+    ``options``: ``n_episodes``, ``seed``, ``visibility``, ``observation``, ``image_size``,
+    ``max_steps`` and ``collision``, as :func:`evaluate_columns` takes them.
     """
     scene, name = column
     setting = Setting.parse(name)
@@ -132,6 +135,7 @@ def evaluate_columns(
     observation: str = "state",
     image_size: int = 120,
     max_steps: int = MAX_STEPS,
+    collision: str = "contact",
     progress: bool = True,
     on_row: Callable[[str, str, Mapping[str, Any]], None] | None = None,
     redo: bool = False,
@@ -152,6 +156,7 @@ def evaluate_columns(
         observation: what the tracker reads (``"state"``, ``"image"``, ``"both"``).
         image_size: the tracker's image side.
         max_steps: episode limit (the paper's 500).
+        collision: which contacts are penalised (``"contact"``, as trained, or ``"players"``).
         progress: progress bars.
         on_row: called with ``(scene, setting name, summary)`` after each setting.
         redo: evaluate columns again that the file already holds for this tracker and these rules
@@ -175,6 +180,7 @@ def evaluate_columns(
         "observation": observation,
         "image_size": image_size,
         "max_steps": max_steps,
+        "collision": collision,
     }
     # the files record the same rules, "episodes" for "n_episodes"
     header = {**header, "episodes": n_episodes, **{k: v for k, v in options.items() if k != "n_episodes"}}

@@ -55,8 +55,10 @@ def meta_tracker_table(
     observation: str = "state",
     image_size: int = 120,
     max_steps: int = MAX_STEPS,
+    collision: str = "contact",
 ) -> dict[str, dict[str, Any]]:
-    """Summaries of ``tracker`` per setting (``"Nav-0"`` .. ``"Meta-2"``), under the ``visibility`` rule.
+    """Summaries of ``tracker`` per setting (``"Nav-0"`` .. ``"Meta-2"``), under the ``visibility``
+    and ``collision`` rules.
 
     ``observation`` and ``image_size`` are what the tracker reads (``"image"`` or ``"both"`` for a
     visual tracker: the games then render its camera); Meta-x opponents are drawn from ``zoo``;
@@ -68,6 +70,7 @@ def meta_tracker_table(
         "observation": observation,
         "image_size": image_size,
         "max_steps": max_steps,
+        "collision": collision,
     }
     for k in nav:
         config = EnvConfig(scene=scene, num_distractors=k, scripted=NAV, **view)

@@ -15,7 +15,6 @@ from pathlib import Path
 from sb3_avt.baselines.box_controller import load_gains
 from sb3_avt.baselines.two_stage import PASSIVE_TRACKERS
 from sb3_avt.common.cli import add_evaluation_arguments, stage_parser
-from sb3_avt.envs.constants import MAX_STEPS
 from sb3_avt.evaluation.trackers import DEFAULT_GAINS
 from sb3_avt.evaluation.two_stage_suite import (
     NAV_SETTINGS,
@@ -28,6 +27,7 @@ from sb3_avt.evaluation.two_stage_suite import (
 from sb3_avt.evaluation.videos import add_video_arguments
 from sb3_avt.reporting.tables import print_table
 from sb3_avt.reporting.two_stage_readme import write_report
+from sb3_avt.stages.arguments import add_rules_arguments
 
 
 def make_parser(description: str = __doc__) -> argparse.ArgumentParser:
@@ -39,9 +39,7 @@ def make_parser(description: str = __doc__) -> argparse.ArgumentParser:
         "--settings", nargs="+", default=list(NAV_SETTINGS), help="nav suite only (default: nav-0..4)"
     )
     add_evaluation_arguments(p, Path("results/baselines"))
-    p.add_argument(
-        "--max-steps", type=int, default=MAX_STEPS, help="episode limit (default: 500, the paper's)"
-    )
+    add_rules_arguments(p, ["max_steps"])
     p.add_argument("--gains", type=Path, default=DEFAULT_GAINS)
     p.add_argument("--report", action="store_true", help="only write <out>/README.md from the JSON files")
     add_video_arguments(p)
@@ -64,9 +62,6 @@ def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[st
         return {}
     if args.tracker is None:
         parser.error("--tracker is required unless --report")
-    for flag, value in (("--episodes", args.episodes), ("--max-steps", args.max_steps)):
-        if value < 1:
-            parser.error(f"{flag} {value}: valid: a positive int")
     run = SuiteRun(
         args.tracker,
         args.suite,

@@ -292,13 +292,15 @@ class JobRunner:
                 raise ValueError(f"jobs {big} need more cpus than the Ray cluster has ({total:g})")
             refs: dict[str, Any] = {}
             names: dict[Any, str] = {}
+            task = ray.remote(max_retries=0)(_ray_job)  # one remote function; each job sets its CPUs
             for job in self.config.jobs:
                 if job.name in self.done:
                     refs[job.name] = ray.put(asdict(self.done[job.name]))
                     continue
                 log, attempt = self._log(job)
-                task = ray.remote(num_cpus=job.cpus, max_retries=0)(_ray_job)
-                ref = task.remote(asdict(job), self.cwd, log, attempt, *(refs[a] for a in job.after))
+                ref = task.options(num_cpus=job.cpus).remote(
+                    asdict(job), self.cwd, log, attempt, *(refs[a] for a in job.after)
+                )
                 refs[job.name] = ref
                 names[ref] = job.name
             pending = list(names)

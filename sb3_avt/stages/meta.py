@@ -13,7 +13,6 @@ from typing import Any
 
 from sb3_avt.common.cli import add_evaluation_arguments, command_line, positive_int, stage_parser
 from sb3_avt.common.torch_setup import configure_torch
-from sb3_avt.envs.constants import VISIBILITY_RULES
 from sb3_avt.evaluation.meta import (
     curriculum,
     curriculum_steps,
@@ -27,6 +26,7 @@ from sb3_avt.pool.shipped import resolve_pool
 from sb3_avt.pool.zoo import Zoo
 from sb3_avt.reporting.meta_readme import merge_curriculum, write_report
 from sb3_avt.reporting.tables import summary_markdown
+from sb3_avt.stages.arguments import add_rules_arguments, rules_of
 
 PARTS = ("table", "curriculum", "report")
 CURRICULUM_TRACKERS = {"meta": "meta tracker", "follower": "privileged follower"}
@@ -53,12 +53,7 @@ def make_parser(description: str = __doc__) -> argparse.ArgumentParser:
         default=sorted(CURRICULUM_TRACKERS),
         help="trackers of the curriculum",
     )
-    parser.add_argument(
-        "--visibility",
-        choices=VISIBILITY_RULES,
-        default="rays",
-        help="the table's 'in view' rule: rays (default, as trained) or pixels (what the image shows)",
-    )
+    add_rules_arguments(parser)  # the table's rules (the curriculum keeps the trained ones)
     parser.add_argument("--threads", type=positive_int, default=1, help="torch threads")
     return parser
 
@@ -80,7 +75,7 @@ def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[st
         parser.error(str(e))
     if "table" in args.parts:
         table = meta_tracker_table(
-            tracker, zoo, args.episodes, seed=args.seed, progress=progress, visibility=args.visibility
+            tracker, zoo, args.episodes, seed=args.seed, progress=progress, **rules_of(args)
         )
         write_json(
             args.out / "meta_tracker.json",
@@ -89,7 +84,7 @@ def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[st
                 "step": entry.step,
                 "episodes": args.episodes,
                 "seed": args.seed,
-                "visibility": args.visibility,
+                **rules_of(args),
                 "command": command,
                 "rows": table,
             },

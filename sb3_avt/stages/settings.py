@@ -16,7 +16,7 @@ from sb3_avt.common.cli import add_evaluation_arguments, command_line, int_in, p
 from sb3_avt.common.config_io import git_revision
 from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.envs.config import MAX_IMAGE_SIZE, OBSERVATIONS, RENDERERS, EnvConfig
-from sb3_avt.envs.constants import COLLISION_RULES, MAX_STEPS, MIN_IMAGE_SIZE, VISIBILITY_RULES
+from sb3_avt.envs.constants import MIN_IMAGE_SIZE
 from sb3_avt.envs.scenes import SCENES
 from sb3_avt.evaluation.trackers import (
     ALGORITHMS,
@@ -31,6 +31,7 @@ from sb3_avt.measure.runner import EvaluationResult, Setting, evaluate_settings
 from sb3_avt.pool.shipped import resolve_pool
 from sb3_avt.pool.zoo import Zoo
 from sb3_avt.reporting.tables import print_table
+from sb3_avt.stages.arguments import add_rules_arguments, rules_of
 
 TRACKERS = ("follower", "random")
 DEFAULT_SETTINGS = ("nav-0", "nav-1", "nav-2", "nav-3", "nav-4")
@@ -83,21 +84,8 @@ def make_parser(description: str = __doc__) -> argparse.ArgumentParser:
         help="image side (default: the model's, else 120, the paper's)",
     )
     p.add_argument("--augment", action="store_true", help="randomise textures and light per episode")
-    p.add_argument("--max-steps", type=positive_int, default=MAX_STEPS)
     p.add_argument("--renderer", choices=RENDERERS, default="auto")
-    p.add_argument(
-        "--visibility",
-        choices=VISIBILITY_RULES,
-        default="rays",
-        help="what 'in view' means: rays (default, as trained), pixels (what the image shows) or "
-        "cone (the SPEC's: cone and range, occlusion ignored)",
-    )
-    p.add_argument(
-        "--collision",
-        choices=COLLISION_RULES,
-        default="contact",
-        help="which contacts are penalised: contact (default, any, as trained) or players (others' bodies only)",
-    )
+    add_rules_arguments(p)
     p.add_argument("--threads", type=positive_int, default=1, help="torch threads for --model")
     add_video_arguments(p)
     return p
@@ -161,10 +149,8 @@ def run(
         "observation": observation,
         "image_size": args.image_size or size,
         "augment": args.augment,
-        "max_steps": args.max_steps,
         "renderer": args.renderer,
-        "visibility": args.visibility,
-        "collision": args.collision,
+        **rules_of(args),
     }
     try:
         EnvConfig(**env_kwargs)  # e.g. a model's image size the env cannot render: refused before any episode

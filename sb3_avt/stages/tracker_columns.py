@@ -21,7 +21,6 @@ from sb3_avt.common.cli import (
 )
 from sb3_avt.common.config_io import git_revision
 from sb3_avt.common.torch_setup import configure_torch
-from sb3_avt.envs.constants import MAX_STEPS, VISIBILITY_RULES
 from sb3_avt.evaluation.columns import check_opponents, evaluate_columns, results_path, table_columns
 from sb3_avt.evaluation.paper import PAPER_TABLES, budget_key, method
 from sb3_avt.evaluation.ray_tasks import RayColumnTasks
@@ -36,6 +35,7 @@ from sb3_avt.evaluation.trackers import (
 from sb3_avt.pool.shipped import resolve_pool
 from sb3_avt.pool.zoo import Zoo, ZooError
 from sb3_avt.reporting.tables import summary_markdown
+from sb3_avt.stages.arguments import add_rules_arguments, rules_of
 
 
 def make_parser(description: str = __doc__) -> argparse.ArgumentParser:
@@ -75,10 +75,7 @@ def make_parser(description: str = __doc__) -> argparse.ArgumentParser:
         "are the method's, labelled with it, and never stand in for the paper's row",
     )
     add_evaluation_arguments(p, Path("results/student"))
-    p.add_argument(
-        "--max-steps", type=int, default=MAX_STEPS, help="episode limit (default: 500, the paper's)"
-    )
-    p.add_argument("--visibility", choices=VISIBILITY_RULES, default="rays", help="the 'in view' rule")
+    add_rules_arguments(p)
     p.add_argument("--deterministic", action="store_true", help="take the most likely action")
     p.add_argument(
         "--redo", action="store_true", help="evaluate again the settings the output files already hold"
@@ -104,8 +101,6 @@ def pick_columns(columns: list[tuple[str, str]], wanted: list[str]) -> list[tupl
 def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[str] | None = None) -> dict:
     """Check the parsed ``args`` (``parser.error`` on a bad one, before any episode), load the
     tracker, evaluate its columns, print the tables; returns the rows."""
-    if args.max_steps < 1:
-        parser.error(f"--max-steps {args.max_steps}: valid: a positive int")
     configure_torch(args.threads)
     try:
         zoo = Zoo.open(resolve_pool(args.zoo))
@@ -153,10 +148,9 @@ def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[st
         opponents=opponents,
         n_episodes=args.episodes,
         seed=args.seed,
-        visibility=args.visibility,
         observation=observation,
         image_size=image_size,
-        max_steps=args.max_steps,
+        **rules_of(args),
         progress=not args.no_progress,
         redo=args.redo,
         tasks=tasks,
