@@ -14,6 +14,7 @@ from sb3_avt.baselines.tune import calibrate_set_point, tune_gains
 from sb3_avt.baselines.tune import main as tune_main
 from sb3_avt.envs import parallel_env
 from sb3_avt.envs.constants import ACTION_TABLE_DEG
+from sb3_avt.measure.results import GainsFile, VideoIndex
 from sb3_avt.measure.runner import evaluate
 
 SIZE = (120, 120)
@@ -107,7 +108,8 @@ def test_gains_round_trip(tmp_path):
     save_gains(path, "kcf", BoxController(), {"detect_thresh": 0.15})
     assert load_gains(path, "csrt") == (c, {})
     assert load_gains(path, "kcf")[1] == {"detect_thresh": 0.15}
-    assert json.loads(path.read_text())["csrt"]["note"] == "x"
+    assert GainsFile.read(path).trackers["csrt"]["note"] == "x"  # the schema's gains file
+    assert json.loads(path.read_text())["kind"] == "gains"
     with pytest.raises(ValueError, match="no gains for 'mil'"):
         load_gains(path, "mil")
 
@@ -261,7 +263,7 @@ def test_evaluate_baselines_entry_point(tmp_path):
             "--videos-only",
         ]
     )
-    index = json.loads((videos / "kcf" / "simple_room" / "index.json").read_text())
+    index = VideoIndex.read(videos / "kcf" / "simple_room" / "index.json").settings
     assert set(index) == {"nav-0", "nav-1"} and all(e["reproduced"] for v in index.values() for e in v)
     with pytest.raises(SystemExit):
         main([*common, "--out", str(tmp_path), "--videos-only"])  # needs --videos

@@ -108,3 +108,15 @@ def test_the_layer_check_sees_an_upward_import(tmp_path):
     assert imports(tree) == ["sb3_avt.pool.zoo", "sb3_avt.distill.trainer"]
     assert layer("sb3_avt.pool.zoo") == "pool" and layer("sb3_avt.evaluate") == "entry"
     assert RANK[layer("sb3_avt.selfplay.trainer")] > RANK[layer("sb3_avt.pool.zoo")]
+
+
+def test_the_four_trainers_share_one_base():
+    """Issue 15, item 5: one start (config, progress, log, threads, the run's state) for every trainer."""
+    from sb3_avt.baselines.visual_rl import VisualRLTrainer
+    from sb3_avt.common.trainer import StageTrainer
+    from sb3_avt.distill.trainer import DaggerTrainer
+    from sb3_avt.selfplay.trainer import AlternatingSelfPlay, TrackerFinetuner
+
+    for trainer in (AlternatingSelfPlay, TrackerFinetuner, VisualRLTrainer, DaggerTrainer):
+        assert issubclass(trainer, StageTrainer), trainer
+        assert "open_run_state" not in trainer.__init__.__code__.co_names, trainer

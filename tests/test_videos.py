@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import json
-
 import imageio.v2 as imageio
 import numpy as np
 import pytest
@@ -11,6 +9,7 @@ import pytest
 from sb3_avt.evaluate import main
 from sb3_avt.evaluation.videos import map_frame, pick_failures, write_failure_videos
 from sb3_avt.measure.metrics import EpisodeRecord
+from sb3_avt.measure.results import VideoIndex
 from sb3_avt.measure.runner import evaluate, replay_episode
 
 ENV = {"max_steps": 70, "renderer": "tiny", "image_size": 64}
@@ -36,7 +35,7 @@ def test_failure_videos_are_written_and_reproduced(tmp_path):
     frames = imageio.mimread(tmp_path / entries[0]["video"])
     assert len(frames) == result.records[0].length + 1 and frames[0].shape == (392, 720, 3)
     assert (tmp_path / entries[0]["top_down"]).stat().st_size > 0
-    index = json.loads((tmp_path / "index.json").read_text())
+    index = VideoIndex.read(tmp_path / "index.json").settings
     assert list(index) == ["nav-1"] and index["nav-1"][0]["record"]["seed"] == 0
     assert not list(tmp_path.glob(".*"))  # no temporary file left behind
 
@@ -73,7 +72,7 @@ def test_entry_point_flags_an_unseeded_tracker(tmp_path, capsys):
     out = tmp_path / "videos"
     args = ["--tracker", "random", "--settings", "nav-0", "--episodes", "2", "--max-steps", "60"]
     main([*args, "--renderer", "tiny", "--videos", str(out), "--videos-per-kind", "1", "--no-progress"])
-    index = json.loads((out / "index.json").read_text())
+    index = VideoIndex.read(out / "index.json").settings
     assert index["nav-0"] and not index["nav-0"][0]["reproduced"]  # its generator is not reseeded
     assert "failure videos" in capsys.readouterr().out
     with pytest.raises(SystemExit):

@@ -10,7 +10,6 @@ merges the payloads of several runs of one config and pool into one (for one plo
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -26,7 +25,7 @@ from sb3_avt.adversarial.curves import (
 from sb3_avt.adversarial.trainer import AdversarialConfig, run_seeds
 from sb3_avt.common.config_io import git_revision, to_dict
 from sb3_avt.evaluation.trackers import ResolvedTracker
-from sb3_avt.measure.results import write_json
+from sb3_avt.measure.results import FORMAT_VERSION, AdversarialFile
 from sb3_avt.pool.zoo import Zoo
 
 if TYPE_CHECKING:
@@ -86,7 +85,7 @@ class _Saver:
             **{k: v for k, v in self.payload["trackers"].items() if k not in done},
             **done,
         }
-        write_json(self.out / RESULTS, self.payload)
+        AdversarialFile.of(self.payload).write(self.out / RESULTS)
 
 
 def combine(folders: list[Path], command: str) -> dict[str, Any]:
@@ -103,7 +102,7 @@ def combine(folders: list[Path], command: str) -> dict[str, Any]:
             raise ValueError(
                 f"{folder}: no {RESULTS}; valid: folders written by python -m sb3_avt.adversarial_test"
             )
-        payloads.append(json.loads(path.read_text()))
+        payloads.append(AdversarialFile.read(path).to_dict())
     first = payloads[0]
     trackers: dict[str, Any] = {}
     for folder, payload in zip(folders, payloads, strict=True):
@@ -130,7 +129,8 @@ def combine(folders: list[Path], command: str) -> dict[str, Any]:
 def new_payload(command: str, zoo: str, config: AdversarialConfig) -> dict[str, Any]:
     """An empty results payload of one run (``trackers`` filled by :func:`run_trackers`)."""
     return {
-        "format_version": 1,
+        "format_version": FORMAT_VERSION,
+        "kind": AdversarialFile.KIND,
         "command": command,
         "git_revision": git_revision(),
         "zoo": zoo,

@@ -26,7 +26,6 @@ Example:
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
@@ -35,8 +34,8 @@ from typing import Any
 
 import numpy as np
 
-from sb3_avt.common.config_io import write_atomic
 from sb3_avt.envs.constants import ACTION_TABLE_DEG
+from sb3_avt.measure.results import GainsFile
 
 Box = tuple[float, float, float, float]
 #: Scales of the two axes in the nearest-action search: the table's fastest linear and angular speeds.
@@ -118,9 +117,9 @@ def save_gains(
     """Store one tracker's gains, OpenCV parameters and how they were found in a JSON file of all
     trackers' gains (other trackers' entries are kept)."""
     path = Path(path)
-    data = json.loads(path.read_text()) if path.exists() else {}
-    data[tracker] = {"gains": controller.to_dict(), "params": dict(params or {}), **(info or {})}
-    write_atomic(path, json.dumps(data, indent=2) + "\n")
+    document = GainsFile.read(path) if path.exists() else GainsFile()
+    document.trackers[tracker] = {"gains": controller.to_dict(), "params": dict(params or {}), **(info or {})}
+    document.write(path)
 
 
 def load_gains(path: str | Path, tracker: str) -> tuple[BoxController, dict[str, Any]]:
@@ -134,7 +133,7 @@ def load_gains(path: str | Path, tracker: str) -> tuple[BoxController, dict[str,
         raise ValueError(
             f"no gains file {path}: run `python -m sb3_avt.baselines.tune --tracker {tracker}` first"
         )
-    data = json.loads(path.read_text())
+    data = GainsFile.read(path).trackers
     if tracker not in data:
         raise ValueError(
             f"{path} has no gains for {tracker!r} (has {sorted(data)}): run "

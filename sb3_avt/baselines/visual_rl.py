@@ -50,8 +50,8 @@ from tqdm.auto import tqdm
 
 from sb3_avt.common.actors import SB3Actor
 from sb3_avt.common.config_io import apply_overrides, build, load_preset, save_run_info, to_dict
-from sb3_avt.common.run_state import open_run_state, resume_model, run_id, save_run_checkpoint
-from sb3_avt.common.torch_setup import configure_torch
+from sb3_avt.common.run_state import resume_model, save_run_checkpoint
+from sb3_avt.common.trainer import StageTrainer
 from sb3_avt.common.validate import require_positive_ints
 from sb3_avt.envs.config import EnvConfig
 from sb3_avt.envs.constants import MAX_DISTRACTORS
@@ -245,7 +245,7 @@ def _ppo_kwargs(ppo: PPOConfig) -> dict[str, Any]:
     return {name: getattr(ppo, name) for name in PPOConfig.__dataclass_fields__}
 
 
-class VisualRLTrainer:
+class VisualRLTrainer(StageTrainer):
     """Trains one visual RL baseline; ``run()`` trains until ``interactions`` and saves the tracker.
 
     Args:
@@ -272,12 +272,7 @@ class VisualRLTrainer:
         log: Callable[[dict], None] | None = None,
         clock: Callable[[], float] = time.monotonic,
     ) -> None:
-        self.config = config
-        self.run_dir = config.run_path
         self.clock = clock
-        self.progress = progress
-        self.log = log
-        configure_torch(config.threads)
         fresh = {
             "interactions": 0,
             "target_interactions": 0,
@@ -287,14 +282,16 @@ class VisualRLTrainer:
             "wall_seconds": 0.0,
             "cpu_seconds": 0.0,
         }
-        self.state = open_run_state(
-            self.run_dir,
-            resume,
-            fresh,
-            f"{config.method} training",
-            config=config,
+        super().__init__(
+            config,
+            config.run_path,
+            resume=resume,
+            progress=progress,
+            log=log,
+            threads=config.threads,
+            fresh=fresh,
+            what=f"{config.method} training",
             budget_keys=("interactions", "wall_seconds"),
-            ignored=("wandb",),
         )
         for key in ("wall_seconds", "cpu_seconds"):  # a run from before the wall-clock budget
             self.state.setdefault(key, 0.0)
@@ -480,7 +477,7 @@ class VisualRLTrainer:
             "wall_seconds_budget": self.config.wall_seconds,
             **self._stats(),
         }
-        run = run_id(self.state)
+        run = self.run_id
         roles = ("tracker", "target") if "target" in self.models else ("tracker",)
         step = out.free_step(roles, self.state["interactions"], run)  # never replace another run's entry
         config = to_dict(self.config)

@@ -40,8 +40,9 @@ from torch.utils.tensorboard import SummaryWriter
 from tqdm.auto import tqdm
 
 from sb3_avt.common.config_io import save_run_info, to_dict
-from sb3_avt.common.run_state import checkpoint_entry, open_run_state, run_id, save_run_checkpoint
+from sb3_avt.common.run_state import checkpoint_entry, save_run_checkpoint
 from sb3_avt.common.torch_setup import configure_torch
+from sb3_avt.common.trainer import StageTrainer
 from sb3_avt.distill.buffer import Episode, EpisodeBuffer
 from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.learner import DaggerLearner
@@ -95,7 +96,7 @@ class InProcessSampler:
         self.sampler.close()
 
 
-class DaggerTrainer:
+class DaggerTrainer(StageTrainer):
     """The distillation stage; ``run()`` collects ``total_steps`` and returns the student's pool entry.
 
     Args:
@@ -120,13 +121,9 @@ class DaggerTrainer:
         evaluate: EvaluateHook | None = None,
         start_method: str = "spawn",
     ) -> None:
-        self.config = config
-        self.progress = progress
-        self.log = log
         self.evaluate = evaluate
         self.start_method = start_method
-        configure_torch(config.threads)
-        self.run_dir = Path(config.run_dir)
+        configure_torch(config.threads)  # the teacher is loaded before the run opens
         # Inputs first: nothing is sampled, written or spawned before they pass.
         self.pool = Zoo.open(config.zoo)
         self.pool.verify()  # a bad entry fails here, not when a game draws it mid-run
@@ -143,14 +140,16 @@ class DaggerTrainer:
         if start is not None and config.init_student is not None:
             # before the run folder exists: a wrong step or shape writes nothing
             init_from_student(start, self.pool, config.init_student)
-        self.state = open_run_state(
-            self.run_dir,
-            resume,
-            fresh,
-            "distillation",
-            config=config,
+        super().__init__(
+            config,
+            config.run_dir,
+            resume=resume,
+            progress=progress,
+            log=log,
+            threads=config.threads,
+            fresh=fresh,
+            what="distillation",
             budget_keys=("total_steps",),
-            ignored=("wandb",),
         )
         self.checkpoints = Zoo.create(self.run_dir / "checkpoint")
         lr = config.learner
@@ -330,7 +329,7 @@ class DaggerTrainer:
     def _add_to_pool(self) -> Entry:
         # Never replace an entry of another run (a meta tracker, a snapshot, another run's student).
         out = self.pool if self.config.out_zoo is None else Zoo.create(self.config.out_zoo)
-        step = out.free_step("tracker", self.teacher.step + self.steps, run_id(self.state))
+        step = out.free_step("tracker", self.teacher.step + self.steps, self.run_id)
         recent = self._recent
         metrics: dict[str, Any] = {
             "student": True,
@@ -352,7 +351,7 @@ class DaggerTrainer:
             metrics=metrics,
             config=to_dict(self.config),
             optimizer=False,
-            run=run_id(self.state),
+            run=self.run_id,
         )
 
     def close(self) -> None:

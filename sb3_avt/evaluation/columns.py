@@ -10,7 +10,6 @@ keeps what it finished and a rerun adds to it.
 
 from __future__ import annotations
 
-import json
 import re
 import time
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
@@ -21,7 +20,7 @@ from sb3_avt.common.actors import Actor
 from sb3_avt.envs.constants import MAX_STEPS
 from sb3_avt.evaluation.meta import meta_tracker_table
 from sb3_avt.evaluation.paper import PAPER_TABLES
-from sb3_avt.measure.results import write_json
+from sb3_avt.measure.results import TableFile
 from sb3_avt.measure.runner import Setting
 from sb3_avt.pool.zoo import Zoo, ZooError
 
@@ -68,7 +67,8 @@ def _kept(path: Path, header: Mapping[str, Any]) -> tuple[dict[str, Any], list[s
     """Rows, commands and timing of an earlier run of the same tracker, method and rules at ``path``."""
     if not path.is_file():
         return {}, [], {}
-    old = json.loads(path.read_text())
+    table = TableFile.read(path)
+    old = {**table.extra, **table.to_dict()}
     same = ("tracker", "method", "episodes", "seed", "visibility", "deterministic", "max_steps", "collision")
     if any(old.get(k, DEFAULTS.get(k)) != header.get(k, DEFAULTS.get(k)) for k in same):
         return {}, [], {}
@@ -204,7 +204,9 @@ def evaluate_columns(
         timing.update({key: {k: round(v, 1) for k, v in seconds.items()} for key in rows})
         command = str(header.get("command", ""))
         commands = [*commands, command] if command and command not in commands else commands
-        write_json(path, {**header, "scene": scene, "commands": commands, "timing": timing, "rows": kept})
+        TableFile.of({**header, "scene": scene, "commands": commands, "timing": timing, "rows": kept}).write(
+            path
+        )
         done.setdefault(scene, {}).update(rows)
         if on_row is not None:
             for key, summary in rows.items():

@@ -18,7 +18,6 @@ the runner does not seed) is reported in the index rather than silently filed un
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 from collections.abc import Mapping
@@ -36,6 +35,7 @@ from sb3_avt.envs.constants import FOV_DEG, PLAYER_RADIUS, VIEW_RANGE
 from sb3_avt.envs.scenes import SceneSpec
 from sb3_avt.envs.topdown import plot_episode
 from sb3_avt.measure.metrics import FAILURE_KINDS, EpisodeRecord
+from sb3_avt.measure.results import VideoIndex
 from sb3_avt.measure.runner import EvaluationResult, replay_episode
 
 #: RGB colours of the players on the map.
@@ -224,7 +224,7 @@ def write_failure_videos(
     ]
     out.mkdir(parents=True, exist_ok=True)
     index_path = out / "index.json"
-    index = json.loads(index_path.read_text()) if index_path.is_file() else {}
-    index[result.setting] = entries
-    write_file_atomic(index_path, lambda p: Path(p).write_text(json.dumps(index, indent=2) + "\n"))
+    index = VideoIndex.read(index_path) if index_path.is_file() else VideoIndex()
+    index.settings[result.setting] = entries
+    index.write(index_path)
     return entries

@@ -7,7 +7,6 @@
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -18,7 +17,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from sb3_avt.common.config_io import write_atomic
-from sb3_avt.measure.results import write_json
+from sb3_avt.measure.results import CurriculumFile, Document, TableFile
 from sb3_avt.reporting.tables import summary_markdown
 
 __all__ = ["merge_curriculum", "plot_curriculum", "write_report"]
@@ -52,23 +51,28 @@ def plot_curriculum(rows: Sequence[Mapping[str, Any]], title: str = "Curriculum 
     return fig
 
 
-def _read(path: Path) -> dict[str, Any] | None:
-    return json.loads(path.read_text()) if path.exists() else None
+def _read(path: Path, kind: type[Document]) -> dict[str, Any] | None:
+    """The file at ``path`` as one flat dict (fields and extra keys), if there is one."""
+    if not path.exists():
+        return None
+    document = kind.read(path)
+    return {**document.extra, **document.to_dict()}
 
 
 def merge_curriculum(path: Path, rows: list[dict[str, Any]], meta: dict[str, Any]) -> None:
     """Add rows to ``curriculum.json``, replacing rows of the same (step, tracker)."""
-    old = _read(path) or {"rows": [], "commands": []}
+    old = _read(path, CurriculumFile) or {"rows": [], "commands": []}
     keys = {(r["step"], r["tracker"]) for r in rows}
     kept = [r for r in old["rows"] if (r["step"], r["tracker"]) not in keys]
     merged = sorted(kept + rows, key=lambda r: (r["tracker"], r["step"]))
-    write_json(path, {**meta, "rows": merged, "commands": [*old.get("commands", []), meta["command"]]})
+    commands = [*old.get("commands", []), meta["command"]]
+    CurriculumFile.of({**meta, "rows": merged, "commands": commands}).write(path)
 
 
 def write_report(out: Path, zoo_path: str) -> str:
     """``README.md`` and ``curriculum.png`` from the JSON files present in ``out``."""
     text = ["# Meta stage results", "", f"Pool: `{zoo_path}`. Actions sampled from the policies.", ""]
-    table = _read(out / "meta_tracker.json")
+    table = _read(out / "meta_tracker.json", TableFile)
     if table is not None:
         text += [
             "## The meta tracker",
@@ -79,7 +83,7 @@ def write_report(out: Path, zoo_path: str) -> str:
             summary_markdown(table["rows"]),
             "",
         ]
-    cur = _read(out / "curriculum.json")
+    cur = _read(out / "curriculum.json", CurriculumFile)
     if cur is not None:
         fig = plot_curriculum(cur["rows"], title="Curriculum: pool snapshot teams (target + 2 distractors)")
         fig.savefig(out / "curriculum.png", dpi=110)

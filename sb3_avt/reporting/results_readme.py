@@ -16,7 +16,6 @@ table beside ours, the curriculum, links to the plots present) and ``normalised_
 
 from __future__ import annotations
 
-import json
 import os
 import warnings
 from collections.abc import Mapping, Sequence
@@ -31,7 +30,14 @@ from sb3_avt.evaluation.paper import (
     method_of,
     scene_of,
 )
-from sb3_avt.measure.results import load_results
+from sb3_avt.measure.results import (
+    CurriculumFile,
+    NotAResultsFileError,
+    SettingsFile,
+    TableFile,
+    VideoIndex,
+    read_document,
+)
 from sb3_avt.measure.runner import Setting
 from sb3_avt.reporting.comparison import (
     Measured,
@@ -178,9 +184,9 @@ def _commands(meta: Mapping[str, Any]) -> list[str]:
 
 
 def _read_results(
-    path: Path, name: str, chosen: str | None, out: CollectedResults, entry: ResultsFile
+    document: SettingsFile, name: str, chosen: str | None, out: CollectedResults, entry: ResultsFile
 ) -> None:
-    results, meta = load_results(path)
+    results, meta = document.results, document.metadata
     entry.kind, entry.tracker, entry.commands = "results", str(meta.get("tracker", "")), _commands(meta)
     env_kwargs = meta.get("env_kwargs") or {}
     entry.method = chosen or _under_rule(
@@ -209,13 +215,13 @@ def _under_rule(key: str, visibility: Any, collision: Any = None) -> str:
 
 
 def _read_meta_table(
-    data: Mapping[str, Any], name: str, chosen: str | None, out: CollectedResults, entry: ResultsFile
+    table: TableFile, name: str, chosen: str | None, out: CollectedResults, entry: ResultsFile
 ) -> None:
-    meta = {k: v for k, v in data.items() if k != "rows"}
-    entry.kind, entry.tracker, entry.commands = "meta_table", str(meta.get("tracker", "")), _commands(meta)
-    entry.method = chosen or _under_rule(method_of(meta, name), meta.get("visibility"), meta.get("collision"))
-    scene = _scene(data.get("scene"))
-    parsed = [(Setting.parse(k).name, dict(s)) for k, s in data["rows"].items()]  # all or nothing
+    meta = {**table.extra, "method": table.method, "tracker": table.tracker}
+    entry.kind, entry.tracker, entry.commands = "meta_table", table.tracker, table.all_commands
+    entry.method = chosen or _under_rule(method_of(meta, name), table.visibility, table.collision)
+    scene = _scene(table.scene)
+    parsed = [(Setting.parse(k).name, s) for k, s in table.rows.items()]  # all or nothing
     for setting, summary in parsed:
         out.measured.append(Measured(entry.method, scene, setting, summary, name, entry.tracker))
         entry.settings.append(f"{scene}/{setting}")
@@ -223,30 +229,27 @@ def _read_meta_table(
 
 def _read_one(path: Path, name: str, chosen: str | None, out: CollectedResults) -> ResultsFile:
     entry = ResultsFile(name, "other")
-    data = json.loads(path.read_text())
-    if isinstance(data, Mapping) and "results" in data and "format_version" in data:
-        _read_results(path, name, chosen, out, entry)
-    elif isinstance(data, Mapping) and isinstance(data.get("rows"), Mapping) and data["rows"]:
-        if not all(_is_summary(s) for s in data["rows"].values()):
-            raise ValueError("'rows' is not a mapping of settings to summaries (AR, EL, SR, ...)")
-        _read_meta_table(data, name, chosen, out, entry)
-    elif (
-        isinstance(data, Mapping)
-        and isinstance(data.get("rows"), list)
-        and all(isinstance(r, Mapping) and {"step", "tracker", "SR"} <= set(r) for r in data["rows"])
-    ):
-        entry.kind, entry.commands = "curriculum", _commands(data)
-        entry.tracker = ", ".join(dict.fromkeys(str(r["tracker"]) for r in data["rows"]))
+    try:
+        document = read_document(path)
+    except NotAResultsFileError:
+        document = None
+    if isinstance(document, SettingsFile):
+        _read_results(document, name, chosen, out, entry)
+    elif isinstance(document, TableFile) and document.rows:
+        _read_meta_table(document, name, chosen, out, entry)
+    elif isinstance(document, CurriculumFile):
+        entry.kind, entry.commands = "curriculum", document.all_commands
+        entry.tracker = ", ".join(dict.fromkeys(str(r["tracker"]) for r in document.rows))
         plot = path.with_suffix(".png")
         out.curricula.append(
             Curriculum(
                 name,
-                [dict(r) for r in data["rows"]],
-                data.get("episodes"),
+                document.rows,
+                document.episodes,
                 plot.relative_to(out.root).as_posix() if plot.is_file() else None,
             )
         )
-    else:
+    else:  # the adversarial test's and the tuner's files, and JSON that is no results file
         entry.note = "not a results table"
     return entry
 
@@ -305,12 +308,9 @@ def collect_results(root: str | os.PathLike, methods: Mapping[str, str] | None =
 def _read_video_index(path: Path, name: str, out: CollectedResults) -> None:
     """A failure-video index (``setting -> entries``); anything else under ``videos/`` is skipped."""
     try:
-        index = json.loads(path.read_text())
-        if path.name != "index.json" or not isinstance(index, dict):
+        if path.name != "index.json":
             raise ValueError("not a video index (videos/**/index.json written by --videos)")
-        keys = {"video", "top_down", "record"}
-        if not all(keys <= set(e) for entries in index.values() for e in entries):
-            raise ValueError(f"every entry needs the keys {sorted(keys)}")
+        index = VideoIndex.read(path).settings
     except (OSError, ValueError, KeyError, TypeError) as e:
         reason = f"{type(e).__name__}: {e}"
         warnings.warn(f"{out.root / name}: skipped ({reason})", ResultsFileWarning, stacklevel=3)

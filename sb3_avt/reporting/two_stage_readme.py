@@ -14,7 +14,7 @@ from sb3_avt.common.config_io import write_atomic
 from sb3_avt.evaluation.paper import SIMPLE_ROOM, Figures, PaperTable
 from sb3_avt.evaluation.paper import TRANSFER as TRANSFER_TABLE
 from sb3_avt.evaluation.two_stage_suite import NAV_SETTINGS, TRANSFER
-from sb3_avt.measure.results import load_results
+from sb3_avt.measure.results import GainsFile, load_results
 from sb3_avt.reporting.tables import markdown_table, summary_markdown
 
 __all__ = ["PAPER_NAV", "PAPER_TRANSFER", "write_report"]
@@ -76,7 +76,7 @@ def write_report(out: Path, gains_path: Path) -> str:
         "seed `i`, 100 episodes per row. AR and SR with ± standard errors; mislead / lost split the failures.",
         "",
     ]
-    gains = json.loads(gains_path.read_text()) if gains_path.exists() else {}
+    gains = GainsFile.read(gains_path).trackers if gains_path.exists() else {}
     if gains:
         text += [
             "## Gains (tuned on Nav-0)",

@@ -26,12 +26,10 @@ from sb3_avt.common.actors import SB3Actor
 from sb3_avt.common.config_io import save_run_info, to_dict
 from sb3_avt.common.run_state import (
     checkpoint_entry,
-    open_run_state,
     resume_model,
-    run_id,
     save_run_checkpoint,
 )
-from sb3_avt.common.torch_setup import configure_torch
+from sb3_avt.common.trainer import StageTrainer
 from sb3_avt.envs.single_agent import ROLES
 from sb3_avt.policies.meta import meta_policy_kwargs
 from sb3_avt.pool.zoo import Zoo, ZooError
@@ -46,7 +44,7 @@ if TYPE_CHECKING:
     from sb3_avt.selfplay.ray_vec_env import RaySelfPlayVecEnv
 
 
-class AlternatingSelfPlay:
+class AlternatingSelfPlay(StageTrainer):
     """The meta stage's self-play; ``run()`` trains until the interaction budget is spent.
 
     Args:
@@ -63,22 +61,19 @@ class AlternatingSelfPlay:
         progress: bool = True,
         log: Callable[[dict], None] | None = None,
     ) -> None:
-        self.config = config
-        self.run_dir = Path(config.run_dir)
-        self.progress = progress
-        self.log = log
-        configure_torch(config.threads)
-        self.state = open_run_state(
-            self.run_dir,
-            resume,
-            {"interactions": 0, "phase": 0, "phase_done": 0},
-            "self-play",
-            config=config,
+        super().__init__(
+            config,
+            config.run_dir,
+            resume=resume,
+            progress=progress,
+            log=log,
+            threads=config.threads,
+            fresh={"interactions": 0, "phase": 0, "phase_done": 0},
+            what="self-play",
             budget_keys=("selfplay.total_interactions",),
             # fine-tuning keeps its own config in run_dir/finetune; where the games run may change
             ignored=("wandb", "finetune", "selfplay.backend", "selfplay.ray_address"),
         )
-        self.run_id = run_id(self.state)
         self.pool = Zoo.create(config.zoo)
         self.pool.verify()  # a bad entry fails here, not when the tracker draws it mid-run
         if not resume:
@@ -248,7 +243,7 @@ class AlternatingSelfPlay:
             env.close()
 
 
-class TrackerFinetuner:
+class TrackerFinetuner(StageTrainer):
     """Fine-tunes the pool's latest tracker against opponents drawn from the whole pool (SPEC: 0.5M, lr 5e-4).
 
     Resumable like self-play: its checkpoint and state live in ``run_dir/finetune``. The result
@@ -263,21 +258,18 @@ class TrackerFinetuner:
         progress: bool = True,
         log: Callable[[dict], None] | None = None,
     ) -> None:
-        self.config = config
-        self.progress = progress
-        self.log = log
-        configure_torch(config.threads)
-        self.run_dir = Path(config.run_dir) / "finetune"
-        self.state = open_run_state(
-            self.run_dir,
-            resume,
-            {},
-            "fine-tuning",
-            config=config,
+        super().__init__(
+            config,
+            Path(config.run_dir) / "finetune",
+            resume=resume,
+            progress=progress,
+            log=log,
+            threads=config.threads,
+            fresh={},
+            what="fine-tuning",
             budget_keys=("finetune.interactions",),
             ignored=("wandb", "selfplay.total_interactions"),  # self-play's budget, not fine-tuning's
         )
-        self.run_id = run_id(self.state)
         self.pool = Zoo.open(config.zoo)
         self.pool.verify()
         if not self.pool.entries("target") or not self.pool.entries("tracker"):

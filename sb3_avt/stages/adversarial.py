@@ -23,7 +23,7 @@ from sb3_avt.common.cli import (
     stage_parser,
 )
 from sb3_avt.evaluation.trackers import DEFAULT_GAINS, TRACKER_NAMES, resolve_tracker
-from sb3_avt.measure.results import write_json
+from sb3_avt.measure.results import AdversarialFile
 from sb3_avt.pool.shipped import resolve_pool
 from sb3_avt.pool.zoo import Zoo
 from sb3_avt.reporting.adversarial_readme import write_report
@@ -69,7 +69,7 @@ def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[st
         except ValueError as e:
             parser.error(str(e))
         args.out.mkdir(parents=True, exist_ok=True)
-        write_json(args.out / RESULTS, payload)
+        AdversarialFile.of(payload).write(args.out / RESULTS)
         print(write_report(args.out, payload))
         return payload
     overrides = list(args.overrides)

@@ -20,7 +20,7 @@ from sb3_avt.evaluation.meta import (
     meta_tracker_table,
     sb3_tracker,
 )
-from sb3_avt.measure.results import write_json
+from sb3_avt.measure.results import TableFile
 from sb3_avt.policies.follower import PrivilegedFollower
 from sb3_avt.pool.shipped import resolve_pool
 from sb3_avt.pool.zoo import Zoo
@@ -77,8 +77,7 @@ def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[st
         table = meta_tracker_table(
             tracker, zoo, args.episodes, seed=args.seed, progress=progress, **rules_of(args)
         )
-        write_json(
-            args.out / "meta_tracker.json",
+        TableFile.of(
             {
                 "tracker": entry.file,
                 "step": entry.step,
@@ -88,7 +87,7 @@ def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[st
                 "command": command,
                 "rows": table,
             },
-        )
+        ).write(args.out / "meta_tracker.json")
         print(summary_markdown(table))
         result["table"] = table
     if "curriculum" in args.parts:
