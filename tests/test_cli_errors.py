@@ -8,6 +8,7 @@ import json
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -134,6 +135,30 @@ def test_ctrl_c_checkpoints_before_closing_and_exits_130(capsys):
     with pytest.raises(SystemExit):
         run_and_close(bare)
     assert bare.calls == ["run", "close"] and "no checkpoint to save" in capsys.readouterr().err
+
+
+def test_sigterm_checkpoints_like_ctrl_c_even_with_sigint_ignored(capsys):
+    import os
+    import signal
+
+    class _Killed(_Runner):
+        def run(self) -> None:
+            self.calls.append("run")
+            os.kill(os.getpid(), signal.SIGTERM)  # a scheduler's stop, delivered to this process
+            time.sleep(5)  # not reached: the handler raises first
+            self.calls.append("not interrupted")
+
+    before = signal.signal(signal.SIGINT, signal.SIG_IGN)  # as `nohup cmd &` in a script leaves it
+    try:
+        runner = _Killed()
+        with pytest.raises(SystemExit) as exit_info:
+            run_and_close(runner)
+        assert exit_info.value.code == INTERRUPTED and runner.calls == ["run", "checkpoint", "close"]
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN  # handlers restored
+        assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+    finally:
+        signal.signal(signal.SIGINT, before)
+    assert "interrupted: checkpoint saved" in capsys.readouterr().err
 
 
 def _interrupted(capsys, main, args: list[str]) -> str:

@@ -242,19 +242,43 @@ def run_stage(
 def run_and_close(runner: Any, run: Any = None, resume_with: str | None = None) -> Any:
     """``runner.run()``, then close the runner and finish the wandb ``run`` whatever happens.
 
-    On Ctrl-C (``KeyboardInterrupt``) it first saves the runner's checkpoint, then prints one line
+    On Ctrl-C (``KeyboardInterrupt``), SIGINT or SIGTERM it first saves the runner's checkpoint, then prints one line
     with ``resume_with`` (the command that continues the run, see :func:`resume_command`) on stderr and
     exits with status 130, without a traceback. The checkpoint is the runner's ``checkpoint()``
     method (every trainer has one).
     """
     try:
-        return runner.run()
+        with _stop_signals_interrupt():
+            return runner.run()
     except KeyboardInterrupt:
         _exit_interrupted(runner, resume_with)
     finally:
         runner.close()
         if run is not None:
             run.finish()
+
+
+def _raise_interrupt(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
+@contextlib.contextmanager
+def _stop_signals_interrupt() -> Iterator[None]:
+    """SIGTERM (a scheduler's or ``kill``'s stop) interrupts a run as Ctrl-C does, so it checkpoints
+    too; and SIGINT does even where the shell started the run in the background with SIGINT ignored
+    (``nohup cmd &`` in a script), which would otherwise leave Ctrl-C and ``kill -INT`` without effect.
+    Main thread only; the previous handlers come back afterwards."""
+    previous: dict[int, Any] = {}
+    try:
+        for sig in (signal.SIGTERM, signal.SIGINT):
+            previous[sig] = signal.signal(sig, _raise_interrupt)
+    except ValueError:  # not the main thread: signals are not ours to change
+        pass
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 @contextlib.contextmanager
