@@ -19,7 +19,7 @@ import numpy as np  # noqa: E402
 from sb3_avt.adversarial.curves import CurveSummary  # noqa: E402
 from sb3_avt.adversarial.runs import PLOT, REPORT  # noqa: E402
 from sb3_avt.common.config_io import write_atomic  # noqa: E402
-from sb3_avt.reporting.tables import value_se  # noqa: E402
+from sb3_avt.reporting.tables import markdown_table, value_se  # noqa: E402
 
 __all__ = ["plot_adversarial", "write_report"]
 
@@ -77,31 +77,54 @@ def write_report(out: Path, payload: dict[str, Any]) -> str:
         "",
         f"![reward curve]({PLOT})",
         "",
-        "| tracker | start reward | final reward | drop | start SR | final SR | seeds | interactions/s |",
-        "|---|---|---|---|---|---|---|---|",
     ]
-    for name, t in payload["trackers"].items():
-        if not t["curves"]:
-            continue
-        row = t["table"]
-        lines.append(
-            f"| {name} | {_fmt(**row['start'])} | {_fmt(**row['final'])} | {_fmt(**row['drop'])} | "
-            f"{_fmt(t['success']['start'], digits=2)} | {_fmt(t['success']['final'], digits=2)} | "
-            f"{len(t['curves'])} | {_fmt(t['interactions_per_s'], digits=0)} |"
-        )
-    lines += ["", "Per seed (mean return of the seed's evaluation episodes):", ""]
+    header = [
+        "tracker",
+        "start reward",
+        "final reward",
+        "drop",
+        "start SR",
+        "final SR",
+        "seeds",
+        "interactions/s",
+    ]
+    rows = [
+        [
+            name,
+            _fmt(**t["table"]["start"]),
+            _fmt(**t["table"]["final"]),
+            _fmt(**t["table"]["drop"]),
+            _fmt(t["success"]["start"], digits=2),
+            _fmt(t["success"]["final"], digits=2),
+            str(len(t["curves"])),
+            _fmt(t["interactions_per_s"], digits=0),
+        ]
+        for name, t in payload["trackers"].items()
+        if t["curves"]
+    ]
     lines += [
-        "| tracker | seed | start reward | final reward | start SR | final SR |",
-        "|---|---|---|---|---|---|",
+        markdown_table(header, rows),
+        "",
+        "Per seed (mean return of the seed's evaluation episodes):",
+        "",
     ]
+    per_seed = []
     for name, t in payload["trackers"].items():
         for c in t["curves"]:
             x, y, ok = (np.asarray(c[k]) for k in ("interactions", "returns", "success"))
             first, last = x == 0, x == config["interactions"]
-            lines.append(
-                f"| {name} | {c['seed']} | {_fmt(_mean(y[first]))} | {_fmt(_mean(y[last]))} | "
-                f"{_fmt(_mean(ok[first]), digits=2)} | {_fmt(_mean(ok[last]), digits=2)} |"
+            per_seed.append(
+                [
+                    name,
+                    str(c["seed"]),
+                    _fmt(_mean(y[first])),
+                    _fmt(_mean(y[last])),
+                    _fmt(_mean(ok[first]), digits=2),
+                    _fmt(_mean(ok[last]), digits=2),
+                ]
             )
+    header = ["tracker", "seed", "start reward", "final reward", "start SR", "final SR"]
+    lines.append(markdown_table(header, per_seed))
     lines += [
         "",
         "Trackers: " + "; ".join(f"{n}: `{t['description']}`" for n, t in payload["trackers"].items()),

@@ -47,7 +47,7 @@ from sb3_avt.reporting.comparison import (
     unplaced,
 )
 from sb3_avt.reporting.meta_readme import plot_curriculum
-from sb3_avt.reporting.tables import summary_markdown, value_se
+from sb3_avt.reporting.tables import markdown_table, summary_markdown, value_se
 
 if TYPE_CHECKING:
     pass
@@ -329,7 +329,7 @@ def curriculum_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
     trackers = list(dict.fromkeys(str(r["tracker"]) for r in rows))
     by_key = {(r["step"], str(r["tracker"])): r for r in rows}
     header = ["snapshot step"] + [f"{k} ({t})" for t in trackers for k in ("SR", "mislead", "lost", "Freq")]
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines = []
     for step in sorted({r["step"] for r in rows}):
         cells = [f"{step:,}"]
         for t in trackers:
@@ -340,19 +340,19 @@ def curriculum_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
                 value_se(r.get("lost"), "{:.2f}"),
                 value_se(r.get("Freq"), "{:.2f}"),
             ]
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+        lines.append(cells)
+    return markdown_table(header, lines)
 
 
 def files_markdown(found: CollectedResults) -> str:
     """A Markdown table of the JSON files read: kind, method, tracker, rows and the commands that made them."""
-    lines = ["| file | kind | method | tracker | rows | made by |", "|---|---|---|---|---|---|"]
+    rows = []
     for f in found.files:
         made = "; ".join(f"`{c}`" for c in f.commands) or "-"
-        rows = ", ".join(f.settings) if f.settings else (f.note or "-")
+        read = ", ".join(f.settings) if f.settings else (f.note or "-")
         who = method(f.method).name if f.method else "-"
-        lines.append(f"| `{f.name}` | {f.kind} | {who} | {f.tracker or '-'} | {rows} | {made} |")
-    return "\n".join(lines)
+        rows.append([f"`{f.name}`", f.kind, who, f.tracker or "-", read, made])
+    return markdown_table(["file", "kind", "method", "tracker", "rows", "made by"], rows)
 
 
 def _curriculum_section(found: CollectedResults) -> list[str]:
@@ -408,19 +408,24 @@ def _videos_section(found: CollectedResults) -> list[str]:
         "tracker sees), with the top-down plot of the whole episode. *reproduced*: the replay gave the "
         "evaluated episode's return, length and outcome.",
         "",
-        "| folder | setting | failure | seed | EL | video | top-down | reproduced |",
-        "|---|---|---|---|---|---|---|---|",
     ]
-    for folder, index in found.videos:
-        for setting, entries in index.items():
-            for e in entries:
-                r = e["record"]
-                text.append(
-                    f"| {folder} | {setting} | {r['failure']} | {r.get('seed')} | {r.get('length')} | "
-                    f"[mp4]({folder}/{e['video']}) | [png]({folder}/{e['top_down']}) | "
-                    f"{'yes' if e.get('reproduced') else 'no'} |"
-                )
-    return [*text, ""]
+    rows = [
+        [
+            folder,
+            setting,
+            e["record"]["failure"],
+            str(e["record"].get("seed")),
+            str(e["record"].get("length")),
+            f"[mp4]({folder}/{e['video']})",
+            f"[png]({folder}/{e['top_down']})",
+            "yes" if e.get("reproduced") else "no",
+        ]
+        for folder, index in found.videos
+        for setting, entries in index.items()
+        for e in entries
+    ]
+    header = ["folder", "setting", "failure", "seed", "EL", "video", "top-down", "reproduced"]
+    return [*text, markdown_table(header, rows), ""]
 
 
 def _stage_readmes(found: CollectedResults) -> list[str]:
@@ -456,11 +461,12 @@ def report_markdown(found: CollectedResults, plot: str | None = NORMALISED_PLOT)
         f"{found.root.as_posix()}` from the JSON files listed at the end; do not edit by hand. The report "
         "only reads those files (it runs in seconds); each stage's own command makes them:",
         "",
-        "| what | command | writes |",
-        "|---|---|---|",
-        *(
-            f"| {what} | {f'`{cmd}`' if cmd.startswith('python') else cmd} | {writes} |"
-            for what, cmd, writes in STAGE_COMMANDS
+        markdown_table(
+            ["what", "command", "writes"],
+            [
+                [what, f"`{cmd}`" if cmd.startswith("python") else cmd, writes]
+                for what, cmd, writes in STAGE_COMMANDS
+            ],
         ),
         "",
         "Columns: the paper's AR / EL / SR beside ours (± standard error), our failure split "

@@ -78,23 +78,34 @@ def write_report(out: Path, gains_path: Path) -> str:
     ]
     gains = GainsFile.read(gains_path).trackers if gains_path.exists() else {}
     if gains:
-        text += [
-            "## Gains (tuned on Nav-0)",
-            "",
-            "| tracker | P_l (m/s) | P_a (deg/s) | desired area | desired x | OpenCV params | tuning |",
-            "|---|---|---|---|---|---|---|",
-        ]
+        rows = []
         for name, entry in gains.items():
             g = entry["gains"]
             tuning = (
                 f"{len(entry.get('grid', []))} points x {entry.get('episodes_per_point')} episodes, "
                 f"max {entry.get('max_steps')} steps, {entry.get('seconds')} s: `{entry.get('command')}`"
             )
-            text.append(
-                f"| {name} | {g['p_linear']:g} | {g['p_angular']:g} | {g['desired_area']:.4f} | "
-                f"{g['desired_x']:.3f} | `{json.dumps(entry.get('params', {}))}` | {tuning} |"
+            rows.append(
+                [
+                    name,
+                    f"{g['p_linear']:g}",
+                    f"{g['p_angular']:g}",
+                    f"{g['desired_area']:.4f}",
+                    f"{g['desired_x']:.3f}",
+                    f"`{json.dumps(entry.get('params', {}))}`",
+                    tuning,
+                ]
             )
-        text.append("")
+        header = [
+            "tracker",
+            "P_l (m/s)",
+            "P_a (deg/s)",
+            "desired area",
+            "desired x",
+            "OpenCV params",
+            "tuning",
+        ]
+        text += ["## Gains (tuned on Nav-0)", "", markdown_table(header, rows), ""]
     trackers = sorted(set(gains) | {p.stem.rsplit("_", 1)[0] for p in out.glob("*_*.json")})
     missing: list[str] = []
     suites = (

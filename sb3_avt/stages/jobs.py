@@ -45,6 +45,7 @@ import yaml
 
 from sb3_avt.common.config_io import build, to_dict, write_atomic
 from sb3_avt.common.ray_setup import import_ray, start_ray
+from sb3_avt.reporting.tables import markdown_table
 
 #: The stages a job may run (``python -m sb3_avt.<stage>``): an allow-list, nothing else is started.
 STAGES = (
@@ -314,12 +315,18 @@ class JobRunner:
 
 def summary(results: Sequence[JobResult]) -> str:
     """The results as a Markdown table (job, status, exit code, wall and CPU minutes, log)."""
-    lines = ["| job | status | exit | wall min | CPU min | log |", "|---|---|---|---|---|---|"]
-    for r in results:
-        code = "" if r.returncode is None else str(r.returncode)
-        log = r.log or ""
-        lines.append(f"| {r.name} | {r.status} | {code} | {r.wall_s / 60:.1f} | {r.cpu_s / 60:.1f} | {log} |")
-    return "\n".join(lines)
+    rows = [
+        [
+            r.name,
+            r.status,
+            "" if r.returncode is None else str(r.returncode),
+            f"{r.wall_s / 60:.1f}",
+            f"{r.cpu_s / 60:.1f}",
+            r.log or "",
+        ]
+        for r in results
+    ]
+    return markdown_table(["job", "status", "exit", "wall min", "CPU min", "log"], rows)
 
 
 __all__ = [
