@@ -8,13 +8,13 @@ import math
 import numpy as np
 import pytest
 
+from sb3_avt.baselines.follower import PrivilegedFollower
 from sb3_avt.common.actors import RandomActor
 from sb3_avt.envs.constants import NUM_ACTIONS
 from sb3_avt.evaluate import main
 from sb3_avt.measure.metrics import EpisodeAccumulator, EpisodeRecord, record_episode, summarise
 from sb3_avt.measure.results import load_results, save_results
 from sb3_avt.measure.runner import Setting, as_actor, evaluate, evaluate_settings
-from sb3_avt.policies.follower import PrivilegedFollower
 from sb3_avt.reporting.tables import format_table, print_table
 
 MAX = 500

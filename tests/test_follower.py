@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from sb3_avt.baselines.follower import FollowerConfig, PrivilegedFollower
 from sb3_avt.envs import parallel_env
 from sb3_avt.envs.constants import NUM_ACTIONS
 from sb3_avt.measure.runner import evaluate
-from sb3_avt.policies.follower import FollowerConfig, PrivilegedFollower
 
 
 def test_follower_wins_nav0():

@@ -4,6 +4,8 @@
   KCF, MIL) initialised with the target's true first box and driven by the bounding-box
   controller; exported here (``TwoStageTrackers``: one per game, for games run side by side).
 - End-to-end visual RL (``visual_rl.py``): SARL, AD-VAT and their ``+`` variants.
+- The privileged follower (``follower.py``): a hand-written controller that reads the grounded
+  state, for scale (and the curriculum's fixed tracker).
 
 Example:
     >>> from sb3_avt.baselines import TwoStageTracker, load_gains

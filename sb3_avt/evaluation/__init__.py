@@ -11,9 +11,9 @@ Example:
 """
 
 from sb3_avt import measure as _measure
+from sb3_avt.baselines.follower import FollowerConfig, PrivilegedFollower
 from sb3_avt.measure import *  # noqa: F403 - the metrics and the runner, as before they were a layer of their own
 from sb3_avt.measure.results import load_results, save_results
-from sb3_avt.policies.follower import FollowerConfig, PrivilegedFollower
 
 __all__ = ["FollowerConfig", "PrivilegedFollower", "load_results", "save_results"]
 __all__ += _measure.__all__

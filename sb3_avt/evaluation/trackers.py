@@ -26,12 +26,12 @@ from gymnasium import spaces
 from stable_baselines3.common.preprocessing import is_image_space_channels_first
 
 from sb3_avt.baselines.box_controller import load_gains
+from sb3_avt.baselines.follower import PrivilegedFollower
 from sb3_avt.baselines.two_stage import PASSIVE_TRACKERS, TwoStageTrackers
 from sb3_avt.common.actors import Actor, RandomActor, SB3Actor
 from sb3_avt.envs.constants import NUM_ACTIONS
 from sb3_avt.evaluation.meta import meta_tracker_entry
 from sb3_avt.evaluation.paper import method_of
-from sb3_avt.policies.follower import PrivilegedFollower
 from sb3_avt.pool.untrusted import load_untrusted_policy, sb3_algorithm
 from sb3_avt.pool.zoo import Entry, Zoo, ZooError
 

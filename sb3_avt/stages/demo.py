@@ -12,13 +12,13 @@ import imageio.v2 as imageio
 import numpy as np
 import torch as th
 
+from sb3_avt.baselines.follower import PrivilegedFollower
 from sb3_avt.common.actors import Actor
 from sb3_avt.common.config_io import write_file_atomic
 from sb3_avt.envs import parallel_env
 from sb3_avt.envs.topdown import plot_episode
 from sb3_avt.evaluation.trackers import resolve_tracker
 from sb3_avt.measure.metrics import EpisodeAccumulator
-from sb3_avt.policies.follower import PrivilegedFollower
 from sb3_avt.pool.shipped import resolve_pool
 from sb3_avt.pool.zoo import Zoo, ZooError
 

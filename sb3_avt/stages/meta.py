@@ -11,6 +11,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from sb3_avt.baselines.follower import PrivilegedFollower
 from sb3_avt.common.cli import add_evaluation_arguments, command_line, positive_int, stage_parser
 from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.evaluation.meta import (
@@ -21,7 +22,6 @@ from sb3_avt.evaluation.meta import (
     sb3_tracker,
 )
 from sb3_avt.measure.results import TableFile
-from sb3_avt.policies.follower import PrivilegedFollower
 from sb3_avt.pool.shipped import resolve_pool
 from sb3_avt.pool.zoo import Zoo
 from sb3_avt.reporting.meta_readme import merge_curriculum, write_report
