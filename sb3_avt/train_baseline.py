@@ -17,7 +17,8 @@ checkpoints, tensorboard logs and wandb offline files; the final tracker goes to
 
 from __future__ import annotations
 
-from sb3_avt.baselines.visual_rl import METHODS, VisualRLConfig, VisualRLTrainer
+from sb3_avt.baselines.config import METHODS, VisualRLConfig
+from sb3_avt.baselines.visual_rl import VisualRLTrainer
 from sb3_avt.common.cli import (
     add_config_arguments,
     load_config,

@@ -10,7 +10,8 @@ import torch as th
 from sb3_contrib import RecurrentPPO
 from stable_baselines3.common.policies import BasePolicy
 
-from sb3_avt.baselines.visual_rl import METHODS, VisualRLConfig, VisualRLTrainer
+from sb3_avt.baselines.config import METHODS, VisualRLConfig
+from sb3_avt.baselines.visual_rl import VisualRLTrainer
 from sb3_avt.common.actors import SB3Actor
 from sb3_avt.envs.tracking_env import TrackingParallelEnv
 from sb3_avt.pool.zoo import Zoo

@@ -16,8 +16,8 @@ from __future__ import annotations
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 
+from sb3_avt.adversarial.config import AdversarialConfig
 from sb3_avt.adversarial.curves import AdversarialCurve
-from sb3_avt.adversarial.trainer import AdversarialConfig
 from sb3_avt.common.ray_setup import import_ray, start_ray
 
 

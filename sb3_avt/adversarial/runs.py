@@ -17,12 +17,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from tqdm.auto import tqdm
 
+from sb3_avt.adversarial.config import AdversarialConfig
 from sb3_avt.adversarial.curves import (
     AdversarialCurve,
     aggregate,
     curve_grid,
 )
-from sb3_avt.adversarial.trainer import AdversarialConfig, run_seeds
+from sb3_avt.adversarial.trainer import run_seeds
 from sb3_avt.common.config_io import git_revision, to_dict
 from sb3_avt.evaluation.trackers import ResolvedTracker
 from sb3_avt.measure.results import FORMAT_VERSION, AdversarialFile

@@ -29,14 +29,14 @@ Example:
 from __future__ import annotations
 
 import time
-import warnings
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict
 from typing import Any
 
 from stable_baselines3.common.utils import set_random_seed
 from tqdm.auto import tqdm
 
+from sb3_avt.adversarial.config import ADVERSARIES, AdversarialConfig
 from sb3_avt.adversarial.curves import (
     AdversarialCurve,
     CurveSummary,
@@ -46,118 +46,14 @@ from sb3_avt.adversarial.curves import (
     mean_sem,
 )
 from sb3_avt.common.actors import Actor, SB3Actor
-from sb3_avt.common.config_io import apply_overrides, build, load_preset
 from sb3_avt.common.torch_setup import configure_torch
-from sb3_avt.common.validate import require_positive_ints
-from sb3_avt.envs.config import OBSERVATIONS, EnvConfig
-from sb3_avt.envs.constants import MAX_DISTRACTORS, MAX_STEPS
+from sb3_avt.envs.config import OBSERVATIONS
 from sb3_avt.evaluation.batched import evaluate_batched
 from sb3_avt.pool.zoo import Entry, Zoo, ZooError
 from sb3_avt.selfplay.algorithm import SelfPlayPPO
 from sb3_avt.selfplay.callbacks import phase_callbacks
-from sb3_avt.selfplay.config import PPOConfig
 from sb3_avt.selfplay.normalize import ReturnNormalizer
 from sb3_avt.selfplay.vec_env import FixedOpponents, SelfPlayVecEnv
-
-#: The roles that learn against the frozen tracker.
-ADVERSARIES = ("target", "distractor")
-
-
-@dataclass(frozen=True)
-class AdversarialConfig:
-    """Settings of the adversarial test; ``AdversarialConfig.from_preset("paper")`` or ``"quick"``.
-
-    Attributes:
-        interactions: game steps of adversarial learning per seed, all phases together (the paper: 100K).
-        seeds: one independent run per seed (the paper: 3).
-        phase_interactions: game steps of one learning phase before the other adversary learns.
-        order: the adversaries' learning order, repeated.
-        num_distractors: distractors in every episode; 2 as the paper's Meta-2 setting (and this
-            project's curriculum figure), so the adversaries are a target and a team of two.
-        num_games: games run side by side.
-        scene: the game's scene.
-        max_steps: episode length limit.
-        eval_every: learning interactions between two points of the curve (the first at 0).
-        eval_episodes: the tracker's episodes per point of the curve (learning paused meanwhile).
-        normalize_reward: a running reward normaliser per adversary role, as in self-play.
-        target: RecurrentPPO settings of the target (the meta presets' values).
-        distractor: RecurrentPPO settings of the distractors (the meta presets' values).
-        threads: torch threads.
-    """
-
-    interactions: int = 100_000
-    seeds: tuple[int, ...] = (0, 1, 2)
-    phase_interactions: int = 10_000
-    order: tuple[str, ...] = ADVERSARIES
-    num_distractors: int = 2
-    num_games: int = 8
-    scene: str = "simple_room"
-    max_steps: int = MAX_STEPS
-    eval_every: int = 10_000
-    eval_episodes: int = 16
-    normalize_reward: bool = True
-    target: PPOConfig = field(
-        default_factory=lambda: PPOConfig(learning_rate=1e-3, n_steps=128, batch_size=128, ent_coef=0.03)
-    )
-    distractor: PPOConfig = field(
-        default_factory=lambda: PPOConfig(learning_rate=1e-3, n_steps=64, batch_size=256, ent_coef=0.03)
-    )
-    threads: int = 1
-
-    def __post_init__(self) -> None:
-        positive = (
-            "interactions",
-            "phase_interactions",
-            "num_games",
-            "max_steps",
-            "eval_every",
-            "eval_episodes",
-        )
-        require_positive_ints(self, *positive, "threads")
-        seeds = tuple(self.seeds)
-        if (
-            not seeds
-            or len(set(seeds)) != len(seeds)
-            or any(isinstance(s, bool) or not isinstance(s, int) or s < 0 for s in seeds)
-        ):
-            raise ValueError(f"seeds={list(seeds)} invalid; valid: distinct ints >= 0, at least one")
-        object.__setattr__(self, "seeds", seeds)
-        bad = [r for r in self.order if r not in ADVERSARIES]
-        if bad or not self.order:
-            raise ValueError(
-                f"order={list(self.order)} invalid; valid: a non-empty list of {list(ADVERSARIES)}"
-            )
-        if not 0 <= self.num_distractors <= MAX_DISTRACTORS:
-            raise ValueError(f"num_distractors={self.num_distractors!r} invalid; valid: 0..{MAX_DISTRACTORS}")
-        if self.num_distractors == 0 and "distractor" in self.order:
-            raise ValueError(
-                "num_distractors=0 leaves no distractor to train: remove 'distractor' from order"
-            )
-        for role in ADVERSARIES:
-            getattr(self, role).validate(role)
-        self.env_config()  # validates the scene
-        if self.eval_every > self.interactions:
-            warnings.warn(
-                f"eval_every={self.eval_every} exceeds interactions={self.interactions}: "
-                "the curve has only its start and end points",
-                stacklevel=2,
-            )
-
-    def env_config(self, observation: str = "state", image_size: int = 120) -> EnvConfig:
-        """The game, with the tracker observing ``observation`` (the adversaries see the grounded state)."""
-        return EnvConfig(
-            scene=self.scene,
-            num_distractors=self.num_distractors,
-            observation=observation,
-            image_size=image_size,
-            max_steps=self.max_steps,
-        )
-
-    @classmethod
-    def from_preset(cls, preset: str, overrides: Sequence[str] = ()) -> AdversarialConfig:
-        """A preset (``"quick"``, ``"paper"`` or a YAML path) with ``key.sub=value`` overrides."""
-        data: dict[str, Any] = load_preset("sb3_avt.configs", "adversarial", preset)
-        return build(cls, apply_overrides(data, list(overrides)))
 
 
 class _OnePerAgent:

@@ -12,9 +12,9 @@ import argparse
 import json
 from pathlib import Path
 
+from sb3_avt.adversarial.config import AdversarialConfig
 from sb3_avt.adversarial.ray_tasks import RaySeedTasks
 from sb3_avt.adversarial.runs import RESULTS, combine, new_payload, run_trackers
-from sb3_avt.adversarial.trainer import AdversarialConfig
 from sb3_avt.common.cli import (
     add_backend_arguments,
     add_config_arguments,
