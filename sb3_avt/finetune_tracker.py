@@ -16,7 +16,7 @@ from sb3_avt.selfplay.trainer import TrackerFinetuner
 
 
 def main(argv: list[str] | None = None):
-    config, entry = run_stage(
+    done = run_stage(
         __doc__,
         "sb3_avt-finetune",
         TrackerFinetuner,
@@ -25,8 +25,8 @@ def main(argv: list[str] | None = None):
         config_cls=MetaConfig,
         example="finetune.interactions=96",
     )
-    print(f"meta tracker: {config.zoo}/{entry.file} (step {entry.step})")
-    return entry
+    print(f"meta tracker: {done.config.zoo}/{done.result.file} (step {done.result.step})")
+    return done.result
 
 
 if __name__ == "__main__":

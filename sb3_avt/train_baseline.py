@@ -17,48 +17,40 @@ checkpoints, tensorboard logs and wandb offline files; the final tracker goes to
 
 from __future__ import annotations
 
+import argparse
+
 from sb3_avt.baselines.config import METHODS, VisualRLConfig
 from sb3_avt.baselines.visual_rl import VisualRLTrainer
-from sb3_avt.common.cli import (
-    add_config_arguments,
-    load_config,
-    resume_command,
-    run_and_close,
-    stage_parser,
-    start_wandb,
-)
-from sb3_avt.common.config_io import to_dict
+from sb3_avt.common.cli import run_stage
 from sb3_avt.pool.zoo import Entry
+
+
+def _options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--method", choices=list(METHODS), help="the baseline to train (default: the preset's method)"
+    )
 
 
 def main(argv: list[str] | None = None) -> Entry:
     """Parse, build the trainer, run it with wandb around it; returns the output pool's tracker entry."""
-    parser = stage_parser("sb3_avt.train_baseline", __doc__)
-    parser.add_argument(
-        "--method", choices=list(METHODS), help="the baseline to train (default: the preset's method)"
-    )
-    add_config_arguments(parser, example="interactions=20000")
-    args = parser.parse_args(argv)
-    overrides = list(args.overrides) + ([f"method={args.method}"] if args.method else [])
-    config = load_config(parser, VisualRLConfig.from_preset, args.preset, overrides, args.print_config)
-    try:
-        trainer = VisualRLTrainer(config, resume=args.resume, progress=not args.no_progress)
-    except ValueError as e:  # no pool for no_teacher, --resume without a run, a run without --resume
-        parser.error(str(e))
-    log, run = start_wandb(
-        config.wandb,
+    done = run_stage(
+        __doc__,
         "sb3_avt-baselines",
-        str(config.run_path),
-        to_dict(config),
-        run_id=trainer.state.get("run_id"),
+        VisualRLTrainer,
+        argv,
+        module="sb3_avt.train_baseline",
+        config_cls=VisualRLConfig,
+        example="interactions=20000",
+        options=_options,
+        overrides=lambda args: [f"method={args.method}"] if args.method else [],
+        run_dir=lambda config: config.run_path,
     )
-    trainer.log = log
-    entry = run_and_close(trainer, run, resume_command("sb3_avt.train_baseline", argv))
+    state, config = done.runner.state, done.config
     print(
-        f"{config.method}: {trainer.state['interactions']} tracker interactions "
-        f"({trainer.state['game_steps']} game steps); tracker: {config.output_pool}/{entry.file}"
+        f"{config.method}: {state['interactions']} tracker interactions "
+        f"({state['game_steps']} game steps); tracker: {config.output_pool}/{done.result.file}"
     )
-    return entry
+    return done.result
 
 
 if __name__ == "__main__":

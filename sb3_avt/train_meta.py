@@ -18,11 +18,12 @@ from sb3_avt.selfplay.trainer import AlternatingSelfPlay
 
 
 def main(argv: list[str] | None = None) -> dict:
-    config, state = run_stage(
+    done = run_stage(
         __doc__, "sb3_avt-meta", AlternatingSelfPlay, argv, module="sb3_avt.train_meta", config_cls=MetaConfig
     )
+    state = done.result
     print(
-        f"self-play done: {state['interactions']} interactions, {state['phase']} phases; pool: {config.zoo}"
+        f"self-play done: {state['interactions']} interactions, {state['phase']} phases; pool: {done.config.zoo}"
     )
     return state
 

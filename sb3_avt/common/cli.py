@@ -16,6 +16,7 @@ import shlex
 import signal
 import sys
 from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NoReturn, TypeVar
 
@@ -197,6 +198,15 @@ def wandb_id(run_id: str) -> str:
     return re.sub(r"[^A-Za-z0-9_-]", "-", run_id)[-64:]
 
 
+@dataclass(frozen=True)
+class StageRun:
+    """What :func:`run_stage` gives back: the resolved config, what ``run()`` returned, the runner."""
+
+    config: Any
+    result: Any
+    runner: Any
+
+
 def run_stage(
     doc: str,
     project: str,
@@ -206,37 +216,54 @@ def run_stage(
     module: str,
     config_cls: Any,
     example: str = "selfplay.num_games=4",
-) -> Any:
-    """Parse a stage's arguments, build its runner with ``make(config, resume=, progress=)``, run
-    it with wandb around it, and close it whatever happens; returns the config and what ``run()``
-    returned. ``config_cls``: the stage's config class (its ``from_preset`` reads ``--preset`` and
-    ``--set``).
+    options: Callable[[argparse.ArgumentParser], None] | None = None,
+    overrides: Callable[[argparse.Namespace], list[str]] | None = None,
+    errors: tuple[type[BaseException], ...] = (ValueError,),
+    run_dir: Callable[[Any], Any] | None = None,
+) -> StageRun:
+    """Parse a training stage's arguments, build its runner with ``make(config, resume=, progress=)``,
+    run it with wandb around it, and close it whatever happens.
 
-    A bad config or a ``ValueError`` of ``make`` (no pool, ``--resume`` without a run) is one
-    ``parser.error`` line; Ctrl-C checkpoints and prints the command that resumes
-    (:func:`run_and_close`). ``module``: the entry point, for that command.
+    Args:
+        doc: the entry point's docstring (its ``--help``).
+        project: the wandb project.
+        make: builds the runner from the resolved config.
+        argv: the arguments (``None``: the process's).
+        module: the entry point (``prog``, and the command that resumes).
+        config_cls: the stage's config class (its ``from_preset`` reads ``--preset`` and ``--set``).
+        example: a ``--set`` example for ``--help``.
+        options: declares the stage's own options beside the shared ones.
+        overrides: the ``--set`` items those options stand for (e.g. ``--method sarl`` ->
+            ``method=sarl``), applied after the command line's.
+        errors: what ``make`` raises for bad input (one ``parser.error`` line, exit 2).
+        run_dir: the run folder of a config for wandb (default: ``config.run_dir``).
+
+    A bad config or an ``errors`` of ``make`` (no pool, ``--resume`` without a run) is one
+    ``parser.error`` line; Ctrl-C or SIGTERM checkpoints and prints the command that resumes
+    (:func:`run_and_close`).
     """
     from sb3_avt.common.config_io import to_dict
 
-    parser = argparse.ArgumentParser(
-        prog=f"python -m {module}", description=doc, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    parser = stage_parser(module, doc)
     add_config_arguments(parser, example=example)
+    if options is not None:
+        options(parser)
     args = parser.parse_args(argv)
-    config = load_config(parser, config_cls.from_preset, args.preset, args.overrides, args.print_config)
+    items = list(args.overrides) + (overrides(args) if overrides is not None else [])
+    config = load_config(parser, config_cls.from_preset, args.preset, items, args.print_config)
     try:
         runner = make(config, resume=args.resume, progress=not args.no_progress)
-    except ValueError as e:  # ZooError is a ValueError
+    except errors as e:  # ZooError is a ValueError
         parser.error(_one_line(e))
     log, run = start_wandb(
         config.wandb,
         project,
-        config.run_dir,
+        str(run_dir(config) if run_dir is not None else config.run_dir),
         to_dict(config),
         run_id=getattr(runner, "state", {}).get("run_id"),
     )
     runner.log = log
-    return config, run_and_close(runner, run, resume_command(module, argv))
+    return StageRun(config, run_and_close(runner, run, resume_command(module, argv)), runner)
 
 
 def run_and_close(runner: Any, run: Any = None, resume_with: str | None = None) -> Any:

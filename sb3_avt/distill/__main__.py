@@ -19,47 +19,45 @@ checkpoints, tensorboard, wandb offline files) and adds the final student to the
 
 from __future__ import annotations
 
+import argparse
 import sys
 
-from sb3_avt.common.cli import (
-    add_config_arguments,
-    load_config,
-    resume_command,
-    run_and_close,
-    stage_parser,
-    start_wandb,
-)
-from sb3_avt.common.config_io import to_dict
+from sb3_avt.common.cli import run_stage
 from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.trainer import DaggerTrainer, make_evaluator
 from sb3_avt.pool.zoo import Entry, ZooError
 
 
-def main(argv: list[str] | None = None) -> Entry:
-    """Parse, build the trainer (checking pool, teacher and config), run, print the student's entry."""
-    parser = stage_parser("sb3_avt.distill", __doc__)
-    add_config_arguments(parser, example="learner.batch_size=16")
+def _options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--ray-address",
         help="the Ray cluster to join with sampler.backend=ray (default: RAY_ADDRESS, else a local instance)",
     )
-    args = parser.parse_args(argv)
-    overrides = list(args.overrides) + (
-        [f"sampler.ray_address={args.ray_address}"] if args.ray_address else []
+
+
+def _trainer(config: DistillConfig, resume: bool, progress: bool) -> DaggerTrainer:
+    evaluate = make_evaluator(config) if config.eval_every else None
+    return DaggerTrainer(config, resume=resume, progress=progress, evaluate=evaluate)
+
+
+def main(argv: list[str] | None = None) -> Entry:
+    """Parse, build the trainer (checking pool, teacher and config), run, print the student's entry."""
+    done = run_stage(
+        __doc__,
+        "sb3_avt-distill",
+        _trainer,
+        argv,
+        module="sb3_avt.distill",
+        config_cls=DistillConfig,
+        example="learner.batch_size=16",
+        options=_options,
+        overrides=lambda args: [f"sampler.ray_address={args.ray_address}"] if args.ray_address else [],
+        errors=(ValueError, ZooError, ImportError),  # ImportError: sampler.backend=ray without Ray
     )
-    config = load_config(parser, DistillConfig.from_preset, args.preset, overrides, args.print_config)
-    try:
-        evaluate = make_evaluator(config) if config.eval_every else None
-        trainer = DaggerTrainer(config, resume=args.resume, progress=not args.no_progress, evaluate=evaluate)
-    except (ValueError, ZooError, ImportError) as e:  # ImportError: sampler.backend=ray without Ray
-        parser.error(str(e))
-    log, run = start_wandb(
-        config.wandb, "sb3_avt-distill", config.run_dir, to_dict(config), run_id=trainer.state.get("run_id")
-    )
-    trainer.log = log
-    entry = run_and_close(trainer, run, resume_command("sb3_avt.distill", argv))
+    entry, trainer = done.result, done.runner
     print(
-        f"student: {config.zoo}/{entry.file} (step {entry.step}, {trainer.steps} steps, {trainer.learner.updates} updates)"
+        f"student: {done.config.out_zoo or done.config.zoo}/{entry.file} (step {entry.step}, {trainer.steps} steps, "
+        f"{trainer.learner.updates} updates)"
     )
     return entry
 
