@@ -43,12 +43,11 @@ def main(argv: list[str] | None = None) -> Entry:
         example="interactions=20000",
         options=_options,
         overrides=lambda args: [f"method={args.method}"] if args.method else [],
-        run_dir=lambda config: config.run_path,
     )
     state, config = done.runner.state, done.config
     print(
         f"{config.method}: {state['interactions']} tracker interactions "
-        f"({state['game_steps']} game steps); tracker: {config.output_pool}/{done.result.file}"
+        f"({state['game_steps']} game steps); tracker: {config.out_zoo}/{done.result.file}"
     )
     return done.result
 

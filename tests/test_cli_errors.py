@@ -240,8 +240,8 @@ def test_ctrl_c_in_distillation_and_a_baseline_checkpoints(tmp_path, tiny_pool, 
         renderer="tiny",
         device="cpu",
         wandb="disabled",
-        run_dir=tmp_path / "runs",
-        out_zoo=tmp_path / "zoo",
+        runs_root=tmp_path / "runs",
+        pools_root=tmp_path / "zoo",
     )
     counter = "interactions"
     command = _interrupted(capsys, train_baseline, [*baseline_args, "--no-progress"])

@@ -45,8 +45,8 @@ def tiny(tmp_path: Path, pool: Zoo, method: str, *extra: str) -> list[str]:
         "phase_interactions=16",
         "target_phase_interactions=16",
         f"zoo={pool.root}",
-        f"run_dir={tmp_path / 'runs'}",
-        f"out_zoo={tmp_path / 'zoo'}",
+        f"runs_root={tmp_path / 'runs'}",
+        f"pools_root={tmp_path / 'zoo'}",
         "tracker.n_steps=8",
         "tracker.batch_size=8",
         "tracker.n_epochs=1",
@@ -67,7 +67,7 @@ def _same(a: dict[str, th.Tensor], b: dict[str, th.Tensor]) -> bool:
 
 def _acts(config: VisualRLConfig, entry_file: str) -> BasePolicy:
     """The saved tracker loads from the output pool (parameters only) and acts on the game's image."""
-    out = Zoo.open(config.output_pool)
+    out = Zoo.open(config.out_zoo)
     entry = next(e for e in out.entries("tracker") if e.file == entry_file)
     policy = out.load_policy(entry)
     game = TrackingParallelEnv(config.env_config())
@@ -139,7 +139,7 @@ def test_advat_alternates_learner_and_frozen_roles(
         assert _same(before[frozen], after[frozen]), f"{frozen} changed while frozen"
     state = trainer.state
     assert state["interactions"] == 32 and state["target_interactions"] == 16 and state["game_steps"] == 48
-    out = Zoo.open(config.output_pool)
+    out = Zoo.open(config.out_zoo)
     assert [e.step for e in out.entries("target")] == [32] and entry.metrics["paper_method"] == "AD-VAT"
     _acts(config, entry.file)
 
@@ -167,9 +167,9 @@ def test_resume_after_a_stop_continues_the_count(tmp_path: Path, pool: Zoo) -> N
     args = ["--preset", "quick", "--resume", "--no-progress"]
     entry = main(args + [a for o in overrides for a in ("--set", o)] + ["--set", "interactions=24"])
     assert entry.step == 24 and entry.metrics["interactions"] == 24
-    checkpoint = Zoo.open(config.run_path / "checkpoint").latest("tracker")
+    checkpoint = Zoo.open(config.run_dir / "checkpoint").latest("tracker")
     assert checkpoint.step == 24 and checkpoint.metrics["num_timesteps"] == 24
-    assert (config.run_path / "config.yaml").is_file() and (config.run_path / "tb").is_dir()
+    assert (config.run_dir / "config.yaml").is_file() and (config.run_dir / "tb").is_dir()
 
 
 def test_presets_and_bad_input(capsys: pytest.CaptureFixture) -> None:
@@ -177,7 +177,7 @@ def test_presets_and_bad_input(capsys: pytest.CaptureFixture) -> None:
     assert quick.image_size == 115 and quick.interactions < 1000
     assert (paper.interactions, paper.image_size, paper.augment) == (2_000_000, 120, True)
     assert (paper.tracker.learning_rate, paper.tracker.gamma, paper.tracker.ent_coef) == (1e-3, 0.9, 0.01)
-    assert paper.output_pool == Path("zoo/baselines/sarl")
+    assert paper.out_zoo == Path("zoo/baselines/sarl")
     plus = VisualRLConfig.from_preset("quick", ["method=sarl+"])
     assert plus.slug == "sarl_plus" and plus.env_config().scripted == ("target", "distractor")
     assert plus.env_config().distractor_range == (2, 2) and quick.env_config().distractor_range == (0, 0)

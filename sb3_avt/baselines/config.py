@@ -72,8 +72,11 @@ class VisualRLConfig:
         normalize_reward: a running reward normaliser per learning role.
         zoo: ``no_teacher``: the pool whose target-distractor teams are drawn every episode.
         strategy: ``no_teacher``: how teams are drawn (``"uniform"``: the whole curriculum).
-        out_zoo: parent folder of the output pools; the tracker goes to ``<out_zoo>/<method>``.
-        run_dir: parent folder of the run folders ``<run_dir>/<method>``.
+        pools_root: parent folder of the output pools; the tracker goes to :attr:`out_zoo`,
+            ``<pools_root>/<method>``.
+        runs_root: parent folder of the run folders; the run is :attr:`run_dir`, ``<runs_root>/<method>``.
+            (``run_dir`` and ``out_zoo`` name the run folder and the output pool in every stage; a
+            baseline's are derived from its method, so that the seven methods never share one.)
         device: the tracker's device (``"auto"``: CUDA when present); AD-VAT's target stays on CPU.
         tracker: RecurrentPPO settings of the visual tracker (``n_steps`` per game).
         target: RecurrentPPO settings of AD-VAT's target.
@@ -100,8 +103,8 @@ class VisualRLConfig:
     normalize_reward: bool = True
     zoo: str = "zoo/meta"
     strategy: str = "uniform"
-    out_zoo: str = "zoo/baselines"
-    run_dir: str = "runs/baselines"
+    pools_root: str = "zoo/baselines"
+    runs_root: str = "runs/baselines"
     device: str = "auto"
     tracker: PPOConfig = field(
         default_factory=lambda: PPOConfig(learning_rate=1e-3, gamma=0.9, ent_coef=0.01)
@@ -162,14 +165,14 @@ class VisualRLConfig:
         return METHODS[self.method]
 
     @property
-    def run_path(self) -> Path:
-        """This run's folder: ``<run_dir>/<method>``."""
-        return Path(self.run_dir) / self.slug
+    def run_dir(self) -> Path:
+        """This run's folder: ``<runs_root>/<method>``."""
+        return Path(self.runs_root) / self.slug
 
     @property
-    def output_pool(self) -> Path:
-        """The pool the final tracker goes to: ``<out_zoo>/<method>``."""
-        return Path(self.out_zoo) / self.slug
+    def out_zoo(self) -> Path:
+        """The pool the final tracker goes to: ``<pools_root>/<method>``."""
+        return Path(self.pools_root) / self.slug
 
     def env_config(self) -> EnvConfig:
         """The game: the tracker sees images, the scripted roles of the method follow the navigator."""

@@ -106,7 +106,7 @@ class VisualRLTrainer(StageTrainer):
         }
         super().__init__(
             config,
-            config.run_path,
+            config.run_dir,
             resume=resume,
             progress=progress,
             log=log,
@@ -287,7 +287,7 @@ class VisualRLTrainer(StageTrainer):
 
     def _publish(self) -> Entry:
         """Add the tracker (and AD-VAT's target) to the output pool at step ``interactions``."""
-        out = Zoo.create(self.config.output_pool)
+        out = Zoo.create(self.config.out_zoo)
         metrics = {
             "method": self.config.method,
             "paper_method": PAPER_NAMES[self.config.method],

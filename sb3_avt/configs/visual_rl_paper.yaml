@@ -23,8 +23,8 @@ checkpoint_every: 50000
 normalize_reward: true
 zoo: zoo/meta            # no_teacher: target-distractor teams drawn from this pool
 strategy: uniform
-out_zoo: zoo/baselines
-run_dir: runs/baselines
+pools_root: zoo/baselines
+runs_root: runs/baselines
 device: auto
 tracker: {learning_rate: 0.001, n_steps: 64, batch_size: 128, n_epochs: 4, gamma: 0.9, ent_coef: 0.01}
 target: {learning_rate: 0.001, n_steps: 64, batch_size: 128, n_epochs: 4, gamma: 0.9, ent_coef: 0.03}

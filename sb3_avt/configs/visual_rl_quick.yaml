@@ -20,8 +20,8 @@ checkpoint_every: 128
 normalize_reward: true
 zoo: zoo/meta            # no_teacher: target-distractor teams drawn from this pool
 strategy: uniform
-out_zoo: zoo/baselines_quick
-run_dir: runs/baselines_quick
+pools_root: zoo/baselines_quick
+runs_root: runs/baselines_quick
 device: auto
 tracker: {learning_rate: 0.001, n_steps: 32, batch_size: 32, n_epochs: 2, gamma: 0.9, ent_coef: 0.01}
 target: {learning_rate: 0.001, n_steps: 32, batch_size: 32, n_epochs: 2, gamma: 0.9, ent_coef: 0.03}
