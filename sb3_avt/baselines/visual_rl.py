@@ -107,10 +107,9 @@ class VisualRLTrainer(StageTrainer):
         super().__init__(
             config,
             config.run_dir,
-            resume=resume,
-            progress=progress,
-            log=log,
-            threads=config.threads,
+            resume,
+            progress,
+            log,
             fresh=fresh,
             what=f"{config.method} training",
             budget_keys=("interactions", "wall_seconds"),

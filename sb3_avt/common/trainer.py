@@ -27,7 +27,6 @@ class StageTrainer:
         resume: continue the run in ``run_dir`` (``ValueError`` if there is none).
         progress: show progress bars.
         log: called with a dict of figures as the run goes (e.g. wandb's ``log``).
-        threads: this process's torch threads.
         fresh: the counters of a fresh run's state.
         what: what the run is, for messages ("self-play", "distillation", ...).
         budget_keys: config keys a resume may raise (the budgets).
@@ -42,11 +41,10 @@ class StageTrainer:
         self,
         config: Any,
         run_dir: str | Path,
-        *,
         resume: bool,
         progress: bool,
         log: Callable[[dict], None] | None,
-        threads: int,
+        *,
         fresh: dict[str, Any],
         what: str,
         budget_keys: Sequence[str],
@@ -55,7 +53,7 @@ class StageTrainer:
         self.config = config
         self.progress = progress
         self.log = log
-        configure_torch(threads)
+        configure_torch(config.threads)  # every stage's config has its process's torch threads
         self.run_dir = Path(run_dir)
         self.state = open_run_state(
             self.run_dir,

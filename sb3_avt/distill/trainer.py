@@ -143,10 +143,9 @@ class DaggerTrainer(StageTrainer):
         super().__init__(
             config,
             config.run_dir,
-            resume=resume,
-            progress=progress,
-            log=log,
-            threads=config.threads,
+            resume,
+            progress,
+            log,
             fresh=fresh,
             what="distillation",
             budget_keys=("total_steps",),
