@@ -149,13 +149,14 @@ def test_sigterm_checkpoints_like_ctrl_c_even_with_sigint_ignored(capsys):
             self.calls.append("not interrupted")
 
     before = signal.signal(signal.SIGINT, signal.SIG_IGN)  # as `nohup cmd &` in a script leaves it
+    term = signal.getsignal(signal.SIGTERM)  # SIG_DFL, or what an earlier test's library put there (Ray)
     try:
         runner = _Killed()
         with pytest.raises(SystemExit) as exit_info:
             run_and_close(runner)
         assert exit_info.value.code == INTERRUPTED and runner.calls == ["run", "checkpoint", "close"]
         assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN  # handlers restored
-        assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+        assert signal.getsignal(signal.SIGTERM) is term
     finally:
         signal.signal(signal.SIGINT, before)
     assert "interrupted: checkpoint saved" in capsys.readouterr().err
