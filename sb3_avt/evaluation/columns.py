@@ -68,7 +68,7 @@ def _kept(path: Path, header: Mapping[str, Any]) -> tuple[dict[str, Any], list[s
     if not path.is_file():
         return {}, [], {}
     table = TableFile.read(path)
-    old = {**table.extra, **table.to_dict()}
+    old = table.to_dict()  # the fields and the extra keys side by side, as on disk
     same = ("tracker", "method", "episodes", "seed", "visibility", "deterministic", "max_steps", "collision")
     if any(old.get(k, DEFAULTS.get(k)) != header.get(k, DEFAULTS.get(k)) for k in same):
         return {}, [], {}

@@ -347,8 +347,8 @@ def read_document(path: str | Path) -> Document:
         data = json.loads(Path(path).read_text())
     except json.JSONDecodeError as e:
         raise ValueError(f"{path}: not JSON ({e})") from None
-    kind = upgrade(data, str(path))["kind"]
-    return DOCUMENTS[kind].from_dict(data, str(path))
+    data = upgrade(data, str(path))  # once: from_dict leaves a current file as it is
+    return DOCUMENTS[data["kind"]].from_dict(data, str(path))
 
 
 def save_results(results: Results, path: str | Path, metadata: Mapping[str, Any] | None = None) -> None:

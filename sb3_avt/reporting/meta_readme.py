@@ -56,7 +56,7 @@ def _read(path: Path, kind: type[Document]) -> dict[str, Any] | None:
     if not path.exists():
         return None
     document = kind.read(path)
-    return {**document.extra, **document.to_dict()}
+    return document.to_dict()  # the fields and the extra keys side by side, as on disk
 
 
 def merge_curriculum(path: Path, rows: list[dict[str, Any]], meta: dict[str, Any]) -> None:
