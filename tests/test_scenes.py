@@ -26,7 +26,7 @@ def test_test_scenes_reuse_no_training_texture():
             for img in generate(fam)
         }
 
-    room = digests("room_")
+    room = digests("room_") | digests("wide_")  # the training room's textures, the wide looks included
     assert room.isdisjoint(digests("urban_"))
     assert room.isdisjoint(digests("parking_"))
     for name in ("urban", "parking"):
@@ -34,7 +34,7 @@ def test_test_scenes_reuse_no_training_texture():
         families = {scene.floor_texture, scene.wall_texture, scene.player_texture} | {
             b.texture for b in scene.obstacles
         }
-        assert not any(f.startswith("room_") for f in families)
+        assert not any(f.startswith(("room_", "wide_")) for f in families)
 
 
 def test_texture_cache_files_exist_and_unknown_family_errors():
@@ -91,3 +91,56 @@ def test_the_pose_bound_covers_every_scene() -> None:
     for name, scene in SCENES.items():
         diagonal = math.hypot(2 * scene.half_x, 2 * scene.half_y)
         assert diagonal * RHO_OBS_SCALE < MAX_RHO_OBS, name
+
+
+def test_wide_looks_draw_from_the_wide_families_only_when_augmenting_the_room():
+    # The default ("scene") draws exactly what it drew before the option existed: same looks, same images.
+    stock = parallel_env(observation="image", image_size=48, augment=True, num_distractors=4)
+    scene = parallel_env(
+        observation="image", image_size=48, augment=True, num_distractors=4, augment_looks="scene"
+    )
+    for s in range(3):
+        a, _ = stock.reset(seed=s)
+        b, _ = scene.reset(seed=s)
+        assert np.array_equal(a["tracker"], b["tracker"])
+        assert np.array_equal(stock.world.appearance, scene.world.appearance)
+        assert stock.world.appearance.max() < FAMILIES["room_player"].count
+    stock.close()
+    scene.close()
+
+    wide = parallel_env(
+        observation="image", image_size=48, augment=True, num_distractors=4, augment_looks="wide"
+    )
+    looks, distinct = set(), set()
+    for s in range(40):
+        wide.reset(seed=s)
+        looks |= set(wide.world.appearance.tolist())
+        distinct.add(len(set(wide.world.appearance.tolist())))
+    wide.close()
+    assert max(looks) >= FAMILIES["room_player"].count  # beyond the room's 8 looks
+    assert len(looks) > 40
+    assert 1 in distinct and max(distinct) >= 4  # all players alike now and then, and many looks too
+
+    # Without augment, or outside the training room, the option changes nothing.
+    for kwargs in ({"augment": False}, {"scene": "urban", "augment": True}):
+        a_env = parallel_env(observation="image", image_size=48, **kwargs)
+        b_env = parallel_env(observation="image", image_size=48, augment_looks="wide", **kwargs)
+        a, _ = a_env.reset(seed=5)
+        b, _ = b_env.reset(seed=5)
+        assert np.array_equal(a["tracker"], b["tracker"])
+        a_env.close()
+        b_env.close()
+
+
+def test_wide_families_are_random_palettes_of_every_pattern():
+    images = generate(FAMILIES["wide_player"])
+    assert len(images) == 64 and len({image_digest(i) for i in images}) == 64
+    assert set(FAMILIES["wide_floor"].patterns) == {"checker", "stripes", "noise", "planks", "bricks"}
+    # Mean colours spread over the RGB cube (a fixed palette would cluster them).
+    means = np.array([i.reshape(-1, 3).mean(0) for i in images])
+    assert means.std(axis=0).min() > 30
+
+
+def test_augment_looks_is_validated():
+    with pytest.raises(ValueError, match="augment_looks='all' invalid; valid: \\['scene', 'wide'\\]"):
+        parallel_env(augment_looks="all")

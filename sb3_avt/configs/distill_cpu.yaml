@@ -45,6 +45,7 @@ game:
   num_distractors: 2
   image_size: 120
   augment: false  # see above; the curriculum's phases keep it
+  augment_looks: scene  # with augment: the room's own textures; wide: random-palette families (see EnvConfig)
   max_steps: 500
   renderer: auto
   scripted: []  # [target, distractor]: the "w/o multi-agent curriculum" ablation

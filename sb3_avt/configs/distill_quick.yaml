@@ -19,6 +19,7 @@ game:
   num_distractors: 2
   image_size: 120
   augment: true
+  augment_looks: scene  # with augment: the room's own textures; wide: random-palette families (see EnvConfig)
   max_steps: 200
   renderer: auto
   scripted: []  # [target, distractor]: the "w/o multi-agent curriculum" ablation

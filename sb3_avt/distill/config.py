@@ -28,6 +28,8 @@ class DistillGameConfig:
         image_size: side of the tracker's image (the paper: 120); the student adapts to any side in
             ``VALID_IMAGE_SIZES`` (its CNN map is ``cnn_output_side(image_size)`` wide).
         augment: random illumination and textures every episode (SPEC section 5).
+        augment_looks: what ``augment`` draws from, ``"scene"`` (the room's own textures) or
+            ``"wide"`` (random-palette families of every pattern; see ``EnvConfig.augment_looks``).
         max_steps: episode length limit (the SPEC: 500).
         renderer: ``"auto"``, ``"tiny"`` (CPU) or ``"egl"`` (GPU).
         scripted: roles driven by the scripted navigator instead of pool snapshots; ``[target,
@@ -39,6 +41,7 @@ class DistillGameConfig:
     num_distractors: int | tuple[int, int] = 2
     image_size: int = 120
     augment: bool = True
+    augment_looks: str = "scene"
     max_steps: int = 500
     renderer: str = "auto"
     scripted: tuple[str, ...] = ()
@@ -50,6 +53,7 @@ class DistillGameConfig:
             observation="both",
             image_size=self.image_size,
             augment=self.augment,
+            augment_looks=self.augment_looks,
             max_steps=self.max_steps,
             renderer=self.renderer,
             scripted=tuple(self.scripted),

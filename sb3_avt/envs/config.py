@@ -16,6 +16,8 @@ from sb3_avt.envs.scenes import get_scene
 OBSERVATIONS = ("state", "image", "both")
 SCRIPTABLE_ROLES = ("target", "distractor")
 RENDERERS = ("auto", "tiny", "egl")
+#: Where ``augment=True`` draws its looks from (see :meth:`sb3_avt.envs.world.World.set_appearance`).
+AUGMENT_LOOKS = ("scene", "wide")
 MAX_IMAGE_SIZE = 512
 
 
@@ -32,6 +34,13 @@ class EnvConfig:
         image_size: side of the square image, ``32..512`` (the paper uses 120).
         augment: randomise textures of floor, walls and players and the light every episode
             (training room only; the test scenes keep their own looks).
+        augment_looks: what ``augment`` draws from: ``"scene"`` (the default, the looks every pool
+            and student here before it was trained with: the room's own 6 floors, 6 walls and 8
+            player textures, players drawn with replacement) or ``"wide"`` (the ``wide_*`` texture
+            families: 32 floors, 32 walls, 64 players of every pattern, each with a random palette;
+            each episode picks 1 to 8 of the player looks and every player wears one of those, so
+            anything from all-identical players, as in Parking Lot, to all-different happens).
+            No effect without ``augment``.
         max_steps: episode length limit (500 in the paper).
         scripted: roles driven by the built-in navigator instead of by actions (``"target"``,
             ``"distractor"``); scripted agents are in the world but not in ``env.agents``.
@@ -52,6 +61,7 @@ class EnvConfig:
     observation: str = "state"
     image_size: int = 120
     augment: bool = False
+    augment_looks: str = "scene"
     max_steps: int = MAX_STEPS
     scripted: tuple[str, ...] = field(default_factory=tuple)
     renderer: str = "auto"
@@ -101,6 +111,8 @@ class EnvConfig:
             raise ValueError(f"unknown collision rule {self.collision!r}; valid: {list(COLLISION_RULES)}")
         if not isinstance(self.augment, bool):
             raise ValueError(f"augment={self.augment!r} invalid; valid: True or False")
+        if self.augment_looks not in AUGMENT_LOOKS:
+            raise ValueError(f"augment_looks={self.augment_looks!r} invalid; valid: {list(AUGMENT_LOOKS)}")
         del scene
 
     @property

@@ -1,7 +1,10 @@
 """Procedural textures, generated once and cached on disk as PNG files (PyBullet loads textures from files).
 
 Each scene family has its own palettes and patterns, drawn from its own seed, so that no test scene
-reuses a training texture (``tests/test_scenes.py`` checks the hashes). The cache lives in
+reuses a training texture (``tests/test_scenes.py`` checks the hashes). The ``wide_*`` families are
+the training room's wide augmentation (``EnvConfig(augment=True, augment_looks="wide")``): every
+pattern, and each texture a palette of its own drawn uniformly from RGB, so they cover the look of
+any scene without copying one. The cache lives in
 ``$SB3_AVT_CACHE`` (default ``~/.cache/sb3_avt``); files are written atomically, so concurrent
 workers never load a half-written PNG.
 """
@@ -92,7 +95,11 @@ class TextureFamily:
     seed: int
     count: int
     patterns: tuple[str, ...]
-    palette: tuple[tuple[int, int, int], ...]
+    palette: tuple[tuple[int, int, int], ...]  #: empty: each texture draws its own random palette
+
+
+#: Colours in the random palette of a family without a fixed one.
+RANDOM_PALETTE_SIZE = 6
 
 
 _WARM = ((200, 60, 50), (230, 160, 40), (240, 220, 200), (120, 40, 30), (250, 120, 90), (180, 120, 60))
@@ -115,6 +122,9 @@ FAMILIES: dict[str, TextureFamily] = {
         TextureFamily("parking_wall", 32, 1, ("bricks",), _GREY),
         TextureFamily("parking_car", 33, 5, ("noise",), _VIVID + _COOL),
         TextureFamily("parking_player", 34, 1, ("checker",), _VIVID),
+        TextureFamily("wide_floor", 41, 32, tuple(_PATTERNS), ()),
+        TextureFamily("wide_wall", 42, 32, tuple(_PATTERNS), ()),
+        TextureFamily("wide_player", 43, 64, ("checker", "stripes", "noise", "bricks", "planks"), ()),
     )
 }
 
@@ -126,6 +136,8 @@ def generate(family: TextureFamily) -> list[np.ndarray]:
     images = []
     for k in range(family.count):
         pattern = _PATTERNS[family.patterns[k % len(family.patterns)]]
+        if not family.palette:
+            palette = rng.uniform(0.0, 255.0, size=(RANDOM_PALETTE_SIZE, 3))
         images.append(np.clip(pattern(rng, palette), 0, 255).astype(np.uint8))
     return images
 

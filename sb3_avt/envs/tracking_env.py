@@ -216,7 +216,7 @@ class TrackingParallelEnv(ParallelEnv):
         }
         for k, nav in self._navigators.items():
             nav.reset(self.poses[k])
-        self.world.set_appearance(rng, self.config.augment, self._active)
+        self.world.set_appearance(rng, self.config.augment, self._active, self.config.augment_looks)
         self.world.place(self.poses, self._active)
         self._step = 0
         self._lost = 0

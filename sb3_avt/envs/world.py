@@ -72,6 +72,7 @@ class World:
             pb.disconnect(self.client)
             raise
         self.light = dict(_DEFAULT_LIGHT)
+        self._wide: tuple[list[int], list[int], list[int]] | None = None
         self._projection = pb.computeProjectionMatrixFOV(
             FOV_DEG, 1.0, 0.05, 40.0, physicsClientId=self.client
         )
@@ -209,23 +210,35 @@ class World:
         return pb.ER_BULLET_HARDWARE_OPENGL
 
     # -- per episode ------------------------------------------------------------------------------
-    def set_appearance(self, rng: np.random.Generator, augment: bool, active: int) -> None:
-        """Choose player appearances, and with ``augment`` also floor/wall textures and the light."""
+    def set_appearance(
+        self, rng: np.random.Generator, augment: bool, active: int, looks_from: str = "scene"
+    ) -> None:
+        """Choose player appearances, and with ``augment`` also floor/wall textures and the light.
+
+        ``looks_from`` (with ``augment``, in an augmentable scene): ``"scene"`` draws from the scene's
+        own families, ``"wide"`` from the ``wide_*`` families (see ``EnvConfig.augment_looks``).
+        """
         c = self.client
         s = self.scene
-        pool = min(s.distinct_appearances, len(self.tex_player))
-        if augment or s.distinct_appearances < len(self.tex_player):
-            # Drawn with replacement: look-alikes of the target happen.
-            looks = rng.integers(pool, size=self.num_players)
+        wide = augment and s.augmentable and looks_from == "wide"
+        if wide:
+            tex_player, tex_floor, tex_wall = self._wide_textures()
+            # 1 to 8 looks this episode, each player wearing one of them (with replacement).
+            chosen = rng.choice(len(tex_player), size=int(rng.integers(1, 9)), replace=False)
+            looks = chosen[rng.integers(len(chosen), size=self.num_players)]
         else:
-            looks = np.arange(self.num_players) % pool
+            tex_player, tex_floor, tex_wall = self.tex_player, self.tex_floor, self.tex_wall
+            pool = min(s.distinct_appearances, len(tex_player))
+            if augment or s.distinct_appearances < len(tex_player):
+                # Drawn with replacement: look-alikes of the target happen.
+                looks = rng.integers(pool, size=self.num_players)
+            else:
+                looks = np.arange(self.num_players) % pool
         for body, look in zip(self.players[:active], looks, strict=False):
-            pb.changeVisualShape(
-                body, -1, shapeIndex=2, textureUniqueId=self.tex_player[look], physicsClientId=c
-            )
+            pb.changeVisualShape(body, -1, shapeIndex=2, textureUniqueId=tex_player[look], physicsClientId=c)
         if augment and s.augmentable:
-            floor_tex = self.tex_floor[rng.integers(len(self.tex_floor))]
-            wall_tex = self.tex_wall[rng.integers(len(self.tex_wall))]
+            floor_tex = tex_floor[rng.integers(len(tex_floor))]
+            wall_tex = tex_wall[rng.integers(len(tex_wall))]
             pb.changeVisualShape(self.floor, -1, textureUniqueId=floor_tex, physicsClientId=c)
             for w in self.walls:
                 pb.changeVisualShape(w, -1, textureUniqueId=wall_tex, physicsClientId=c)
@@ -239,6 +252,12 @@ class World:
                 "lightSpecularCoeff": float(rng.uniform(0.0, 0.1)),
             }
         self.appearance = looks[:active].copy()
+
+    def _wide_textures(self) -> tuple[list[int], list[int], list[int]]:
+        """The ``wide_*`` families' textures, loaded into this client on first use."""
+        if self._wide is None:
+            self._wide = (self._load("wide_player"), self._load("wide_floor"), self._load("wide_wall"))
+        return self._wide
 
     def place(self, poses: np.ndarray, active: int) -> None:
         """Put the first ``active`` players at ``poses`` and park the rest far below the floor."""

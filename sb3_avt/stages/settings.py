@@ -15,7 +15,7 @@ from typing import Any
 from sb3_avt.common.cli import add_evaluation_arguments, command_line, int_in, positive_int, stage_parser
 from sb3_avt.common.config_io import git_revision
 from sb3_avt.common.torch_setup import configure_torch
-from sb3_avt.envs.config import MAX_IMAGE_SIZE, OBSERVATIONS, RENDERERS, EnvConfig
+from sb3_avt.envs.config import AUGMENT_LOOKS, MAX_IMAGE_SIZE, OBSERVATIONS, RENDERERS, EnvConfig
 from sb3_avt.envs.constants import MIN_IMAGE_SIZE
 from sb3_avt.envs.scenes import SCENES
 from sb3_avt.evaluation.trackers import (
@@ -84,6 +84,12 @@ def make_parser(description: str = __doc__) -> argparse.ArgumentParser:
         help="image side (default: the model's, else 120, the paper's)",
     )
     p.add_argument("--augment", action="store_true", help="randomise textures and light per episode")
+    p.add_argument(
+        "--augment-looks",
+        choices=AUGMENT_LOOKS,
+        default="scene",
+        help="with --augment: the room's own textures (scene) or the wide random-palette families (wide)",
+    )
     p.add_argument("--renderer", choices=RENDERERS, default="auto")
     add_rules_arguments(p)
     p.add_argument("--threads", type=positive_int, default=1, help="torch threads for --model")
@@ -149,6 +155,7 @@ def run(
         "observation": observation,
         "image_size": args.image_size or size,
         "augment": args.augment,
+        "augment_looks": args.augment_looks,
         "renderer": args.renderer,
         **rules_of(args),
     }
