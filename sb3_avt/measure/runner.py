@@ -38,6 +38,7 @@ ENV_KWARGS = (
     "observation",
     "image_size",
     "augment",
+    "augment_looks",
     "max_steps",
     "renderer",
     "visibility",
