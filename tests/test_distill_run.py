@@ -446,6 +446,15 @@ def test_curriculum_rejects_bad_phases(phases, message):
         DistillConfig.from_preset("quick", [f"curriculum={phases}"])
 
 
+def test_wide_looks_reach_the_games_and_bad_values_are_refused():
+    config = DistillConfig.from_preset("cpu", ["game.augment_looks=wide"])
+    phase = config.at_step(config.curriculum[-1].start)
+    assert phase.game.env_config().augment_looks == "wide"
+    assert DistillConfig.from_preset("cpu").game.env_config().augment_looks == "scene"  # as before
+    with pytest.raises(ValueError, match=r"augment_looks='all' invalid; valid: \['scene', 'wide'\]"):
+        DistillConfig.from_preset("cpu", ["game.augment_looks=all"])
+
+
 def test_init_student_starts_from_a_pool_students_parameters(tmp_path, pool):
     root = tmp_path / "pool"
     shutil.copytree(pool.root, root)
