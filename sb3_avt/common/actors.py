@@ -86,6 +86,11 @@ class SB3Actor:
         self._state: dict[str, Any] = {}
         self._start: dict[str, bool] = {}
 
+    @property
+    def observation_space(self) -> Any:
+        """The observation space of the policy (what the env must give it)."""
+        return self._policy.observation_space
+
     def reset(self, agents: Sequence[str]) -> None:
         """Start a new episode for ``agents``; other agents' states are kept (several games may share
         one actor, each agent name standing for one player of one game)."""

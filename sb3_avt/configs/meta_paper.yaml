@@ -11,6 +11,7 @@ game:
   num_distractors: [0, 4]
   max_steps: 500
   collision: contact  # contact: any contact is penalised; players: only other players (issue 14)
+  range_readings: 0  # range readings of walls and obstacles in the tracker's state (0: none; issue 14)
 selfplay:
   total_interactions: 2000000
   phase_interactions: 100000

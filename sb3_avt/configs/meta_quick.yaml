@@ -8,6 +8,7 @@ game:
   num_distractors: [0, 2]
   max_steps: 500
   collision: contact  # contact: any contact is penalised; players: only other players (issue 14)
+  range_readings: 0  # range readings of walls and obstacles in the tracker's state (0: none; issue 14)
 selfplay:
   total_interactions: 120000
   phase_interactions: 30000

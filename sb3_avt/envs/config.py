@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from sb3_avt.envs.constants import (
     COLLISION_RULES,
     MAX_DISTRACTORS,
+    MAX_RANGE_READINGS,
     MAX_STEPS,
     MIN_IMAGE_SIZE,
     VISIBILITY_RULES,
@@ -54,6 +55,10 @@ class EnvConfig:
             every pool here was trained with: any contact, walls and obstacles included) or
             ``"players"`` (another player's body only, as in the reference environment); a contact
             blocks the move either way (see :data:`~sb3_avt.envs.constants.COLLISION_RULES`).
+        range_readings: ``0`` (the default, the grounded state every pool here was trained with) or
+            the number of range readings of walls and obstacles around the tracker, ``1..32``, added
+            to the tracker's grounded state as ``ranges`` (see
+            :data:`~sb3_avt.envs.constants.RANGE_MAX`); target and distractors never get them.
     """
 
     scene: str = "simple_room"
@@ -67,6 +72,7 @@ class EnvConfig:
     renderer: str = "auto"
     visibility: str = "rays"
     collision: str = "contact"
+    range_readings: int = 0
 
     def __post_init__(self) -> None:
         if isinstance(self.scripted, str | bytes):  # tuple("target") would be its letters
@@ -109,6 +115,14 @@ class EnvConfig:
             raise ValueError(f"unknown visibility rule {self.visibility!r}; valid: {list(VISIBILITY_RULES)}")
         if self.collision not in COLLISION_RULES:
             raise ValueError(f"unknown collision rule {self.collision!r}; valid: {list(COLLISION_RULES)}")
+        r = self.range_readings
+        if isinstance(r, bool) or not isinstance(r, int) or not 0 <= r <= MAX_RANGE_READINGS:
+            raise ValueError(f"range_readings={r!r} invalid; valid: an int in 0..{MAX_RANGE_READINGS}")
+        if r and self.observation == "image":
+            raise ValueError(
+                f"range_readings={r} needs the grounded state; valid with observation 'state' or 'both', "
+                "not 'image'"
+            )
         if not isinstance(self.augment, bool):
             raise ValueError(f"augment={self.augment!r} invalid; valid: True or False")
         if self.augment_looks not in AUGMENT_LOOKS:

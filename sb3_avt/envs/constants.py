@@ -73,6 +73,13 @@ VISIBILITY_RULES = ("rays", "pixels", "cone")
 #: 20 pixels of a 120x120 image: about a third of a player standing at the 7 m range (50 to 80
 #: pixels there); a player 3 m ahead right behind another shows about 14 (its edges), and is hidden.
 VISIBLE_PIXEL_FRACTION = 20 / 120**2
+#: Range readings of the tracker's grounded state (``EnvConfig.range_readings``, issue 14): rays from
+#: the tracker's centre at ``RANGE_HEIGHT`` m, evenly spaced around it (the first straight ahead,
+#: then counter-clockwise), that hit only walls and obstacles; each reads ``1 - distance / RANGE_MAX``
+#: of the first hit, 0 where nothing is within ``RANGE_MAX`` m.
+RANGE_MAX = 5.0
+RANGE_HEIGHT = 0.5
+MAX_RANGE_READINGS = 32
 #: Scale of rho in the grounded state (ref: 1 / 2.5 m).
 RHO_OBS_SCALE = 1.0 / 2.5
 #: Bound of every pose feature in the grounded state (``-MAX_RHO_OBS..MAX_RHO_OBS``): the scaled

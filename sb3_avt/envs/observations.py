@@ -7,6 +7,9 @@ Grounded state of agent ``i`` (a ``gymnasium.spaces.Dict``, fixed shape so SB3 c
   distractor_0..3. The row of ``i`` itself is ``(0, 1, 0, 1, 0)``; rows of absent distractors are 0.
   The order is how a policy knows which entry is the target (row 1) and which is itself.
 - ``mask``: ``(MAX_AGENTS,)`` float32, 1 for agents present this episode (always a prefix).
+- ``ranges`` (the tracker's only, with ``EnvConfig.range_readings`` ``R > 0``): ``(R,)`` float32 in
+  ``0..1``, how near walls and obstacles are around it, ``1 - distance / RANGE_MAX`` (0: nothing within
+  ``RANGE_MAX``; the first ray straight ahead, then counter-clockwise; :meth:`sb3_avt.envs.world.World.ranges`).
 - ``tracker_action``: ``(7,)`` float32 one-hot of the tracker's action, 0 for the tracker itself.
   The env fills in the tracker's last executed action; a caller that lets the tracker act first
   (self-play, SPEC section 4) overwrites it with :func:`with_tracker_action`.
@@ -35,16 +38,25 @@ def pose_bounds() -> tuple[float, float]:
     return -MAX_RHO_OBS, MAX_RHO_OBS
 
 
-def state_space() -> spaces.Dict:
-    """The grounded-state observation space (same for every role)."""
+def state_space(range_readings: int = 0) -> spaces.Dict:
+    """The grounded-state observation space: every role's, and with ``range_readings > 0`` the
+    tracker's, which then also holds ``ranges``."""
     low, high = pose_bounds()
-    return spaces.Dict(
-        {
-            "poses": spaces.Box(low, high, shape=(MAX_AGENTS, POSE_FEATURES), dtype=np.float32),
-            "mask": spaces.Box(0.0, 1.0, shape=(MAX_AGENTS,), dtype=np.float32),
-            "tracker_action": spaces.Box(0.0, 1.0, shape=(NUM_ACTIONS,), dtype=np.float32),
-        }
-    )
+    keys = {
+        "poses": spaces.Box(low, high, shape=(MAX_AGENTS, POSE_FEATURES), dtype=np.float32),
+        "mask": spaces.Box(0.0, 1.0, shape=(MAX_AGENTS,), dtype=np.float32),
+        "tracker_action": spaces.Box(0.0, 1.0, shape=(NUM_ACTIONS,), dtype=np.float32),
+    }
+    if range_readings:
+        keys["ranges"] = spaces.Box(0.0, 1.0, shape=(range_readings,), dtype=np.float32)
+    return spaces.Dict(keys)
+
+
+def range_readings_of(space: spaces.Space) -> int:
+    """How many range readings an observation space holds (``0``: none, or not a ``Dict``)."""
+    if isinstance(space, spaces.Dict) and "ranges" in space.spaces:
+        return int(space["ranges"].shape[0])
+    return 0
 
 
 def image_space(size: int) -> spaces.Box:
@@ -52,9 +64,9 @@ def image_space(size: int) -> spaces.Box:
     return spaces.Box(0, 255, shape=(size, size, 3), dtype=np.uint8)
 
 
-def both_space(size: int) -> spaces.Dict:
+def both_space(size: int, range_readings: int = 0) -> spaces.Dict:
     """Grounded state plus the image, for the teacher-student stage."""
-    return spaces.Dict({**state_space().spaces, "image": image_space(size)})
+    return spaces.Dict({**state_space(range_readings).spaces, "image": image_space(size)})
 
 
 def pairwise_poses(poses: np.ndarray) -> np.ndarray:

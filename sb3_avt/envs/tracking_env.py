@@ -130,10 +130,11 @@ class TrackingParallelEnv(ParallelEnv):
         self.possible_agents = [n for n, learned in zip(names, self._learned, strict=True) if learned]
         self.agents: list[str] = []
         self._index = {n: k for k, n in enumerate(names)}
+        ranges = config.range_readings
         self._tracker_space = {
-            "state": state_space(),
+            "state": state_space(ranges),
             "image": image_space(config.image_size),
-            "both": both_space(config.image_size),
+            "both": both_space(config.image_size, ranges),
         }[config.observation]
         self._state_space = state_space()
         self._action_space = spaces.Discrete(NUM_ACTIONS)
@@ -320,6 +321,8 @@ class TrackingParallelEnv(ParallelEnv):
         for a in self.agents:
             k = self._index[a]
             obs[a] = make_state(rows[k], self._active, self._tracker_action, k == 0)
+        if self.config.range_readings and TRACKER in obs:
+            obs[TRACKER]["ranges"] = self.world.ranges(self.poses[0], self.config.range_readings)
         if self._needs_image:
             image = self.tracker_view()
             obs[TRACKER] = image if self.config.observation == "image" else {**obs[TRACKER], "image": image}

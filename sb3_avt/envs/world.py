@@ -24,6 +24,8 @@ from sb3_avt.envs.constants import (
     HALF_FOV,
     PLAYER_HEIGHT,
     PLAYER_RADIUS,
+    RANGE_HEIGHT,
+    RANGE_MAX,
     VIEW_RANGE,
     VISIBLE_PIXEL_FRACTION,
 )
@@ -319,6 +321,22 @@ class World:
             body = self.players[k]
             seen[k] = any(hit[0] == body for hit in hits[j * n : (j + 1) * n])
         return seen
+
+    def ranges(self, pose: np.ndarray, count: int) -> np.ndarray:
+        """``(count,)`` float32 range readings around a player at ``pose`` (``x, y, yaw``): rays from
+        its centre at ``RANGE_HEIGHT`` m, the first along its heading and the others evenly spaced
+        counter-clockwise, that hit walls and obstacles only (players are in another collision group
+        and the filter mask leaves them out). Each reads ``1 - distance / RANGE_MAX``: ``0.0`` where
+        nothing is that close, towards ``1.0`` at a wall, so that open floor reads as no input at all
+        (a tracker widened from one without readings then starts unperturbed there)."""
+        x, y, yaw = (float(v) for v in pose)
+        angles = yaw + 2.0 * np.pi * np.arange(count) / count
+        start = (x, y, RANGE_HEIGHT)
+        ends = [(x + RANGE_MAX * math.cos(a), y + RANGE_MAX * math.sin(a), RANGE_HEIGHT) for a in angles]
+        hits = pb.rayTestBatch(
+            [start] * count, ends, collisionFilterMask=_STATIC, physicsClientId=self.client
+        )
+        return np.array([1.0 - h[2] if h[0] >= 0 else 0.0 for h in hits], dtype=np.float32)
 
     @staticmethod
     def visible_in_cone(rho: np.ndarray, theta: np.ndarray, active: int) -> np.ndarray:

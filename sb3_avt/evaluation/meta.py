@@ -56,13 +56,15 @@ def meta_tracker_table(
     image_size: int = 120,
     max_steps: int = MAX_STEPS,
     collision: str = "contact",
+    range_readings: int = 0,
 ) -> dict[str, dict[str, Any]]:
     """Summaries of ``tracker`` per setting (``"Nav-0"`` .. ``"Meta-2"``), under the ``visibility``
     and ``collision`` rules.
 
     ``observation`` and ``image_size`` are what the tracker reads (``"image"`` or ``"both"`` for a
     visual tracker: the games then render its camera); Meta-x opponents are drawn from ``zoo``;
-    episodes last at most ``max_steps`` (the paper's 500).
+    episodes last at most ``max_steps`` (the paper's 500); ``range_readings`` is how many the
+    tracker reads (``EnvConfig.range_readings``).
     """
     rows: dict[str, dict[str, Any]] = {}
     view = {
@@ -71,6 +73,7 @@ def meta_tracker_table(
         "image_size": image_size,
         "max_steps": max_steps,
         "collision": collision,
+        "range_readings": range_readings,
     }
     for k in nav:
         config = EnvConfig(scene=scene, num_distractors=k, scripted=NAV, **view)
@@ -95,13 +98,15 @@ def curriculum(
     num_distractors: int = 2,
     seed: int = 0,
     progress: bool = True,
+    range_readings: int = 0,
 ) -> list[dict[str, Any]]:
-    """One row per (snapshot step, tracker): SR, AR, Freq, mislead and lost against that snapshot team."""
+    """One row per (snapshot step, tracker): SR, AR, Freq, mislead and lost against that snapshot team
+    (``range_readings``: how many the meta tracker reads; the follower ignores them)."""
     rows = []
     for step in steps:
         team = snapshot_team(zoo, step)
         for name, tracker in trackers.items():
-            config = EnvConfig(num_distractors=num_distractors)
+            config = EnvConfig(num_distractors=num_distractors, range_readings=range_readings)
             records = evaluate_batched(
                 tracker,
                 config,

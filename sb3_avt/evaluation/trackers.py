@@ -30,6 +30,7 @@ from sb3_avt.baselines.follower import PrivilegedFollower
 from sb3_avt.baselines.two_stage import PASSIVE_TRACKERS, TwoStageTrackers
 from sb3_avt.common.actors import Actor, RandomActor, SB3Actor
 from sb3_avt.envs.constants import NUM_ACTIONS
+from sb3_avt.envs.observations import range_readings_of
 from sb3_avt.evaluation.meta import meta_tracker_entry
 from sb3_avt.evaluation.paper import method_of
 from sb3_avt.pool.untrusted import load_untrusted_policy, sb3_algorithm
@@ -165,6 +166,7 @@ class ResolvedTracker:
         observation: the env's ``observation`` it needs (``"state"``, ``"image"`` or ``"both"``).
         image_size: the image side it reads.
         method: the paper's method key of a pool entry (:func:`entry_method`), else ``None``.
+        range_readings: the env's ``range_readings`` it needs (a meta tracker trained with them).
         spec: plain data that :func:`resolve_tracker_spec` turns into this tracker again in another
             process (the name, the pool's and files' absolute paths and the options), so that a
             Ray task can load it itself instead of receiving a pickled policy.
@@ -176,6 +178,7 @@ class ResolvedTracker:
     observation: str = "state"
     image_size: int = 120
     method: str | None = None
+    range_readings: int = 0
     spec: dict[str, Any] | None = None
 
 
@@ -238,6 +241,7 @@ def _resolve(
             observation,
             size,
             entry_method(entry),
+            range_readings_of(policy.observation_space),
         )
     if name == "follower":
         return ResolvedTracker(LABELS[name], "privileged follower", lambda seed: PrivilegedFollower())
@@ -274,4 +278,5 @@ def _resolve(
         lambda seed: SB3Actor(policy, deterministic=deterministic),
         observation,
         size,
+        range_readings=range_readings_of(policy.observation_space),
     )

@@ -39,6 +39,7 @@ ENV_KWARGS = (
     "image_size",
     "augment",
     "augment_looks",
+    "range_readings",
     "max_steps",
     "renderer",
     "visibility",

@@ -5,6 +5,7 @@ distractor_0..3 in the observer's frame), ``mask`` ``(6,)`` (a prefix of ones, o
 and ``tracker_action`` ``(7,)``. The network of the paper is
 
     poses[:n] -> Bi-GRU(64) -> 128-d  [+ tracker action one-hot (7) for target and distractors]
+              [+ range readings (R) for a tracker given them, issue 14]
               -> LSTM(128) -> actor Linear(7), critic Linear(1)
 
 :class:`PoseSequenceExtractor` is the part before the LSTM, as an SB3 features extractor; the LSTM
@@ -45,6 +46,9 @@ class PoseSequenceExtractor(BaseFeaturesExtractor):
             ``use_tracker_action``, ``tracker_action``).
         hidden_size: GRU hidden units per direction (the paper: 64, so a 128-d feature).
         use_tracker_action: append the ``tracker_action`` one-hot (target and distractor roles).
+        use_ranges: append the ``ranges`` readings (a tracker whose env gives them:
+            ``EnvConfig.range_readings``); they come last, so :func:`widen_for_ranges` can start such a
+            policy from one without them.
     """
 
     def __init__(
@@ -52,12 +56,17 @@ class PoseSequenceExtractor(BaseFeaturesExtractor):
         observation_space: spaces.Dict,
         hidden_size: int = 64,
         use_tracker_action: bool = False,
+        use_ranges: bool = False,
     ) -> None:
         if not isinstance(observation_space, spaces.Dict):
             raise TypeError(
                 f"observation_space must be a gymnasium Dict, got {type(observation_space).__name__}"
             )
-        needed = ["poses", "mask"] + (["tracker_action"] if use_tracker_action else [])
+        needed = (
+            ["poses", "mask"]
+            + (["tracker_action"] if use_tracker_action else [])
+            + (["ranges"] if use_ranges else [])
+        )
         missing = [k for k in needed if k not in observation_space.spaces]
         if missing:
             raise ValueError(
@@ -72,9 +81,11 @@ class PoseSequenceExtractor(BaseFeaturesExtractor):
         if hidden_size < 1:
             raise ValueError(f"hidden_size must be positive, got {hidden_size}")
         action_dim = int(observation_space["tracker_action"].shape[0]) if use_tracker_action else 0
-        super().__init__(observation_space, features_dim=2 * hidden_size + action_dim)
+        range_dim = int(observation_space["ranges"].shape[0]) if use_ranges else 0
+        super().__init__(observation_space, features_dim=2 * hidden_size + action_dim + range_dim)
         self.max_agents, self.pose_features = int(poses_shape[0]), int(poses_shape[1])
         self.use_tracker_action = use_tracker_action
+        self.use_ranges = use_ranges
         self.gru = nn.GRU(self.pose_features, hidden_size, batch_first=True, bidirectional=True)
 
     def forward(self, observations: dict[str, th.Tensor]) -> th.Tensor:
@@ -95,10 +106,12 @@ class PoseSequenceExtractor(BaseFeaturesExtractor):
         features = th.cat([h_n[0], h_n[1]], dim=1)
         if self.use_tracker_action:
             features = th.cat([features, observations["tracker_action"]], dim=1)
+        if self.use_ranges:
+            features = th.cat([features, observations["ranges"]], dim=1)
         return features
 
 
-def meta_policy_kwargs(role: str) -> dict[str, Any]:
+def meta_policy_kwargs(role: str, range_readings: int = 0) -> dict[str, Any]:
     """``policy_kwargs`` of a meta policy for sb3_contrib ``RecurrentPPO``'s ``MultiInputLstmPolicy``.
 
     The same dict fits :class:`~sb3_avt.policies.fast_recurrent.FastMultiInputLstmPolicy`.
@@ -111,15 +124,24 @@ def meta_policy_kwargs(role: str) -> dict[str, Any]:
     Args:
         role: ``"tracker"``, ``"target"`` or ``"distractor"``; target and distractors also see the
             tracker's action (SPEC section 4: the tracker acts first).
+        range_readings: the tracker's env gives it this many range readings (``ranges``), which its
+            extractor then reads; ``0`` (the default) for the paper's network.
 
     Returns:
         A fresh dict, safe to modify.
     """
     if role not in META_ROLES:
         raise ValueError(f"unknown role {role!r}; valid: {list(META_ROLES)}")
+    if range_readings and role != "tracker":
+        raise ValueError(
+            f"range_readings={range_readings} given for role {role!r}; only the tracker reads them"
+        )
+    extractor: dict[str, Any] = {"hidden_size": 64, "use_tracker_action": META_ROLES[role]}
+    if range_readings:  # absent otherwise, so that every pool's stored kwargs stay as they were
+        extractor["use_ranges"] = True
     return {
         "features_extractor_class": PoseSequenceExtractor,
-        "features_extractor_kwargs": {"hidden_size": 64, "use_tracker_action": META_ROLES[role]},
+        "features_extractor_kwargs": extractor,
         "share_features_extractor": True,
         "lstm_hidden_size": 128,
         "n_lstm_layers": 1,
@@ -128,3 +150,39 @@ def meta_policy_kwargs(role: str) -> dict[str, Any]:
         "net_arch": [],
         "ortho_init": True,
     }
+
+
+#: The LSTM input weights that read the extractor's features (actor and critic; the critic's is
+#: absent when it shares the actor's LSTM or has none).
+_LSTM_INPUTS = ("lstm_actor.weight_ih_l0", "lstm_critic.weight_ih_l0")
+
+
+def widen_for_ranges(source: nn.Module, target: nn.Module) -> None:
+    """Start ``target``, a meta tracker policy whose extractor reads range readings, from ``source``,
+    the same network without them: every parameter is copied, and the LSTM input columns of the new
+    features (the readings, which come last) start at zero, so ``target`` acts and values exactly as
+    ``source`` until training teaches it to use them (issue 14: a lever tried by fine-tuning the
+    pool's self-play tracker instead of retraining the meta stage).
+
+    Raises:
+        ValueError: ``target`` does not read ranges, ``source`` does, or their other shapes differ.
+    """
+    src_ex, dst_ex = source.features_extractor, target.features_extractor
+    if getattr(src_ex, "use_ranges", False) or not getattr(dst_ex, "use_ranges", False):
+        raise ValueError("widen_for_ranges needs a source without range readings and a target with them")
+    wide = src_ex.features_dim
+    src, dst = source.state_dict(), target.state_dict()
+    if set(src) != set(dst):
+        raise ValueError(f"the two policies' parameters differ: {sorted(set(src) ^ set(dst))}")
+    out = {}
+    for name, value in src.items():
+        if name in _LSTM_INPUTS or name.endswith(tuple(f".{k}" for k in _LSTM_INPUTS)):
+            grown = th.zeros_like(dst[name])
+            if grown.shape[0] != value.shape[0] or value.shape[1] != wide:
+                raise ValueError(f"{name}: shapes {tuple(value.shape)} and {tuple(grown.shape)} do not fit")
+            grown[:, :wide] = value
+            value = grown
+        elif value.shape != dst[name].shape:
+            raise ValueError(f"{name}: shapes {tuple(value.shape)} and {tuple(dst[name].shape)} differ")
+        out[name] = value
+    target.load_state_dict(out)

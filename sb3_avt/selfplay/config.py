@@ -20,6 +20,7 @@ class GameConfig:
     max_steps: int = 500
     augment: bool = False
     collision: str = "contact"  # which contacts are penalised: contact (any) or players (EnvConfig)
+    range_readings: int = 0  # range readings of walls and obstacles in the tracker's state (EnvConfig)
 
     def env_config(self, scripted: tuple[str, ...] = ()) -> EnvConfig:
         return EnvConfig(
@@ -30,6 +31,7 @@ class GameConfig:
             augment=self.augment,
             scripted=scripted,
             collision=self.collision,
+            range_readings=self.range_readings,
         )
 
 

@@ -30,6 +30,7 @@ from sb3_avt.common.run_state import (
     save_run_checkpoint,
 )
 from sb3_avt.common.trainer import StageTrainer
+from sb3_avt.envs.observations import range_readings_of
 from sb3_avt.envs.single_agent import ROLES
 from sb3_avt.policies.meta import meta_policy_kwargs
 from sb3_avt.pool.zoo import Zoo, ZooError
@@ -39,6 +40,7 @@ from sb3_avt.selfplay.config import MetaConfig
 from sb3_avt.selfplay.normalize import ReturnNormalizer, restore_normalizers
 from sb3_avt.selfplay.opponents import PoolOpponents
 from sb3_avt.selfplay.vec_env import FixedOpponents, SelfPlayVecEnv, recent_stats
+from sb3_avt.selfplay.widen import widened_model
 
 if TYPE_CHECKING:
     from sb3_avt.selfplay.ray_vec_env import RaySelfPlayVecEnv
@@ -147,7 +149,9 @@ class AlternatingSelfPlay(StageTrainer):
             ent_coef=ppo.ent_coef,
             vf_coef=ppo.vf_coef,
             max_grad_norm=ppo.max_grad_norm,
-            policy_kwargs=meta_policy_kwargs(role),
+            policy_kwargs=meta_policy_kwargs(
+                role, self.config.game.range_readings if role == "tracker" else 0
+            ),
             tensorboard_log=str(self.run_dir / "tb"),
             seed=self.config.seed + ROLES.index(role),
             device="cpu",
@@ -298,7 +302,21 @@ class TrackerFinetuner(StageTrainer):
             )
             self.state.update({"interactions": 0, "start_step": entry.step})
             save_run_info(self.run_dir, config, config.seed)
-        self.model = source.load(entry, env=self.env, **ft.overrides())
+        wanted, has = (
+            config.game.range_readings,
+            range_readings_of(source.load_policy(entry).observation_space),
+        )
+        if not resume and wanted and not has:
+            # The lever of issue 14 tried as a fine-tuning: the self-play tracker, which never had
+            # range readings, starts with their LSTM input weights at zero (widen_for_ranges).
+            self.model = widened_model(source, entry, self.env, ft.overrides())
+        elif wanted != has:
+            raise ValueError(
+                f"game.range_readings={wanted}, but the tracker at step {entry.step} of {source.root} reads "
+                f"{has}; valid: {has}, or {wanted} from a tracker without range readings"
+            )
+        else:
+            self.model = source.load(entry, env=self.env, **ft.overrides())
         self.model.tensorboard_log = str(self.run_dir / "tb")
         if "normalizer" in self.state:
             self.env.normalizer.load_state_dict(self.state["normalizer"])

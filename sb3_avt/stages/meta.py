@@ -14,6 +14,7 @@ from typing import Any
 from sb3_avt.baselines.follower import PrivilegedFollower
 from sb3_avt.common.cli import add_evaluation_arguments, command_line, positive_int, stage_parser
 from sb3_avt.common.torch_setup import configure_torch
+from sb3_avt.envs.observations import range_readings_of
 from sb3_avt.evaluation.meta import (
     curriculum,
     curriculum_steps,
@@ -68,14 +69,22 @@ def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[st
     try:
         zoo = Zoo.open(resolve_pool(args.zoo))
         zoo.verify()  # a bad entry fails here, before any episode
+        ranges = 0
         if needs_meta:
             entry = meta_tracker_entry(zoo)
             tracker = sb3_tracker(zoo, entry)
+            ranges = range_readings_of(tracker.observation_space)  # its env must give them
     except ValueError as e:  # ZooError is a ValueError: no pool, no meta tracker
         parser.error(str(e))
     if "table" in args.parts:
         table = meta_tracker_table(
-            tracker, zoo, args.episodes, seed=args.seed, progress=progress, **rules_of(args)
+            tracker,
+            zoo,
+            args.episodes,
+            seed=args.seed,
+            progress=progress,
+            range_readings=ranges,
+            **rules_of(args),
         )
         TableFile.of(
             {
@@ -84,6 +93,7 @@ def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[st
                 "episodes": args.episodes,
                 "seed": args.seed,
                 **rules_of(args),
+                **({"range_readings": ranges} if ranges else {}),
                 "command": command,
                 "rows": table,
             },
@@ -96,7 +106,15 @@ def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[st
             for k in args.curriculum_trackers
         }
         steps = curriculum_steps(zoo, args.curriculum_points)
-        rows = curriculum(trackers, zoo, steps, args.curriculum_episodes, seed=args.seed, progress=progress)
+        rows = curriculum(
+            trackers,
+            zoo,
+            steps,
+            args.curriculum_episodes,
+            seed=args.seed,
+            progress=progress,
+            range_readings=ranges,
+        )
         meta = {
             "episodes": args.curriculum_episodes,
             "num_distractors": 2,

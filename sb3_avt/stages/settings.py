@@ -158,6 +158,8 @@ def run(
         "augment_looks": args.augment_looks,
         "renderer": args.renderer,
         **rules_of(args),
+        # a tracker that reads range readings gets them (absent otherwise: files as before)
+        **({"range_readings": resolved.range_readings} if resolved.range_readings else {}),
     }
     try:
         EnvConfig(**env_kwargs)  # e.g. a model's image size the env cannot render: refused before any episode
