@@ -1,0 +1,144 @@
+"""Issue 14's range readings: off by default, what they measure, and a tracker widened to read them
+that acts exactly as it did without them."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import torch as th
+from gymnasium import spaces
+from pettingzoo.test import parallel_api_test
+from sb3_contrib import RecurrentPPO
+
+from sb3_avt.envs import EnvConfig
+from sb3_avt.envs.constants import RANGE_MAX
+from sb3_avt.envs.observations import range_readings_of, state_space
+from sb3_avt.envs.tracking_env import TrackingParallelEnv
+from sb3_avt.policies.meta import meta_policy_kwargs, widen_for_ranges
+from sb3_avt.pool.zoo import Zoo
+from sb3_avt.selfplay.trainer import AlternatingSelfPlay
+
+
+def test_off_by_default_the_grounded_state_is_as_every_pool_was_trained_with():
+    env = TrackingParallelEnv(EnvConfig())
+    obs, _ = env.reset(seed=0)
+    assert set(env.observation_space("tracker").spaces) == {"mask", "poses", "tracker_action"}
+    assert set(obs["tracker"]) == {"mask", "poses", "tracker_action"}
+    assert range_readings_of(env.observation_space("tracker")) == 0
+    assert meta_policy_kwargs("tracker") == meta_policy_kwargs("tracker", 0)
+    assert "use_ranges" not in meta_policy_kwargs("tracker")["features_extractor_kwargs"]
+    env.close()
+
+
+@pytest.mark.parametrize("bad", [-1, 33, True, 1.5, "8"])
+def test_bad_counts_are_refused_with_the_valid_range(bad):
+    with pytest.raises(ValueError, match=r"range_readings=.* invalid; valid: an int in 0..32"):
+        EnvConfig(range_readings=bad)
+
+
+def test_readings_need_the_grounded_state_and_only_the_tracker_reads_them():
+    with pytest.raises(ValueError, match="range_readings=4 needs the grounded state"):
+        EnvConfig(range_readings=4, observation="image")
+    with pytest.raises(ValueError, match="only the tracker reads them"):
+        meta_policy_kwargs("target", 4)
+    env = TrackingParallelEnv(EnvConfig(range_readings=4, observation="both", image_size=64))
+    obs, _ = env.reset(seed=1)
+    assert obs["tracker"]["ranges"].shape == (4,) and "image" in obs["tracker"]
+    assert "ranges" not in obs["target"] and "ranges" not in env.observation_space("target").spaces
+    env.close()
+
+
+def test_pettingzoo_api_with_readings_on():
+    env = TrackingParallelEnv(EnvConfig(range_readings=8, num_distractors=2))
+    parallel_api_test(env, num_cycles=40)
+    env.close()
+
+
+def test_readings_measure_walls_and_obstacles_not_players():
+    env = TrackingParallelEnv(EnvConfig(range_readings=4, num_distractors=0))
+    env.reset(seed=2)
+    world = env.world
+    half = env.scene.half_x  # the room's walls stand at x = +-half, y = +-half
+    tracker = np.array([half - 1.0, 0.0, 0.0])  # 1 m from the +x wall, facing it
+    world.place(np.array([tracker, [half - 0.5, 0.0, 0.0]]), 2)  # the target right in between
+    near, left, back, right = world.ranges(tracker, 4)
+    assert near == pytest.approx(1.0 - 1.0 / RANGE_MAX, abs=1e-3)  # the wall, through the target
+    assert back == 0.0  # the far wall is beyond RANGE_MAX
+    assert left == pytest.approx(right, abs=1e-3)  # the room is symmetric about y = 0
+    turned = world.ranges(np.array([half - 1.0, 0.0, np.pi / 2]), 4)
+    assert turned[3] == pytest.approx(near, abs=1e-3)  # the wall is now on the right
+    obs, *_ = env.step({a: 6 for a in env.agents})
+    np.testing.assert_allclose(obs["tracker"]["ranges"], world.ranges(env.poses[0], 4), atol=1e-6)
+    env.close()
+
+
+def _tracker(range_readings: int, seed: int) -> RecurrentPPO:
+    model = RecurrentPPO(
+        "MultiInputLstmPolicy",
+        None,  # type: ignore[arg-type]
+        n_steps=8,
+        batch_size=8,
+        policy_kwargs=meta_policy_kwargs("tracker", range_readings),
+        seed=seed,
+        _init_setup_model=False,
+    )
+    model.observation_space, model.action_space, model.n_envs = (
+        state_space(range_readings),
+        spaces.Discrete(7),
+        1,
+    )
+    model._setup_model()
+    return model
+
+
+def test_a_widened_tracker_acts_and_values_as_the_one_it_came_from():
+    source, target = _tracker(0, seed=3), _tracker(6, seed=4)
+    widen_for_ranges(source.policy, target.policy)
+    rng = np.random.default_rng(5)
+    obs = {k: rng.uniform(0, 1, (5, *s.shape)).astype(np.float32) for k, s in state_space(6).spaces.items()}
+    obs["mask"][:] = 0.0
+    obs["mask"][:, :3] = 1.0
+    with th.no_grad():
+        wide, _ = target.policy.obs_to_tensor(obs)
+        narrow, _ = source.policy.obs_to_tensor({k: v for k, v in obs.items() if k != "ranges"})
+        state = (th.zeros(1, 5, 128), th.zeros(1, 5, 128))
+        starts = th.ones(5)
+        p_wide = target.policy.get_distribution(wide, state, starts)[0].distribution.probs
+        p_narrow = source.policy.get_distribution(narrow, state, starts)[0].distribution.probs
+        v_wide = target.policy.predict_values(wide, state, starts)
+        v_narrow = source.policy.predict_values(narrow, state, starts)
+    np.testing.assert_allclose(p_wide.numpy(), p_narrow.numpy(), atol=1e-6)
+    np.testing.assert_allclose(v_wide.numpy(), v_narrow.numpy(), atol=1e-6)
+    assert not th.allclose(target.policy.lstm_actor.weight_ih_l0[:, -6:], th.ones(1))  # zeros, not junk
+    assert th.count_nonzero(target.policy.lstm_actor.weight_ih_l0[:, -6:]) == 0
+    with pytest.raises(ValueError, match="needs a source without range readings"):
+        widen_for_ranges(target.policy, source.policy)
+
+
+def test_finetuning_with_readings_widens_the_self_play_tracker_and_evaluates(tmp_path, tiny_meta):
+    from sb3_avt.evaluate_meta import main as evaluate_meta
+    from sb3_avt.finetune_tracker import main as finetune
+
+    trainer = AlternatingSelfPlay(tiny_meta(tmp_path, total=200), progress=False)
+    trainer.run()
+    trainer.close()
+    overrides = [
+        f"run_dir={tmp_path / 'run'}",
+        f"zoo={tmp_path / 'zoo'}",
+        "wandb=disabled",
+        "finetune.interactions=32",
+        "finetune.num_games=2",
+        "tracker.n_steps=16",
+        "tracker.batch_size=32",
+        "game.range_readings=4",
+    ]
+    entry = finetune(["--no-progress"] + [x for o in overrides for x in ("--set", o)])
+    zoo = Zoo.open(tmp_path / "zoo")
+    assert range_readings_of(zoo.load_policy(entry).observation_space) == 4
+    assert range_readings_of(zoo.load_policy(zoo.get("tracker", 200)).observation_space) == 0
+    out = tmp_path / "results"
+    common = ["--zoo", str(tmp_path / "zoo"), "--episodes", "1", "--max-steps", "5", "--no-progress"]
+    evaluate_meta([*common, "--out", str(out), "--parts", "table"])
+    assert json.loads((out / "meta_tracker.json").read_text())["range_readings"] == 4
