@@ -1,7 +1,8 @@
 # The paper's comparisons at the `cpu` student's compute (issue 18), most informative first: each
 # training job is the shipped `cpu` recipe with one thing changed, or a visual RL baseline given the
-# student run's wall clock (visual_rl_cpu.yaml: wall_seconds 4644), then its rows on held-out
-# seeds (9,000,000 and up, 100 episodes a column) in the tables the paper lists it in.
+# student run's wall clock and CPU time (visual_rl_cpu.yaml: wall_seconds 4644, cpu_seconds 8309;
+# it stops once both are spent), then its rows on held-out seeds (9,000,000 and up, 100 episodes a
+# column) in the tables the paper lists it in.
 #
 #   python -m sb3_avt.jobs experiments/issue18_cpu.yaml                  # about 14 hours on 2 cores
 #   python -m sb3_avt.jobs experiments/issue18_cpu.yaml --resume         # after an interruption
@@ -9,8 +10,8 @@
 #
 # A training job rerun (--resume) continues its run from the last checkpoint (retry_args); an
 # evaluation job rerun skips the columns its files already hold. On one 2-core machine run them one
-# after another (the local backend): the visual RL budgets are wall clock, and two runs side by side
-# would each get half the CPU. On a cluster, give each node one training job (cpus: 2).
+# after another (the local backend): a visual RL run beside other work still gets its CPU time, but
+# takes that much longer. On a cluster, give each node one training job (cpus: 2).
 jobs:
   - name: no_teacher
     stage: train_baseline
@@ -43,7 +44,7 @@ jobs:
   - name: sarl_plus_rows
     stage: evaluate_tracker
     args: [--zoo, zoo/baselines_cpu/sarl_plus, --tracker, latest, --opponents, zoo/meta,
-           --budget, "cpu budget (77 min)", --seed, "9000000", --out, results/baselines_cpu,
+           --budget, "cpu budget (77 min, 8,309 CPU-s)", --seed, "9000000", --out, results/baselines_cpu,
            --no-progress]
     after: [sarl_plus]
   - name: advat_plus
@@ -54,7 +55,7 @@ jobs:
   - name: advat_plus_rows
     stage: evaluate_tracker
     args: [--zoo, zoo/baselines_cpu/advat_plus, --tracker, latest, --opponents, zoo/meta,
-           --budget, "cpu budget (77 min)", --seed, "9000000", --out, results/baselines_cpu,
+           --budget, "cpu budget (77 min, 8,309 CPU-s)", --seed, "9000000", --out, results/baselines_cpu,
            --no-progress]
     after: [advat_plus]
   - name: no_curriculum
@@ -77,7 +78,7 @@ jobs:
   - name: sarl_rows
     stage: evaluate_tracker
     args: [--zoo, zoo/baselines_cpu/sarl, --tracker, latest, --opponents, zoo/meta,
-           --budget, "cpu budget (77 min)", --seed, "9000000", --out, results/baselines_cpu,
+           --budget, "cpu budget (77 min, 8,309 CPU-s)", --seed, "9000000", --out, results/baselines_cpu,
            --no-progress]
     after: [sarl]
   - name: advat
@@ -88,6 +89,6 @@ jobs:
   - name: advat_rows
     stage: evaluate_tracker
     args: [--zoo, zoo/baselines_cpu/advat, --tracker, latest, --opponents, zoo/meta,
-           --budget, "cpu budget (77 min)", --seed, "9000000", --out, results/baselines_cpu,
+           --budget, "cpu budget (77 min, 8,309 CPU-s)", --seed, "9000000", --out, results/baselines_cpu,
            --no-progress]
     after: [advat]

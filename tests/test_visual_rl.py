@@ -228,3 +228,23 @@ def test_wall_clock_budget_stops_the_run_and_a_resume_extends_it(tmp_path: Path,
         VisualRLConfig.from_preset("quick", ["network.conv_lstm_kernel=4"])
     cpu = VisualRLConfig.from_preset("cpu", ["method=no_teacher"])
     assert cpu.network.conv_lstm_channels == 32 and cpu.wall_seconds is not None and cpu.use_attention
+
+
+def test_with_a_cpu_budget_too_the_run_stops_once_both_are_spent(tmp_path: Path, pool: Zoo) -> None:
+    """``cpu_seconds`` beside ``wall_seconds``: a run that has used its wall clock but not its CPU
+    time (as beside other work) goes on; the cpu preset carries the student run's both."""
+    overrides = tiny(tmp_path, pool, "sarl", "interactions=64", "wall_seconds=10", "cpu_seconds=1000000")
+    ticks = iter(range(10**6))  # the wall budget alone would stop it after a few steps (test above)
+    trainer = VisualRLTrainer(
+        VisualRLConfig.from_preset("quick", overrides), progress=False, clock=lambda: float(next(ticks))
+    )
+    try:
+        entry = trainer.run()
+    finally:
+        trainer.close()
+    assert trainer.state["interactions"] == 64 and trainer.state["wall_seconds"] > 10
+    assert entry.metrics["cpu_seconds_budget"] == 1000000 and 0 < trainer.time_used() < 1
+    with pytest.raises(ValueError, match="cpu_seconds=-1 invalid; valid: a positive number or null"):
+        VisualRLConfig(cpu_seconds=-1)
+    cpu = VisualRLConfig.from_preset("cpu")
+    assert (cpu.wall_seconds, cpu.cpu_seconds) == (4644, 8309)

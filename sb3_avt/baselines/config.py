@@ -66,6 +66,10 @@ class VisualRLConfig:
         wall_seconds: also stop the tracker's learning once the run has used this much wall clock,
             summed over its attempts (``null``: ``interactions`` alone); for comparisons at equal
             compute. ``state.json`` and the pool entry record the wall and CPU seconds used.
+        cpu_seconds: the same for this process's CPU time (``time.process_time``, all threads). With
+            both, the run stops once it has used both: at least the wall clock and at least the CPU
+            time of the run it is compared with, so a run that shares the machine with other work
+            takes longer but still gets its CPU (issue 18).
         phase_interactions: AD-VAT: tracker game steps per phase.
         target_phase_interactions: AD-VAT: target game steps per phase.
         checkpoint_every: game steps (all phases) between checkpoints.
@@ -97,6 +101,7 @@ class VisualRLConfig:
     attention: bool | None = None
     network: VisualNetConfig = field(default_factory=VisualNetConfig)
     wall_seconds: float | None = None
+    cpu_seconds: float | None = None
     phase_interactions: int = 50_000
     target_phase_interactions: int = 50_000
     checkpoint_every: int = 50_000
@@ -138,12 +143,10 @@ class VisualRLConfig:
             raise ValueError(f"device={self.device!r} invalid; valid: {list(DEVICES)}")
         if self.wandb not in ("offline", "online", "disabled"):
             raise ValueError(f"wandb={self.wandb!r} invalid; valid: 'offline', 'online', 'disabled'")
-        if self.wall_seconds is not None and (
-            isinstance(self.wall_seconds, bool)
-            or not isinstance(self.wall_seconds, int | float)
-            or not self.wall_seconds > 0
-        ):
-            raise ValueError(f"wall_seconds={self.wall_seconds!r} invalid; valid: a positive number or null")
+        for name in ("wall_seconds", "cpu_seconds"):
+            v = getattr(self, name)
+            if v is not None and (isinstance(v, bool) or not isinstance(v, int | float) or not v > 0):
+                raise ValueError(f"{name}={v!r} invalid; valid: a positive number or null")
         self.network.validate("network")
         self.tracker.validate("tracker")
         self.target.validate("target")

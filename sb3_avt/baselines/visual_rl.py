@@ -112,7 +112,7 @@ class VisualRLTrainer(StageTrainer):
             log,
             fresh=fresh,
             what=f"{config.method} training",
-            budget_keys=("interactions", "wall_seconds"),
+            budget_keys=("interactions", "wall_seconds", "cpu_seconds"),
         )
         for key in ("wall_seconds", "cpu_seconds"):  # a run from before the wall-clock budget
             self.state.setdefault(key, 0.0)
@@ -192,12 +192,33 @@ class VisualRLTrainer(StageTrainer):
         self.state["cpu_seconds"] += cpu - self._since[1]
         self._since = (wall, cpu)
 
+    def _time_budgets(self) -> dict[str, float]:
+        return {
+            k: getattr(self.config, k)
+            for k in ("wall_seconds", "cpu_seconds")
+            if getattr(self.config, k) is not None
+        }
+
+    def time_used(self) -> float:
+        """The share of the time budgets the run has used (all attempts): the smaller of its wall
+        and CPU shares, so ``1.0`` once every budget given is spent (0 without budgets)."""
+        budgets = self._time_budgets()
+        if not budgets:
+            return 0.0
+        now = {
+            "wall_seconds": self.clock() - self._since[0],
+            "cpu_seconds": time.process_time() - self._since[1],
+        }
+        return min((self.state[k] + now[k]) / v for k, v in budgets.items())
+
     def seconds_left(self) -> float | None:
-        """Wall-clock seconds left to the run's ``wall_seconds`` budget (``None``: no such budget)."""
-        if self.config.wall_seconds is None:
+        """What is left of the time budgets as a share of them, ``1 - time_used()`` (``None``: no
+        ``wall_seconds`` or ``cpu_seconds`` budget); the phase's stop callback reads
+        :meth:`time_used` as its clock."""
+        if not self._time_budgets():
             return None
         self._account_time()
-        return self.config.wall_seconds - self.state["wall_seconds"]
+        return 1.0 - self.time_used()
 
     def _checkpoint(self) -> None:
         self._account_time()
@@ -249,7 +270,7 @@ class VisualRLTrainer(StageTrainer):
             while self.state["interactions"] < total:
                 seconds = self.seconds_left()
                 if seconds is not None and seconds <= 0:
-                    break  # the wall-clock budget is spent
+                    break  # the time budget is spent
                 role = self.roles[self.state["phase"] % len(self.roles)]
                 budget = self._budget(role)
                 if budget > 0:
@@ -268,13 +289,13 @@ class VisualRLTrainer(StageTrainer):
                             self.log,
                             f"{role}/",
                             seconds=seconds,
-                            clock=self.clock,
+                            clock=self.time_used,
                         ),
                         reset_num_timesteps=False,
                         tb_log_name=f"{self.config.slug}_{role}",
                         progress_bar=False,
                     )
-                    if self.state["phase_done"] - before < budget:  # stopped by the wall clock
+                    if self.state["phase_done"] - before < budget:  # stopped by the time budget
                         self._checkpoint()  # mid-phase: a resume with more time continues the phase
                         break
                 self.state["phase"] += 1
@@ -296,6 +317,7 @@ class VisualRLTrainer(StageTrainer):
             "wall_seconds": round(self.state["wall_seconds"], 1),
             "cpu_seconds": round(self.state["cpu_seconds"], 1),
             "wall_seconds_budget": self.config.wall_seconds,
+            **({"cpu_seconds_budget": self.config.cpu_seconds} if self.config.cpu_seconds else {}),
             **self._stats(),
         }
         run = self.run_id

@@ -8,6 +8,7 @@ method: sarl
 seed: 0
 interactions: 2000000
 wall_seconds: null       # a wall-clock budget in seconds as well (the cpu preset: the student run's)
+cpu_seconds: null        # and a CPU-time budget (with both, the run stops once both are spent)
 num_games: 8
 image_size: 120
 augment: true

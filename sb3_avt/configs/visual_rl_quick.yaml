@@ -5,6 +5,7 @@ method: sarl
 seed: 0
 interactions: 384
 wall_seconds: null       # a wall-clock budget in seconds as well (the cpu preset: the student run's)
+cpu_seconds: null        # and a CPU-time budget (with both, the run stops once both are spent)
 num_games: 2
 image_size: 115
 augment: true
