@@ -142,3 +142,24 @@ def test_finetuning_with_readings_widens_the_self_play_tracker_and_evaluates(tmp
     common = ["--zoo", str(tmp_path / "zoo"), "--episodes", "1", "--max-steps", "5", "--no-progress"]
     evaluate_meta([*common, "--out", str(out), "--parts", "table"])
     assert json.loads((out / "meta_tracker.json").read_text())["range_readings"] == 4
+
+
+def test_a_teacher_that_reads_ranges_gets_them_in_the_students_games(tmp_path, meta_model):
+    from sb3_avt.distill.config import DistillConfig
+    from sb3_avt.distill.models import make_student_policy, teacher_entry
+    from sb3_avt.distill.sampler import make_sampler
+
+    zoo = Zoo.create(tmp_path / "pool")
+    zoo.add("target", meta_model("target", 0), 0, optimizer=False)
+    zoo.add("distractor", meta_model("distractor", 1), 0, optimizer=False)
+    zoo.add("tracker", _tracker(4, seed=2), 10, metrics={"meta_tracker": True}, optimizer=False)
+    config = DistillConfig.from_preset(
+        "quick", ["game.max_steps=8", "game.renderer=tiny", "student.attention=false"]
+    )
+    sampler = make_sampler(config, zoo, teacher_entry(zoo), make_student_policy(config), seed=1)
+    try:
+        episode = sampler.collect(min_episodes=1)[0]
+        assert all(g.config.range_readings == 4 for g in sampler.env.games)
+        assert episode.length >= 1 and np.isfinite(episode.teacher_probs).all()
+    finally:
+        sampler.close()

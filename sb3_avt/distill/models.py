@@ -20,9 +20,10 @@ from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy
 
 from sb3_avt.distill.config import DistillConfig
 from sb3_avt.envs.constants import NUM_ACTIONS
-from sb3_avt.envs.observations import both_space, state_space
+from sb3_avt.envs.observations import both_space, range_readings_of, state_space
 from sb3_avt.policies.visual import VisualTrackerPolicy
 from sb3_avt.pool.zoo import Entry, Zoo, ZooError
+from sb3_avt.pool.zoo_format import space_from_json
 
 ACTION_SPACE = spaces.Discrete(NUM_ACTIONS)
 #: The grounded-state keys the teacher reads (the tracker's observation minus the image).
@@ -138,8 +139,16 @@ def load_teacher(zoo: Zoo, entry: Entry, device: th.device | str = "cpu") -> Rec
         ValueError: it is not a recurrent (LSTM) policy.
     """
     try:
+        # a meta tracker trained with range readings (issue 14) reads them; its games give them
+        ranges = range_readings_of(space_from_json(entry.observation_space))
+    except (KeyError, TypeError, ValueError):
+        ranges = 0  # a bad description: load_policy below says what is wrong
+    try:
         policy = zoo.load_policy(
-            entry, device=device, expect_observation_space=state_space(), expect_action_space=ACTION_SPACE
+            entry,
+            device=device,
+            expect_observation_space=state_space(ranges),
+            expect_action_space=ACTION_SPACE,
         )
     except ZooError as e:
         raise ZooError(

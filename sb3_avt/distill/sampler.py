@@ -22,6 +22,7 @@ own processes; ``num_samplers=0`` runs one inside the learner's process.
 from __future__ import annotations
 
 import os
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -31,7 +32,8 @@ from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy
 from sb3_avt.distill.beta import BetaSchedule, ConstantBeta
 from sb3_avt.distill.buffer import Episode, compress_frame
 from sb3_avt.distill.config import DistillConfig
-from sb3_avt.distill.models import STATE_KEYS, load_teacher
+from sb3_avt.distill.models import load_teacher
+from sb3_avt.envs.observations import range_readings_of
 from sb3_avt.policies.visual import VisualTrackerPolicy
 from sb3_avt.pool.zoo import Entry, Zoo
 from sb3_avt.selfplay.opponents import PoolOpponents
@@ -100,6 +102,7 @@ class DaggerSampler:
         self.env = env
         self.student = student
         self.teacher = teacher
+        self._teacher_keys = tuple(teacher.observation_space.spaces)  # STATE_KEYS [+ "ranges"]
         self.beta = beta if beta is not None else ConstantBeta(0.0)
         self.window = window
         self.rng = rng if rng is not None else np.random.default_rng()
@@ -144,7 +147,7 @@ class DaggerSampler:
         assert obs is not None
         n = self.env.num_envs
         teacher_probs, self._teacher_states = self._probs(
-            self.teacher, {k: obs[k] for k in STATE_KEYS}, self._teacher_states
+            self.teacher, {k: obs[k] for k in self._teacher_keys}, self._teacher_states
         )
         beta = float(self.beta(self.beta_step))
         teacher_actions = sample_categorical(teacher_probs, self.rng)
@@ -254,8 +257,9 @@ def make_sampler(
         device: where the teacher runs (the student stays where it is).
     """
     teacher_policy = load_teacher(zoo, teacher, device)
+    ranges = range_readings_of(teacher_policy.observation_space)  # the games give what it reads
     env = SelfPlayVecEnv(
-        config.game.env_config(),
+        replace(config.game.env_config(), range_readings=ranges),
         "tracker",
         PoolOpponents(zoo, config.sampler.strategy),
         num_games=config.sampler.games_per_sampler,
