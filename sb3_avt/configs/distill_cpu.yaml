@@ -46,6 +46,7 @@ game:
   image_size: 120
   augment: false  # see above; the curriculum's phases keep it
   augment_looks: scene  # with augment: the room's own textures; wide: random-palette families (see EnvConfig)
+  random_obstacles: 0  # boxes of random size and place added to the room every episode (EnvConfig)
   max_steps: 500
   renderer: auto
   scripted: []  # [target, distractor]: the "w/o multi-agent curriculum" ablation

@@ -24,6 +24,7 @@ game:
   image_size: 120
   augment: true
   augment_looks: scene  # with augment: the room's own textures; wide: random-palette families (see EnvConfig)
+  random_obstacles: 0  # boxes of random size and place added to the room every episode (EnvConfig)
   max_steps: 500
   renderer: auto
   scripted: []  # [target, distractor]: the "w/o multi-agent curriculum" ablation

@@ -12,6 +12,7 @@ game:
   max_steps: 500
   collision: contact  # contact: any contact is penalised; players: only other players (issue 14)
   range_readings: 0  # range readings of walls and obstacles in the tracker's state (0: none; issue 14)
+  random_obstacles: 0  # boxes of random size and place added to the room every episode (issue 12)
 selfplay:
   total_interactions: 2000000
   phase_interactions: 100000

@@ -30,6 +30,8 @@ class DistillGameConfig:
         augment: random illumination and textures every episode (SPEC section 5).
         augment_looks: what ``augment`` draws from, ``"scene"`` (the room's own textures) or
             ``"wide"`` (random-palette families of every pattern; see ``EnvConfig.augment_looks``).
+        random_obstacles: boxes of random size, place and wall texture added to the room every
+            episode (``0``: none; see ``EnvConfig.random_obstacles``).
         max_steps: episode length limit (the SPEC: 500).
         renderer: ``"auto"``, ``"tiny"`` (CPU) or ``"egl"`` (GPU).
         scripted: roles driven by the scripted navigator instead of pool snapshots; ``[target,
@@ -42,6 +44,7 @@ class DistillGameConfig:
     image_size: int = 120
     augment: bool = True
     augment_looks: str = "scene"
+    random_obstacles: int = 0
     max_steps: int = 500
     renderer: str = "auto"
     scripted: tuple[str, ...] = ()
@@ -54,6 +57,7 @@ class DistillGameConfig:
             image_size=self.image_size,
             augment=self.augment,
             augment_looks=self.augment_looks,
+            random_obstacles=self.random_obstacles,
             max_steps=self.max_steps,
             renderer=self.renderer,
             scripted=tuple(self.scripted),

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from sb3_avt.envs.constants import (
     COLLISION_RULES,
     MAX_DISTRACTORS,
+    MAX_RANDOM_OBSTACLES,
     MAX_RANGE_READINGS,
     MAX_STEPS,
     MIN_IMAGE_SIZE,
@@ -59,6 +60,11 @@ class EnvConfig:
             the number of range readings of walls and obstacles around the tracker, ``1..32``, added
             to the tracker's grounded state as ``ranges`` (see
             :data:`~sb3_avt.envs.constants.RANGE_MAX`); target and distractors never get them.
+        random_obstacles: ``0`` (the default: the scene as it is) or ``1..8`` boxes of random size,
+            place and wall texture added to the scene every episode (the room's own wall looks, or
+            with ``augment`` the looks it draws from); they block, hide and collide like the scene's
+            own obstacles, and spawns and the navigator's goals avoid them
+            (:meth:`sb3_avt.envs.world.World.place_random_obstacles`).
     """
 
     scene: str = "simple_room"
@@ -73,6 +79,7 @@ class EnvConfig:
     visibility: str = "rays"
     collision: str = "contact"
     range_readings: int = 0
+    random_obstacles: int = 0
 
     def __post_init__(self) -> None:
         if isinstance(self.scripted, str | bytes):  # tuple("target") would be its letters
@@ -123,6 +130,9 @@ class EnvConfig:
                 f"range_readings={r} needs the grounded state; valid with observation 'state' or 'both', "
                 "not 'image'"
             )
+        k = self.random_obstacles
+        if isinstance(k, bool) or not isinstance(k, int) or not 0 <= k <= MAX_RANDOM_OBSTACLES:
+            raise ValueError(f"random_obstacles={k!r} invalid; valid: an int in 0..{MAX_RANDOM_OBSTACLES}")
         if not isinstance(self.augment, bool):
             raise ValueError(f"augment={self.augment!r} invalid; valid: True or False")
         if self.augment_looks not in AUGMENT_LOOKS:

@@ -80,6 +80,14 @@ VISIBLE_PIXEL_FRACTION = 20 / 120**2
 RANGE_MAX = 5.0
 RANGE_HEIGHT = 0.5
 MAX_RANGE_READINGS = 32
+#: Random obstacles (``EnvConfig.random_obstacles``, issue 12: the unseen scenes have buildings and
+#: cars, the training room nothing): box sizes, half extents and heights in metres, drawn once per
+#: world from a fixed generator for a bank of ``2 * count`` boxes, of which each episode places
+#: ``count`` at random; and the clearance they keep from the walls (a player fits between).
+MAX_RANDOM_OBSTACLES = 8
+RANDOM_OBSTACLE_HALF = (0.25, 0.75)
+RANDOM_OBSTACLE_HEIGHT = (0.6, 2.4)
+RANDOM_OBSTACLE_WALL_GAP = 0.6
 #: Scale of rho in the grounded state (ref: 1 / 2.5 m).
 RHO_OBS_SCALE = 1.0 / 2.5
 #: Bound of every pose feature in the grounded state (``-MAX_RHO_OBS..MAX_RHO_OBS``): the scaled

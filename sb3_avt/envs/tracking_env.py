@@ -47,6 +47,7 @@ from __future__ import annotations
 import functools
 import warnings
 from collections.abc import Mapping
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -119,7 +120,7 @@ class TrackingParallelEnv(ParallelEnv):
             raise ValueError(f"unknown render_mode {render_mode!r}; valid: None, 'rgb_array'")
         self.config = config
         self.render_mode = render_mode
-        self.scene = get_scene(config.scene)
+        self.scene = self._base_scene = get_scene(config.scene)  # scene: this episode's layout
         self._low, self._high = config.distractor_range
         self._num_players = 2 + self._high
         names = [TRACKER, TARGET] + [distractor_name(j) for j in range(self._high)]
@@ -138,7 +139,9 @@ class TrackingParallelEnv(ParallelEnv):
         }[config.observation]
         self._state_space = state_space()
         self._action_space = spaces.Discrete(NUM_ACTIONS)
-        self.world = World(self.scene, self._num_players, config.image_size, config.renderer)
+        self.world = World(
+            self.scene, self._num_players, config.image_size, config.renderer, config.random_obstacles
+        )
         self.np_random, _ = seeding.np_random(None)
         self._needs_image = config.observation in ("image", "both")
         self.num_distractors = 0
@@ -207,6 +210,11 @@ class TrackingParallelEnv(ParallelEnv):
         self.num_distractors = n
         self._active = 2 + n
         self.agents = [a for a in self._names[: self._active] if a in self.possible_agents]
+        if self.config.random_obstacles:  # no draws otherwise: the episodes of every seed as before
+            c = self.config
+            wide = c.augment and c.augment_looks == "wide" and self._base_scene.augmentable
+            boxes = self.world.place_random_obstacles(rng, wide)
+            self.scene = replace(self._base_scene, obstacles=self._base_scene.obstacles + boxes)
         self.poses = self._spawn(rng)
         self._scales = draw_speed_scales(rng, self._active)
         self._velocity = np.zeros((self._active, 2))

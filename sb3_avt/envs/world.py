@@ -24,12 +24,15 @@ from sb3_avt.envs.constants import (
     HALF_FOV,
     PLAYER_HEIGHT,
     PLAYER_RADIUS,
+    RANDOM_OBSTACLE_HALF,
+    RANDOM_OBSTACLE_HEIGHT,
+    RANDOM_OBSTACLE_WALL_GAP,
     RANGE_HEIGHT,
     RANGE_MAX,
     VIEW_RANGE,
     VISIBLE_PIXEL_FRACTION,
 )
-from sb3_avt.envs.scenes import SceneSpec
+from sb3_avt.envs.scenes import Box, SceneSpec
 from sb3_avt.envs.textures import texture_files
 
 # Collision groups: players touch players and static geometry; nothing touches the floor.
@@ -60,15 +63,25 @@ class World:
         num_players: bodies to create (tracker, target and the most distractors any episode uses).
         image_size: side of the square first-person image.
         renderer: ``"tiny"`` (CPU TinyRenderer), ``"egl"`` (GPU, needs the EGL plugin) or ``"auto"``.
+        random_obstacles: boxes :meth:`place_random_obstacles` puts into the scene each episode.
     """
 
-    def __init__(self, scene: SceneSpec, num_players: int, image_size: int, renderer: str = "auto") -> None:
+    def __init__(
+        self,
+        scene: SceneSpec,
+        num_players: int,
+        image_size: int,
+        renderer: str = "auto",
+        random_obstacles: int = 0,
+    ) -> None:
         self.scene = scene
         self.num_players = num_players
         self.image_size = image_size
+        self.random_obstacles = random_obstacles
         self.client = pb.connect(pb.DIRECT)
         try:
             self._build()
+            self._build_random_obstacles()
             self._renderer = self._setup_renderer(renderer)
         except Exception:
             pb.disconnect(self.client)
@@ -174,6 +187,48 @@ class World:
         ]
         self.players = [self._player() for _ in range(self.num_players)]
         self._player_index = {b: k for k, b in enumerate(self.players)}
+
+    def _build_random_obstacles(self) -> None:
+        """The bank of ``2 * random_obstacles`` boxes (sizes from a fixed generator: every world has
+        the same bank), parked below the floor until an episode places them."""
+        sizes = np.random.default_rng(20261216).uniform(
+            (RANDOM_OBSTACLE_HALF[0],) * 2 + (RANDOM_OBSTACLE_HEIGHT[0],),
+            (RANDOM_OBSTACLE_HALF[1],) * 2 + (RANDOM_OBSTACLE_HEIGHT[1],),
+            size=(2 * self.random_obstacles, 3),
+        )
+        self._bank_sizes = sizes
+        self._bank = [
+            self._box((0.0, 200.0 + 5.0 * k, -20.0), (hx, hy, h / 2), self.tex_wall[0], _STATIC, _PLAYER)
+            for k, (hx, hy, h) in enumerate(sizes)
+        ]
+
+    def place_random_obstacles(self, rng: np.random.Generator, wide: bool = False) -> tuple[Box, ...]:
+        """Put ``random_obstacles`` boxes of the bank at random places of the scene this episode.
+
+        Each keeps ``RANDOM_OBSTACLE_WALL_GAP`` from the walls and may touch or overlap the others;
+        its texture is one of the scene's wall textures, or with ``wide`` of the ``wide_wall`` family.
+        Returns them as :class:`~sb3_avt.envs.scenes.Box` rows, for the scene whose free space the
+        episode's spawns and the navigator's goals are drawn from."""
+        c, s = self.client, self.scene
+        picked = set(rng.choice(len(self._bank), size=self.random_obstacles, replace=False).tolist())
+        textures = self._wide_textures()[2] if wide else self.tex_wall
+        boxes = []
+        for k, body in enumerate(self._bank):
+            if k not in picked:
+                pb.resetBasePositionAndOrientation(
+                    body, (0.0, 200.0 + 5.0 * k, -20.0), (0, 0, 0, 1), physicsClientId=c
+                )
+        for k in sorted(picked):
+            hx, hy, h = self._bank_sizes[k]
+            gap = RANDOM_OBSTACLE_WALL_GAP
+            x = float(rng.uniform(-s.half_x + gap + hx, s.half_x - gap - hx))
+            y = float(rng.uniform(-s.half_y + gap + hy, s.half_y - gap - hy))
+            body = self._bank[k]
+            pb.resetBasePositionAndOrientation(body, (x, y, h / 2), (0, 0, 0, 1), physicsClientId=c)
+            tex = textures[int(rng.integers(len(textures)))]
+            pb.changeVisualShape(body, -1, textureUniqueId=tex, physicsClientId=c)
+            boxes.append(Box(x, y, float(hx), float(hy), float(h), "random"))
+        return tuple(boxes)
 
     def _player(self) -> int:
         """A 1.7 m figure: two legs, a torso with arms, a head; collision shape a cylinder."""

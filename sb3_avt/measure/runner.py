@@ -40,6 +40,7 @@ ENV_KWARGS = (
     "augment",
     "augment_looks",
     "range_readings",
+    "random_obstacles",
     "max_steps",
     "renderer",
     "visibility",

@@ -21,6 +21,7 @@ class GameConfig:
     augment: bool = False
     collision: str = "contact"  # which contacts are penalised: contact (any) or players (EnvConfig)
     range_readings: int = 0  # range readings of walls and obstacles in the tracker's state (EnvConfig)
+    random_obstacles: int = 0  # boxes of random size and place added to the room every episode (EnvConfig)
 
     def env_config(self, scripted: tuple[str, ...] = ()) -> EnvConfig:
         return EnvConfig(
@@ -32,6 +33,7 @@ class GameConfig:
             scripted=scripted,
             collision=self.collision,
             range_readings=self.range_readings,
+            random_obstacles=self.random_obstacles,
         )
 
 

@@ -16,7 +16,7 @@ from sb3_avt.common.cli import add_evaluation_arguments, command_line, int_in, p
 from sb3_avt.common.config_io import git_revision
 from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.envs.config import AUGMENT_LOOKS, MAX_IMAGE_SIZE, OBSERVATIONS, RENDERERS, EnvConfig
-from sb3_avt.envs.constants import MIN_IMAGE_SIZE
+from sb3_avt.envs.constants import MAX_RANDOM_OBSTACLES, MIN_IMAGE_SIZE
 from sb3_avt.envs.scenes import SCENES
 from sb3_avt.evaluation.trackers import (
     ALGORITHMS,
@@ -90,6 +90,12 @@ def make_parser(description: str = __doc__) -> argparse.ArgumentParser:
         default="scene",
         help="with --augment: the room's own textures (scene) or the wide random-palette families (wide)",
     )
+    p.add_argument(
+        "--random-obstacles",
+        type=int_in(0, MAX_RANDOM_OBSTACLES),
+        default=0,
+        help="boxes of random size and place added to the scene every episode (default 0: none)",
+    )
     p.add_argument("--renderer", choices=RENDERERS, default="auto")
     add_rules_arguments(p)
     p.add_argument("--threads", type=positive_int, default=1, help="torch threads for --model")
@@ -158,6 +164,7 @@ def run(
         "augment_looks": args.augment_looks,
         "renderer": args.renderer,
         **rules_of(args),
+        **({"random_obstacles": args.random_obstacles} if args.random_obstacles else {}),
         # a tracker that reads range readings gets them (absent otherwise: files as before)
         **({"range_readings": resolved.range_readings} if resolved.range_readings else {}),
     }
