@@ -64,6 +64,32 @@ def tiny_meta():
     return _tiny_meta
 
 
+def _tiny_finetune(tmp_path, *overrides: str):
+    """200 interactions of tiny self-play into ``tmp_path / "zoo"``, then ``finetune_tracker`` with a
+    few dozen interactions and ``overrides``; returns the meta tracker's pool entry."""
+    from sb3_avt.finetune_tracker import main as finetune
+    from sb3_avt.selfplay.trainer import AlternatingSelfPlay
+
+    trainer = AlternatingSelfPlay(_tiny_meta(tmp_path, total=200), progress=False)
+    trainer.run()
+    trainer.close()
+    base = [
+        f"run_dir={tmp_path / 'run'}",
+        f"zoo={tmp_path / 'zoo'}",
+        "wandb=disabled",
+        "finetune.num_games=2",
+        "tracker.n_steps=16",
+        "tracker.batch_size=32",
+    ]
+    return finetune(["--no-progress"] + [x for o in (*base, *overrides) for x in ("--set", o)])
+
+
+@pytest.fixture(scope="session")
+def tiny_finetune():
+    """Factory ``tiny_finetune(tmp_path, *overrides)``: a tiny pool and its fine-tuned meta tracker."""
+    return _tiny_finetune
+
+
 @pytest.fixture(scope="session")
 def meta_model():
     """Factory ``meta_model(role, seed)`` of untrained meta policies."""

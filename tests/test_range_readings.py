@@ -18,7 +18,6 @@ from sb3_avt.envs.observations import range_readings_of, state_space
 from sb3_avt.envs.tracking_env import TrackingParallelEnv
 from sb3_avt.policies.meta import meta_policy_kwargs, widen_for_ranges
 from sb3_avt.pool.zoo import Zoo
-from sb3_avt.selfplay.trainer import AlternatingSelfPlay
 
 
 def test_off_by_default_the_grounded_state_is_as_every_pool_was_trained_with():
@@ -117,24 +116,10 @@ def test_a_widened_tracker_acts_and_values_as_the_one_it_came_from():
         widen_for_ranges(target.policy, source.policy)
 
 
-def test_finetuning_with_readings_widens_the_self_play_tracker_and_evaluates(tmp_path, tiny_meta):
+def test_finetuning_with_readings_widens_the_self_play_tracker_and_evaluates(tmp_path, tiny_finetune):
     from sb3_avt.evaluate_meta import main as evaluate_meta
-    from sb3_avt.finetune_tracker import main as finetune
 
-    trainer = AlternatingSelfPlay(tiny_meta(tmp_path, total=200), progress=False)
-    trainer.run()
-    trainer.close()
-    overrides = [
-        f"run_dir={tmp_path / 'run'}",
-        f"zoo={tmp_path / 'zoo'}",
-        "wandb=disabled",
-        "finetune.interactions=32",
-        "finetune.num_games=2",
-        "tracker.n_steps=16",
-        "tracker.batch_size=32",
-        "game.range_readings=4",
-    ]
-    entry = finetune(["--no-progress"] + [x for o in overrides for x in ("--set", o)])
+    entry = tiny_finetune(tmp_path, "finetune.interactions=32", "game.range_readings=4")
     zoo = Zoo.open(tmp_path / "zoo")
     assert range_readings_of(zoo.load_policy(entry).observation_space) == 4
     assert range_readings_of(zoo.load_policy(zoo.get("tracker", 200)).observation_space) == 0

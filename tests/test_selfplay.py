@@ -265,28 +265,16 @@ def test_config_errors():
         MetaConfig.from_preset("quick", ["finetune.navigator_games=9"])
 
 
-def test_finetune_and_evaluate_meta_on_a_tiny_pool(tmp_path, tiny_meta):
+def test_finetune_and_evaluate_meta_on_a_tiny_pool(tmp_path, tiny_finetune):
     from sb3_avt.evaluate_meta import main as evaluate_meta
-    from sb3_avt.finetune_tracker import main as finetune
 
-    config = tiny_meta(tmp_path, total=200)
-    trainer = AlternatingSelfPlay(config, progress=False)
-    trainer.run()
-    trainer.close()
-    overrides = [
-        f"run_dir={tmp_path / 'run'}",
-        f"zoo={tmp_path / 'zoo'}",
-        "wandb=disabled",
+    entry = tiny_finetune(
+        tmp_path,
         "finetune.interactions=64",
-        "finetune.num_games=2",
         "finetune.navigator_games=1",
         "finetune.gamma=0.99",
         "finetune.ent_coef=0.002",
-        "tracker.n_steps=16",
-        "tracker.batch_size=32",
-    ]
-    args = ["--no-progress"] + [x for o in overrides for x in ("--set", o)]
-    entry = finetune(args)
+    )
     assert entry.metrics["meta_tracker"] and entry.step == 200 + entry.metrics["finetune_interactions"]
     assert entry.algorithm_kwargs["gamma"] == 0.99  # finetune.gamma replaced the tracker's discount
     assert entry.algorithm_kwargs["ent_coef"] == 0.002
