@@ -5,6 +5,9 @@
 Reads RUN_DIR/eval_<rule>.json (written by ``python -m sb3_avt.evaluate``) for both collision rules
 and the fine-tuning's time file, and keeps, per lever: the overrides, the tracker file, the commands,
 the wall and CPU seconds of the fine-tuning, and AR / SR / EL / mislead / lost per setting and rule.
+RUN_DIR/eval_obstacles.json, where ``obstacle_eval.sh`` wrote it (the room with 4 random
+obstacles, contact rule), is kept as the rule ``"contact, 4 random obstacles"``; a lever already
+in the file keeps its other rows.
 """
 
 from __future__ import annotations
@@ -29,13 +32,17 @@ def _time(path: Path) -> dict[str, float]:
 def main(name: str, run: str, overrides: str) -> None:
     levers = json.loads(OUT.read_text()) if OUT.exists() else {}
     timing = HERE / f"{name}.time"  # none for the shipped meta tracker: it is not fine-tuned here
-    lever: dict = {
+    lever: dict = levers.get(name) or {
         "overrides": overrides.split(),
         "fine_tuning": _time(timing) if timing.exists() else None,
         "rules": {},
     }
-    for rule in ("contact", "players"):
-        data = json.loads((Path(run) / f"eval_{rule}.json").read_text())
+    files = {"contact": "eval_contact.json", "players": "eval_players.json"}
+    files["contact, 4 random obstacles"] = "eval_obstacles.json"
+    for rule, file in files.items():
+        if not (Path(run) / file).exists():
+            continue
+        data = json.loads((Path(run) / file).read_text())
         meta = data["metadata"]
         lever["tracker"] = meta["tracker"]
         lever["rules"][rule] = {
