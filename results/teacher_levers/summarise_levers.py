@@ -37,6 +37,8 @@ def main(name: str, run: str, overrides: str) -> None:
         "fine_tuning": _time(timing) if timing.exists() else None,
         "rules": {},
     }
+    if overrides:
+        lever["overrides"] = overrides.split()
     files = {"contact": "eval_contact.json", "players": "eval_players.json"}
     files["contact, 4 random obstacles"] = "eval_obstacles.json"
     for rule, file in files.items():
