@@ -23,7 +23,6 @@ from sb3_avt.envs.constants import NUM_ACTIONS
 from sb3_avt.envs.observations import both_space, range_readings_of, state_space
 from sb3_avt.policies.visual import VisualTrackerPolicy
 from sb3_avt.pool.zoo import Entry, Zoo, ZooError
-from sb3_avt.pool.zoo_format import space_from_json
 
 ACTION_SPACE = spaces.Discrete(NUM_ACTIONS)
 #: The grounded-state keys the teacher reads (the tracker's observation minus the image).
@@ -140,10 +139,7 @@ def load_teacher(zoo: Zoo, entry: Entry, device: th.device | str = "cpu") -> Rec
     """
     try:
         # a meta tracker trained with range readings (issue 14) reads them; its games give them
-        ranges = range_readings_of(space_from_json(entry.observation_space))
-    except (KeyError, TypeError, ValueError):
-        ranges = 0  # a bad description: load_policy below says what is wrong
-    try:
+        ranges = range_readings_of(zoo.spaces(entry)[0])
         policy = zoo.load_policy(
             entry,
             device=device,

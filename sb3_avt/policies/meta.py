@@ -176,7 +176,7 @@ def widen_for_ranges(source: nn.Module, target: nn.Module) -> None:
         raise ValueError(f"the two policies' parameters differ: {sorted(set(src) ^ set(dst))}")
     out = {}
     for name, value in src.items():
-        if name in _LSTM_INPUTS or name.endswith(tuple(f".{k}" for k in _LSTM_INPUTS)):
+        if name in _LSTM_INPUTS:
             grown = th.zeros_like(dst[name])
             if grown.shape[0] != value.shape[0] or value.shape[1] != wide:
                 raise ValueError(f"{name}: shapes {tuple(value.shape)} and {tuple(grown.shape)} do not fit")

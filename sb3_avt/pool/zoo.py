@@ -622,6 +622,15 @@ class Zoo:
             )
         return data
 
+    def spaces(self, entry: Entry) -> tuple[spaces.Space, spaces.Space]:
+        """The observation and action spaces ``entry`` was saved with, read from the manifest
+        (no checkpoint is loaded).
+
+        Raises:
+            ZooError: the manifest's description of them is bad.
+        """
+        return self._spaces(entry, None, None)
+
     def _spaces(
         self,
         entry: Entry,

@@ -302,10 +302,7 @@ class TrackerFinetuner(StageTrainer):
             )
             self.state.update({"interactions": 0, "start_step": entry.step})
             save_run_info(self.run_dir, config, config.seed)
-        wanted, has = (
-            config.game.range_readings,
-            range_readings_of(source.load_policy(entry).observation_space),
-        )
+        wanted, has = config.game.range_readings, range_readings_of(source.spaces(entry)[0])
         if not resume and wanted and not has:
             # The lever of issue 14 tried as a fine-tuning: the self-play tracker, which never had
             # range readings, starts with their LSTM input weights at zero (widen_for_ranges).
