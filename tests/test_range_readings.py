@@ -148,3 +148,71 @@ def test_a_teacher_that_reads_ranges_gets_them_in_the_students_games(tmp_path, m
         assert episode.length >= 1 and np.isfinite(episode.teacher_probs).all()
     finally:
         sampler.close()
+
+
+def test_evaluate_tracker_and_the_adversarial_test_give_a_tracker_its_readings(tmp_path, meta_model):
+    """A meta tracker that reads range readings plays every column of ``evaluate_tracker`` and every
+    seed of ``adversarial_test`` with them (its observation space says how many)."""
+    from sb3_avt.adversarial_test import main as adversarial
+    from sb3_avt.evaluate_tracker import main as evaluate_tracker
+
+    zoo = Zoo.create(tmp_path / "pool")
+    zoo.add("target", meta_model("target", 0), 0, optimizer=False)
+    zoo.add("distractor", meta_model("distractor", 1), 0, optimizer=False)
+    zoo.add("tracker", _tracker(4, seed=2), 10, metrics={"meta_tracker": True}, optimizer=False)
+    out = tmp_path / "columns"
+    rows = evaluate_tracker(
+        [
+            "--zoo",
+            str(zoo.root),
+            "--tracker",
+            "meta",
+            "--tables",
+            "ablation",
+            "--episodes",
+            "1",
+            "--max-steps",
+            "5",
+            "--out",
+            str(out),
+            "--no-progress",
+        ]
+    )
+    assert set(rows["simple_room"]) == {"Nav-4", "Meta-2"}
+    (written,) = out.glob("*_simple_room.json")
+    assert json.loads(written.read_text())["range_readings"] == 4
+    payload = adversarial(
+        [
+            "--zoo",
+            str(zoo.root),
+            "--tracker",
+            "meta",
+            "--preset",
+            "quick",
+            "--interactions",
+            "40",
+            "--seeds",
+            "0",
+            "--out",
+            str(tmp_path / "adversarial"),
+            "--no-progress",
+            "--set",
+            "phase_interactions=20",
+            "--set",
+            "eval_every=20",
+            "--set",
+            "eval_episodes=1",
+            "--set",
+            "max_steps=10",
+            "--set",
+            "target.n_steps=8",
+            "--set",
+            "target.batch_size=16",
+            "--set",
+            "distractor.n_steps=8",
+            "--set",
+            "distractor.batch_size=16",
+        ]
+    )
+    (result,) = payload["trackers"].values()
+    assert result["curves"] and result["curves"][0]["interactions"][-1] == 40

@@ -98,14 +98,18 @@ class AdversarialConfig:
                 stacklevel=2,
             )
 
-    def env_config(self, observation: str = "state", image_size: int = 120) -> EnvConfig:
-        """The game, with the tracker observing ``observation`` (the adversaries see the grounded state)."""
+    def env_config(
+        self, observation: str = "state", image_size: int = 120, range_readings: int = 0
+    ) -> EnvConfig:
+        """The game, with the tracker observing ``observation`` and ``range_readings`` range readings
+        (a meta tracker trained with them; the adversaries see the grounded state)."""
         return EnvConfig(
             scene=self.scene,
             num_distractors=self.num_distractors,
             observation=observation,
             image_size=image_size,
             max_steps=self.max_steps,
+            range_readings=range_readings,
         )
 
     @classmethod

@@ -35,6 +35,7 @@ def _seed_task(spec: dict, zoo: str, config: dict, seed: int) -> dict:
         seed,
         tracker.observation,
         tracker.image_size,
+        tracker.range_readings,
     )
     try:
         return test.run().to_dict()

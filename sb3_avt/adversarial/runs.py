@@ -177,5 +177,6 @@ def run_trackers(
             progress=progress,
             desc=label,
             on_curve=lambda curve, label=label: saver.save(label, curve),
+            range_readings=tracker.range_readings,
         )
     return payload

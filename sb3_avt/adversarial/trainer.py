@@ -125,6 +125,7 @@ class AdversarialTest:
         seed: int = 0,
         observation: str = "state",
         image_size: int = 120,
+        range_readings: int = 0,
     ) -> None:
         if observation not in OBSERVATIONS:
             raise ValueError(f"unknown observation {observation!r}; valid: {list(OBSERVATIONS)}")
@@ -139,7 +140,7 @@ class AdversarialTest:
         # Both adversaries need a model (a role that does not learn still acts); no distractors, no model.
         roles = ADVERSARIES if config.num_distractors else ("target",)
         entries = _initial_entries(zoo, roles)
-        self.game = config.env_config(observation, image_size)
+        self.game = config.env_config(observation, image_size, range_readings)
         self.envs: dict[str, SelfPlayVecEnv] = {}
         self.models: dict[str, SelfPlayPPO] = {}
         try:
@@ -255,6 +256,7 @@ def run_seeds(
     progress: bool = True,
     desc: str = "adversarial test",
     on_curve: Callable[[AdversarialCurve], None] | None = None,
+    range_readings: int = 0,
 ) -> list[AdversarialCurve]:
     """The adversarial test for every seed of ``config``, one curve per seed.
 
@@ -267,6 +269,7 @@ def run_seeds(
         progress: show a progress bar over all seeds' interactions.
         desc: the progress bar's label.
         on_curve: called with each seed's curve as soon as it is done (e.g. to save it).
+        range_readings: the range readings the tracker reads (a meta tracker trained with them).
     """
     curves = []
     bar = tqdm(
@@ -278,7 +281,9 @@ def run_seeds(
     )
     try:
         for seed in config.seeds:
-            test = AdversarialTest(make_tracker(seed), zoo, config, seed, observation, image_size)
+            test = AdversarialTest(
+                make_tracker(seed), zoo, config, seed, observation, image_size, range_readings
+            )
             try:
                 curve = test.run(bar)
             finally:

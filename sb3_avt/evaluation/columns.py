@@ -102,7 +102,7 @@ def measure_column(
     """One ``(scene, setting)`` column's rows and its wall-clock and process CPU seconds.
 
     ``options``: ``n_episodes``, ``seed``, ``visibility``, ``observation``, ``image_size``,
-    ``max_steps`` and ``collision``, as :func:`evaluate_columns` takes them.
+    ``max_steps``, ``collision`` and ``range_readings``, as :func:`evaluate_columns` takes them.
     """
     scene, name = column
     setting = Setting.parse(name)
@@ -136,6 +136,7 @@ def evaluate_columns(
     image_size: int = 120,
     max_steps: int = MAX_STEPS,
     collision: str = "contact",
+    range_readings: int = 0,
     progress: bool = True,
     on_row: Callable[[str, str, Mapping[str, Any]], None] | None = None,
     redo: bool = False,
@@ -157,6 +158,7 @@ def evaluate_columns(
         image_size: the tracker's image side.
         max_steps: episode limit (the paper's 500).
         collision: which contacts are penalised (``"contact"``, as trained, or ``"players"``).
+        range_readings: the range readings the tracker reads (a meta tracker trained with them).
         progress: progress bars.
         on_row: called with ``(scene, setting name, summary)`` after each setting.
         redo: evaluate columns again that the file already holds for this tracker and these rules
@@ -181,6 +183,7 @@ def evaluate_columns(
         "image_size": image_size,
         "max_steps": max_steps,
         "collision": collision,
+        "range_readings": range_readings,
     }
     # the files record the same rules, "episodes" for "n_episodes"
     header = {**header, "episodes": n_episodes, **{k: v for k, v in options.items() if k != "n_episodes"}}

@@ -21,6 +21,7 @@ from sb3_avt.common.cli import (
 )
 from sb3_avt.common.config_io import git_revision
 from sb3_avt.common.torch_setup import configure_torch
+from sb3_avt.envs.observations import range_readings_of
 from sb3_avt.evaluation.columns import check_opponents, evaluate_columns, results_path, table_columns
 from sb3_avt.evaluation.paper import PAPER_TABLES, budget_key, method
 from sb3_avt.evaluation.ray_tasks import RayColumnTasks
@@ -150,6 +151,7 @@ def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[st
         seed=args.seed,
         observation=observation,
         image_size=image_size,
+        range_readings=range_readings_of(policy.observation_space),
         **rules_of(args),
         progress=not args.no_progress,
         redo=args.redo,
