@@ -439,6 +439,10 @@ def test_curriculum_phases_rebuild_the_samplers(tmp_path, pool):
         ),
         ("[{start: 0, num_distractors: 9}]", r"curriculum\[0\]: num_distractors=9 out of range"),
         ("[{start: 0, navigator_games: 9}]", r"curriculum\[0\].navigator_games=9 invalid; valid: 0 to"),
+        (
+            "[{start: 0, random_obstacles: 9}]",
+            r"curriculum\[0\]: random_obstacles=9 invalid; valid: an int in 0..8",
+        ),
     ],
 )
 def test_curriculum_rejects_bad_phases(phases, message):
@@ -453,6 +457,14 @@ def test_wide_looks_reach_the_games_and_bad_values_are_refused():
     assert DistillConfig.from_preset("cpu").game.env_config().augment_looks == "scene"  # as before
     with pytest.raises(ValueError, match=r"augment_looks='all' invalid; valid: \['scene', 'wide'\]"):
         DistillConfig.from_preset("cpu", ["game.augment_looks=all"])
+
+
+def test_a_phase_adds_random_obstacles_and_the_next_takes_them_away():
+    config = DistillConfig.from_preset(
+        "quick",
+        ["curriculum=[{start: 0}, {start: 100, random_obstacles: 4}, {start: 200, random_obstacles: 0}]"],
+    )
+    assert [config.at_step(s).game.env_config().random_obstacles for s in (0, 150, 250)] == [0, 4, 0]
 
 
 def test_init_student_starts_from_a_pool_students_parameters(tmp_path, pool):

@@ -135,12 +135,15 @@ class CurriculumPhase:
             target and look-alikes instead of a pool team.
         num_distractors: distractors in every game of the phase, an int or a ``(low, high)`` range.
         augment: random textures and light every episode.
+        random_obstacles: boxes of random size and place added to the room every episode (``0``:
+            none; ``game.random_obstacles``).
     """
 
     start: int = 0
     navigator_games: int | None = None
     num_distractors: int | tuple[int, int] | None = None
     augment: bool | None = None
+    random_obstacles: int | None = None
 
 
 @dataclass(frozen=True)
@@ -379,5 +382,9 @@ class DistillConfig:
 
 
 def _phase_game(game: DistillGameConfig, phase: CurriculumPhase) -> DistillGameConfig:
-    changes = {"num_distractors": phase.num_distractors, "augment": phase.augment}
+    changes = {
+        "num_distractors": phase.num_distractors,
+        "augment": phase.augment,
+        "random_obstacles": phase.random_obstacles,
+    }
     return replace(game, **{k: v for k, v in changes.items() if v is not None})
