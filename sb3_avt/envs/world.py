@@ -268,16 +268,16 @@ class World:
 
     # -- per episode ------------------------------------------------------------------------------
     def set_appearance(
-        self, rng: np.random.Generator, augment: bool, active: int, looks_from: str = "scene"
+        self, rng: np.random.Generator, augment: bool, active: int, augment_looks: str = "scene"
     ) -> None:
         """Choose player appearances, and with ``augment`` also floor/wall textures and the light.
 
-        ``looks_from`` (with ``augment``, in an augmentable scene): ``"scene"`` draws from the scene's
+        ``augment_looks`` (with ``augment``, in an augmentable scene): ``"scene"`` draws from the scene's
         own families, ``"wide"`` from the ``wide_*`` families (see ``EnvConfig.augment_looks``).
         """
         c = self.client
         s = self.scene
-        wide = augment and s.augmentable and looks_from == "wide"
+        wide = augment and s.augmentable and augment_looks == "wide"
         if wide:
             tex_player, tex_floor, tex_wall = self._wide_textures()
             # 1 to 8 looks this episode, each player wearing one of them (with replacement).
