@@ -25,6 +25,7 @@ from sb3_avt.adversarial_test import main as adversarial_main
 from sb3_avt.common.actors import CallableActor, RandomActor, SB3Actor
 from sb3_avt.envs import EnvConfig
 from sb3_avt.envs.constants import NUM_ACTIONS
+from sb3_avt.envs.observations import TrackerView
 from sb3_avt.evaluation.trackers import resolve_tracker, resolve_tracker_spec
 from sb3_avt.policies.meta import meta_policy_kwargs
 from sb3_avt.pool.zoo import Zoo, ZooError
@@ -141,7 +142,7 @@ def test_image_tracker_gets_the_camera_while_adversaries_read_the_state(zoo: Zoo
     config = _tiny(
         "interactions=80", "phase_interactions=40", "eval_every=80", "eval_episodes=2", "max_steps=20"
     )
-    test = AdversarialTest(CallableActor(tracker), zoo, config, observation="image", image_size=32)
+    test = AdversarialTest(CallableActor(tracker), zoo, config, view=TrackerView("image", 32))
     try:
         assert test.envs["target"].observation_space["poses"].shape == (6, 5)
         curve = test.run()
@@ -237,15 +238,15 @@ def test_empty_pool_and_bad_tracker_names(tmp_path: Path, zoo: Zoo) -> None:
         resolve_tracker("student", zoo)
     with pytest.raises(TypeError, match="must be an Actor"):
         AdversarialTest(lambda obs: 0, zoo, _tiny())  # type: ignore[arg-type]
-    with pytest.raises(ValueError, match="unknown observation"):
-        AdversarialTest(RandomActor(np.random.default_rng(0), NUM_ACTIONS), zoo, _tiny(), observation="depth")
+    with pytest.raises(TypeError, match="view must be a TrackerView"):
+        AdversarialTest(RandomActor(np.random.default_rng(0), NUM_ACTIONS), zoo, _tiny(), view="image")  # type: ignore[arg-type]
 
 
 def test_sb3_zip_tracker_is_resolved(tmp_path: Path, zoo: Zoo) -> None:
     model = zoo.load(zoo.latest("tracker"), load_optimizer=False)
     model.save(tmp_path / "mine.zip")
     tracker = resolve_tracker(str(tmp_path / "mine.zip"), zoo)
-    assert (tracker.label, tracker.observation) == ("mine", "state")
+    assert (tracker.label, tracker.view) == ("mine", TrackerView())
     assert isinstance(tracker.make(0), SB3Actor)
 
 
@@ -277,7 +278,7 @@ def test_two_stage_tracker_is_tested_from_its_tuned_gains(tmp_path: Path, zoo: Z
         resolve_tracker("kcf", zoo, gains=gains)
     save_gains(gains, "kcf", BoxController(p_linear=0.5, p_angular=90.0))
     tracker = resolve_tracker("kcf", zoo, gains=gains)
-    assert (tracker.label, tracker.observation, tracker.image_size) == ("KCF + box controller", "image", 120)
+    assert (tracker.label, tracker.view) == ("KCF + box controller", TrackerView("image", 120))
     actor = tracker.make(0)
     assert actor.prototype.controller.p_linear == 0.5
     starts: list[tuple[str, ...]] = []
@@ -291,7 +292,7 @@ def test_two_stage_tracker_is_tested_from_its_tuned_gains(tmp_path: Path, zoo: Z
     config = _tiny(
         "interactions=40", "phase_interactions=40", "eval_every=40", "eval_episodes=2", "max_steps=12"
     )
-    test = AdversarialTest(actor, zoo, config, observation="image", image_size=120)
+    test = AdversarialTest(actor, zoo, config, view=TrackerView("image", 120))
     try:
         curve = test.run()
     finally:
@@ -423,8 +424,4 @@ def test_a_tracker_spec_loads_the_same_tracker_in_another_process(zoo: Zoo) -> N
     tracker = resolve_tracker("meta", zoo)
     assert tracker.spec is not None and tracker.spec["zoo"] == zoo.root.resolve().as_posix()
     again = resolve_tracker_spec(json.loads(json.dumps(tracker.spec)))  # plain data
-    assert (again.label, again.description, again.observation) == (
-        tracker.label,
-        tracker.description,
-        tracker.observation,
-    )
+    assert (again.label, again.description, again.view) == (tracker.label, tracker.description, tracker.view)

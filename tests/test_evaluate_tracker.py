@@ -11,9 +11,10 @@ from gymnasium import spaces
 
 from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.models import make_student
+from sb3_avt.envs.observations import TrackerView
 from sb3_avt.evaluate_tracker import main
 from sb3_avt.evaluation.columns import results_path, table_columns
-from sb3_avt.evaluation.trackers import entry_method, observation_of, student_entry, tracker_entry
+from sb3_avt.evaluation.trackers import entry_method, student_entry, tracker_entry
 from sb3_avt.pool.zoo import Zoo, ZooError
 from sb3_avt.reporting.results_readme import collect_results
 from sb3_avt.stages.tracker_columns import pick_columns
@@ -52,11 +53,15 @@ def test_tracker_kinds_pick_their_entries(pool):
     with pytest.raises(ValueError, match="unknown tracker kind"):
         tracker_entry(pool, "best")
     student = pool.load_policy(student_entry(pool))
-    assert observation_of(student.observation_space) == ("both", 115)
-    assert observation_of(pool.load_policy(tracker_entry(pool, "meta")).observation_space)[0] == "state"
+    assert TrackerView.of(student.observation_space) == TrackerView("both", 115)
+    assert TrackerView.of(pool.load_policy(tracker_entry(pool, "meta")).observation_space) == TrackerView()
     # a visual RL baseline's model stores SB3's transposed image space, channels first
-    assert observation_of(spaces.Box(0, 255, (3, 120, 120), np.uint8)) == ("image", 120)
-    assert observation_of(spaces.Box(0, 255, (120, 120, 3), np.uint8)) == ("image", 120)
+    assert TrackerView.of(spaces.Box(0, 255, (3, 120, 120), np.uint8)) == TrackerView("image", 120)
+    assert TrackerView.of(spaces.Box(0, 255, (96, 96, 3), np.uint8)) == TrackerView("image", 96)
+    with pytest.raises(ValueError, match="cannot track here"):
+        TrackerView.of(spaces.Discrete(7))
+    with pytest.raises(ValueError, match="unknown observation 'depth'"):
+        TrackerView("depth")
 
 
 def test_visual_rl_methods_keep_their_key(pool, meta_model, tmp_path):

@@ -288,7 +288,7 @@ def test_zoo_tracker_honours_deterministic(tiny_pool):
 
     for flag, expected in (([], False), (["--deterministic"], True)):
         tracker, actor = build_tracker(make_parser().parse_args(["--zoo", str(tiny_pool.root), *flag]))
-        assert actor.deterministic is expected and tracker.observation == "state"
+        assert actor.deterministic is expected and tracker.view.observation == "state"
         assert "tracker-" in tracker.description and tracker.method == "teacher"
 
 

@@ -12,6 +12,7 @@ from sb3_avt.common.config_io import apply_overrides, build, load_preset
 from sb3_avt.common.validate import require_positive_ints
 from sb3_avt.envs.config import EnvConfig
 from sb3_avt.envs.constants import MAX_DISTRACTORS, MAX_STEPS
+from sb3_avt.envs.observations import TrackerView
 from sb3_avt.selfplay.config import PPOConfig
 
 #: The roles that learn against the frozen tracker.
@@ -98,18 +99,14 @@ class AdversarialConfig:
                 stacklevel=2,
             )
 
-    def env_config(
-        self, observation: str = "state", image_size: int = 120, range_readings: int = 0
-    ) -> EnvConfig:
-        """The game, with the tracker observing ``observation`` and ``range_readings`` range readings
-        (a meta tracker trained with them; the adversaries see the grounded state)."""
+    def env_config(self, view: TrackerView = TrackerView()) -> EnvConfig:
+        """The game, with the tracker reading ``view`` (its image, or range readings for a meta
+        tracker trained with them; the adversaries see the grounded state)."""
         return EnvConfig(
             scene=self.scene,
             num_distractors=self.num_distractors,
-            observation=observation,
-            image_size=image_size,
             max_steps=self.max_steps,
-            range_readings=range_readings,
+            **view.env_kwargs(),
         )
 
     @classmethod

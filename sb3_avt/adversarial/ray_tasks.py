@@ -33,9 +33,7 @@ def _seed_task(spec: dict, zoo: str, config: dict, seed: int) -> dict:
         Zoo.open(zoo),
         build(AdversarialConfig, config),
         seed,
-        tracker.observation,
-        tracker.image_size,
-        tracker.range_readings,
+        tracker.view,
     )
     try:
         return test.run().to_dict()

@@ -53,7 +53,7 @@ def _tracker_result(
 ) -> dict:
     result: dict[str, Any] = {
         "description": tracker.description,
-        "observation": tracker.observation,
+        "observation": tracker.view.observation,
         "curves": [c.to_dict() for c in curves],
     }
     if curves:
@@ -172,11 +172,9 @@ def run_trackers(
             tracker.make,
             zoo,
             config,
-            tracker.observation,
-            tracker.image_size,
+            tracker.view,
             progress=progress,
             desc=label,
             on_curve=lambda curve, label=label: saver.save(label, curve),
-            range_readings=tracker.range_readings,
         )
     return payload

@@ -47,7 +47,7 @@ from sb3_avt.adversarial.curves import (
 )
 from sb3_avt.common.actors import Actor, SB3Actor
 from sb3_avt.common.torch_setup import configure_torch
-from sb3_avt.envs.config import OBSERVATIONS
+from sb3_avt.envs.observations import TrackerView
 from sb3_avt.evaluation.batched import evaluate_batched
 from sb3_avt.pool.zoo import Entry, Zoo, ZooError
 from sb3_avt.selfplay.algorithm import SelfPlayPPO
@@ -109,8 +109,8 @@ class AdversarialTest:
         zoo: the pool whose latest target and distractor snapshots the adversaries start from.
         config: the test's settings.
         seed: seeds the games, the adversaries' networks and sampling.
-        observation: what the tracker reads (``"state"``, ``"image"`` or ``"both"``).
-        image_size: the tracker's image side, for image observations.
+        view: what the tracker reads (the state, its image or both; range readings for a meta
+            tracker trained with them).
 
     Attributes:
         models: the learning target and distractor models (``SelfPlayPPO``).
@@ -123,12 +123,10 @@ class AdversarialTest:
         zoo: Zoo,
         config: AdversarialConfig,
         seed: int = 0,
-        observation: str = "state",
-        image_size: int = 120,
-        range_readings: int = 0,
+        view: TrackerView = TrackerView(),
     ) -> None:
-        if observation not in OBSERVATIONS:
-            raise ValueError(f"unknown observation {observation!r}; valid: {list(OBSERVATIONS)}")
+        if not isinstance(view, TrackerView):
+            raise TypeError(f"view must be a TrackerView, got {type(view).__name__}")
         if not isinstance(tracker, Actor):
             raise TypeError(f"tracker must be an Actor (reset/act), got {type(tracker).__name__}")
         self.tracker = tracker
@@ -140,7 +138,7 @@ class AdversarialTest:
         # Both adversaries need a model (a role that does not learn still acts); no distractors, no model.
         roles = ADVERSARIES if config.num_distractors else ("target",)
         entries = _initial_entries(zoo, roles)
-        self.game = config.env_config(observation, image_size, range_readings)
+        self.game = config.env_config(view)
         self.envs: dict[str, SelfPlayVecEnv] = {}
         self.models: dict[str, SelfPlayPPO] = {}
         try:
@@ -251,12 +249,10 @@ def run_seeds(
     make_tracker: Callable[[int], Actor],
     zoo: Zoo,
     config: AdversarialConfig,
-    observation: str = "state",
-    image_size: int = 120,
+    view: TrackerView = TrackerView(),
     progress: bool = True,
     desc: str = "adversarial test",
     on_curve: Callable[[AdversarialCurve], None] | None = None,
-    range_readings: int = 0,
 ) -> list[AdversarialCurve]:
     """The adversarial test for every seed of ``config``, one curve per seed.
 
@@ -264,12 +260,10 @@ def run_seeds(
         make_tracker: the frozen tracker's actor for a seed (called once per seed).
         zoo: the pool the adversaries start from.
         config: the test's settings.
-        observation: what the tracker reads.
-        image_size: the tracker's image side.
+        view: what the tracker reads (its image, range readings, ...).
         progress: show a progress bar over all seeds' interactions.
         desc: the progress bar's label.
         on_curve: called with each seed's curve as soon as it is done (e.g. to save it).
-        range_readings: the range readings the tracker reads (a meta tracker trained with them).
     """
     curves = []
     bar = tqdm(
@@ -281,9 +275,7 @@ def run_seeds(
     )
     try:
         for seed in config.seeds:
-            test = AdversarialTest(
-                make_tracker(seed), zoo, config, seed, observation, image_size, range_readings
-            )
+            test = AdversarialTest(make_tracker(seed), zoo, config, seed, view)
             try:
                 curve = test.run(bar)
             finally:

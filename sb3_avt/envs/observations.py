@@ -20,9 +20,13 @@ plus ``image``.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Any
+
 import numpy as np
 from gymnasium import spaces
 
+from sb3_avt.envs.config import OBSERVATIONS
 from sb3_avt.envs.constants import MAX_AGENTS, MAX_RHO_OBS, NUM_ACTIONS, POSE_FEATURES, RHO_OBS_SCALE
 from sb3_avt.envs.dynamics import wrap_angle
 
@@ -57,6 +61,63 @@ def range_readings_of(space: spaces.Space) -> int:
     if isinstance(space, spaces.Dict) and "ranges" in space.spaces:
         return int(space["ranges"].shape[0])
     return 0
+
+
+@dataclass(frozen=True)
+class TrackerView:
+    """What a tracker reads of a game, as the env's arguments: ``observation`` (one of
+    ``EnvConfig``'s ``OBSERVATIONS``), the image side ``image_size`` and how many ``range_readings`` its state
+    holds. One value travels from a loaded policy (:meth:`of`) to every game it plays
+    (:meth:`env_kwargs`), so an entry point that adds a reading changes one place.
+
+    Raises:
+        ValueError: an unknown observation, or a negative number of range readings.
+    """
+
+    observation: str = "state"
+    image_size: int = 120
+    range_readings: int = 0
+
+    def __post_init__(self) -> None:
+        if self.observation not in OBSERVATIONS:
+            raise ValueError(f"unknown observation {self.observation!r}; valid: {list(OBSERVATIONS)}")
+        if self.range_readings < 0:
+            raise ValueError(f"range_readings={self.range_readings!r} invalid; valid: an int >= 0")
+
+    @classmethod
+    def of(cls, space: spaces.Space) -> TrackerView:
+        """The view a policy observing ``space`` needs: the state (with its ``ranges``, if any),
+        an image (channels last, as the env gives it, or first, as SB3 stores a CNN's), or both.
+
+        Raises:
+            ValueError: a space that is neither the grounded state, an image, nor both.
+        """
+        if isinstance(space, spaces.Dict):
+            ranges = range_readings_of(space)
+            if "image" not in space.spaces:
+                return cls("state", 120, ranges)
+            return cls("both", _image_side(space["image"]), ranges)
+        if isinstance(space, spaces.Box) and len(space.shape) == 3:
+            return cls("image", _image_side(space))
+        raise ValueError(
+            f"a model observing {space} cannot track here; valid: the grounded state, an image, or both"
+        )
+
+    def env_kwargs(self) -> dict[str, Any]:
+        """``EnvConfig`` keyword arguments (``observation``, ``image_size``, ``range_readings``)."""
+        return {
+            "observation": self.observation,
+            "image_size": self.image_size,
+            "range_readings": self.range_readings,
+        }
+
+
+def _image_side(space: spaces.Space) -> int:
+    """The side of a square image space, channels last (the env's) or first (SB3 transposes image
+    observations for its CNNs, so a model trained on the camera stores ``(3, S, S)``; like SB3's
+    ``is_image_space_channels_first``, the smallest axis is the channels')."""
+    shape = space.shape
+    return int(shape[1] if shape[0] < shape[-1] else shape[0])
 
 
 def image_space(size: int) -> spaces.Box:

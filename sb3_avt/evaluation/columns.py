@@ -18,6 +18,7 @@ from typing import Any, Protocol
 
 from sb3_avt.common.actors import Actor
 from sb3_avt.envs.constants import MAX_STEPS
+from sb3_avt.envs.observations import TrackerView
 from sb3_avt.evaluation.meta import meta_tracker_table
 from sb3_avt.evaluation.paper import PAPER_TABLES
 from sb3_avt.measure.results import TableFile
@@ -101,8 +102,8 @@ def measure_column(
 ) -> tuple[dict[str, Any], dict[str, float]]:
     """One ``(scene, setting)`` column's rows and its wall-clock and process CPU seconds.
 
-    ``options``: ``n_episodes``, ``seed``, ``visibility``, ``observation``, ``image_size``,
-    ``max_steps``, ``collision`` and ``range_readings``, as :func:`evaluate_columns` takes them.
+    ``options``: ``n_episodes``, ``seed``, ``visibility``, ``view``, ``max_steps`` and
+    ``collision``, as :func:`evaluate_columns` takes them.
     """
     scene, name = column
     setting = Setting.parse(name)
@@ -132,11 +133,9 @@ def evaluate_columns(
     n_episodes: int = 100,
     seed: int = 0,
     visibility: str = "rays",
-    observation: str = "state",
-    image_size: int = 120,
+    view: TrackerView = TrackerView(),
     max_steps: int = MAX_STEPS,
     collision: str = "contact",
-    range_readings: int = 0,
     progress: bool = True,
     on_row: Callable[[str, str, Mapping[str, Any]], None] | None = None,
     redo: bool = False,
@@ -154,11 +153,11 @@ def evaluate_columns(
         n_episodes: episodes per setting.
         seed: episode and sampling seed of every setting.
         visibility: the "in view" rule.
-        observation: what the tracker reads (``"state"``, ``"image"``, ``"both"``).
-        image_size: the tracker's image side.
+        view: what the tracker reads (the state, its image, both; range readings for a meta
+            tracker trained with them); the files record it as ``observation``, ``image_size``
+            and ``range_readings``.
         max_steps: episode limit (the paper's 500).
         collision: which contacts are penalised (``"contact"``, as trained, or ``"players"``).
-        range_readings: the range readings the tracker reads (a meta tracker trained with them).
         progress: progress bars.
         on_row: called with ``(scene, setting name, summary)`` after each setting.
         redo: evaluate columns again that the file already holds for this tracker and these rules
@@ -179,14 +178,13 @@ def evaluate_columns(
         "n_episodes": n_episodes,
         "seed": seed,
         "visibility": visibility,
-        "observation": observation,
-        "image_size": image_size,
+        "view": view,
         "max_steps": max_steps,
         "collision": collision,
-        "range_readings": range_readings,
     }
-    # the files record the same rules, "episodes" for "n_episodes"
-    header = {**header, "episodes": n_episodes, **{k: v for k, v in options.items() if k != "n_episodes"}}
+    # the files record the same rules, "episodes" for "n_episodes" and the view's fields for "view"
+    rules = {k: v for k, v in options.items() if k not in ("n_episodes", "view")}
+    header = {**header, "episodes": n_episodes, **rules, **view.env_kwargs()}
     todo: list[tuple[str, str]] = []
     for scene, name in columns:
         kept, _, _ = _kept(results_path(out, str(header["method"]), scene), header)

@@ -18,6 +18,7 @@ import numpy as np
 from sb3_avt.common.actors import Actor, SB3Actor
 from sb3_avt.envs.config import EnvConfig
 from sb3_avt.envs.constants import MAX_STEPS
+from sb3_avt.envs.observations import TrackerView
 from sb3_avt.evaluation.batched import evaluate_batched
 from sb3_avt.measure.metrics import summarise
 from sb3_avt.pool.zoo import Entry, Zoo, ZooError
@@ -52,36 +53,26 @@ def meta_tracker_table(
     seed: int = 0,
     progress: bool = True,
     visibility: str = "rays",
-    observation: str = "state",
-    image_size: int = 120,
+    view: TrackerView = TrackerView(),
     max_steps: int = MAX_STEPS,
     collision: str = "contact",
-    range_readings: int = 0,
 ) -> dict[str, dict[str, Any]]:
     """Summaries of ``tracker`` per setting (``"Nav-0"`` .. ``"Meta-2"``), under the ``visibility``
     and ``collision`` rules.
 
-    ``observation`` and ``image_size`` are what the tracker reads (``"image"`` or ``"both"`` for a
-    visual tracker: the games then render its camera); Meta-x opponents are drawn from ``zoo``;
-    episodes last at most ``max_steps`` (the paper's 500); ``range_readings`` is how many the
-    tracker reads (``EnvConfig.range_readings``).
+    ``view`` is what the tracker reads (an image for a visual tracker: the games then render its
+    camera; range readings for a meta tracker trained with them); Meta-x opponents are drawn from
+    ``zoo``; episodes last at most ``max_steps`` (the paper's 500).
     """
     rows: dict[str, dict[str, Any]] = {}
-    view = {
-        "visibility": visibility,
-        "observation": observation,
-        "image_size": image_size,
-        "max_steps": max_steps,
-        "collision": collision,
-        "range_readings": range_readings,
-    }
+    game = {"visibility": visibility, "max_steps": max_steps, "collision": collision, **view.env_kwargs()}
     for k in nav:
-        config = EnvConfig(scene=scene, num_distractors=k, scripted=NAV, **view)
+        config = EnvConfig(scene=scene, num_distractors=k, scripted=NAV, **game)
         rows[f"Nav-{k}"] = summarise(
             evaluate_batched(tracker, config, n_episodes, seed=seed, progress=progress, desc=f"Nav-{k}")
         )
     for k in meta:
-        config = EnvConfig(scene=scene, num_distractors=k, **view)
+        config = EnvConfig(scene=scene, num_distractors=k, **game)
         source = PoolOpponents(zoo, strategy)
         records = evaluate_batched(
             tracker, config, n_episodes, opponents=source, seed=seed, progress=progress, desc=f"Meta-{k}"
@@ -98,15 +89,15 @@ def curriculum(
     num_distractors: int = 2,
     seed: int = 0,
     progress: bool = True,
-    range_readings: int = 0,
+    view: TrackerView = TrackerView(),
 ) -> list[dict[str, Any]]:
     """One row per (snapshot step, tracker): SR, AR, Freq, mislead and lost against that snapshot team
-    (``range_readings``: how many the meta tracker reads; the follower ignores them)."""
+    (``view``: what the meta tracker reads, e.g. its range readings; the follower ignores them)."""
     rows = []
     for step in steps:
         team = snapshot_team(zoo, step)
         for name, tracker in trackers.items():
-            config = EnvConfig(num_distractors=num_distractors, range_readings=range_readings)
+            config = EnvConfig(num_distractors=num_distractors, **view.env_kwargs())
             records = evaluate_batched(
                 tracker,
                 config,

@@ -22,15 +22,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from gymnasium import spaces
-from stable_baselines3.common.preprocessing import is_image_space_channels_first
 
 from sb3_avt.baselines.box_controller import load_gains
 from sb3_avt.baselines.follower import PrivilegedFollower
 from sb3_avt.baselines.two_stage import PASSIVE_TRACKERS, TwoStageTrackers
 from sb3_avt.common.actors import Actor, RandomActor, SB3Actor
 from sb3_avt.envs.constants import NUM_ACTIONS
-from sb3_avt.envs.observations import range_readings_of
+from sb3_avt.envs.observations import TrackerView
 from sb3_avt.evaluation.meta import meta_tracker_entry
 from sb3_avt.evaluation.paper import method_of
 from sb3_avt.pool.untrusted import load_untrusted_policy, sb3_algorithm
@@ -102,31 +100,6 @@ def entry_method(entry: Entry) -> str:
     return "teacher"
 
 
-def observation_of(space: spaces.Space) -> tuple[str, int]:
-    """The env's ``observation`` argument and image side that a policy observing ``space`` needs.
-
-    Raises:
-        ValueError: a space that is neither the grounded state, an image, nor both.
-    """
-    if isinstance(space, spaces.Dict):
-        if "image" not in space.spaces:
-            return "state", 120
-        return "both", _image_side(space["image"])
-    if isinstance(space, spaces.Box) and len(space.shape) == 3:
-        return "image", _image_side(space)
-    raise ValueError(
-        f"a model observing {space} cannot track here; valid: the grounded state, an image, or both"
-    )
-
-
-def _image_side(space: spaces.Box) -> int:
-    """The side of a square image space, channels last (the env's) or first (SB3 transposes image
-    observations for its CNNs, so a model trained on the camera stores ``(3, S, S)``)."""
-    if is_image_space_channels_first(space):
-        return int(space.shape[1])
-    return int(space.shape[0])
-
-
 def describe(zoo: Zoo, entry: Entry) -> dict[str, Any]:
     """What a results file records of the tracker: its file, role, step and the metrics that identify it."""
     keep = ("student", "ablations", "meta_tracker", "method", "paper_method", "distill_steps", "interactions")
@@ -163,10 +136,8 @@ class ResolvedTracker:
         label: its name in tables and plots (``"meta tracker"``, a ``.zip``'s stem).
         description: what was loaded (a pool entry's path, an SB3 file and its algorithm, ...).
         make: a fresh actor for one seed (``random`` draws from it; the others ignore it).
-        observation: the env's ``observation`` it needs (``"state"``, ``"image"`` or ``"both"``).
-        image_size: the image side it reads.
+        view: what it reads of a game (observation, image side, range readings).
         method: the paper's method key of a pool entry (:func:`entry_method`), else ``None``.
-        range_readings: the env's ``range_readings`` it needs (a meta tracker trained with them).
         spec: plain data that :func:`resolve_tracker_spec` turns into this tracker again in another
             process (the name, the pool's and files' absolute paths and the options), so that a
             Ray task can load it itself instead of receiving a pickled policy.
@@ -175,10 +146,8 @@ class ResolvedTracker:
     label: str
     description: str
     make: Callable[[int], Actor]
-    observation: str = "state"
-    image_size: int = 120
+    view: TrackerView = TrackerView()
     method: str | None = None
-    range_readings: int = 0
     spec: dict[str, Any] | None = None
 
 
@@ -233,15 +202,12 @@ def _resolve(
             raise ValueError(f"tracker {name!r} is a pool's: give the pool (--zoo)")
         entry = tracker_entry(zoo, name, ablations)
         policy = zoo.load_policy(entry)
-        observation, size = observation_of(policy.observation_space)
         return ResolvedTracker(
             LABELS[name],
             f"{zoo.root.as_posix()}/{entry.file}",
             lambda seed: SB3Actor(policy, deterministic=deterministic),
-            observation,
-            size,
+            TrackerView.of(policy.observation_space),
             entry_method(entry),
-            range_readings_of(policy.observation_space),
         )
     if name == "follower":
         return ResolvedTracker(LABELS[name], "privileged follower", lambda seed: PrivilegedFollower())
@@ -255,8 +221,7 @@ def _resolve(
             LABELS[name],
             f"two-stage {name} + box controller (gains: {Path(gains).as_posix()})",
             lambda seed: TwoStageTrackers(name, controller, params),
-            "image",
-            120,
+            TrackerView("image", 120),
         )
     path = Path(name)
     if not path.is_file():
@@ -271,12 +236,9 @@ def _resolve(
     algorithm = sb3_algorithm(policy)
     if ALGORITHMS[algo] not in (None, algorithm):
         raise ValueError(f"--algo {algo}: {path} holds a {type(policy).__name__}, a {algorithm} policy")
-    observation, size = observation_of(policy.observation_space)
     return ResolvedTracker(
         path.stem,
         f"{algorithm} {path}",
         lambda seed: SB3Actor(policy, deterministic=deterministic),
-        observation,
-        size,
-        range_readings=range_readings_of(policy.observation_space),
+        TrackerView.of(policy.observation_space),
     )

@@ -41,7 +41,7 @@ def demo_tracker(kind: str, zoo: str | Path, image_size: int) -> tuple[str, Acto
             if kind == "student":
                 raise
         else:
-            return f"student ({t.description})", t.make(0), t.image_size
+            return f"student ({t.description})", t.make(0), t.view.image_size
     return "privileged follower", PrivilegedFollower(), image_size
 
 

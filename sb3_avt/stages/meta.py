@@ -14,7 +14,7 @@ from typing import Any
 from sb3_avt.baselines.follower import PrivilegedFollower
 from sb3_avt.common.cli import add_evaluation_arguments, command_line, positive_int, stage_parser
 from sb3_avt.common.torch_setup import configure_torch
-from sb3_avt.envs.observations import range_readings_of
+from sb3_avt.envs.observations import TrackerView
 from sb3_avt.evaluation.meta import (
     curriculum,
     curriculum_steps,
@@ -69,11 +69,11 @@ def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[st
     try:
         zoo = Zoo.open(resolve_pool(args.zoo))
         zoo.verify()  # a bad entry fails here, before any episode
-        ranges = 0
+        view = TrackerView()
         if needs_meta:
             entry = meta_tracker_entry(zoo)
             tracker = sb3_tracker(zoo, entry)
-            ranges = range_readings_of(tracker.observation_space)  # its env must give them
+            view = TrackerView.of(tracker.observation_space)  # e.g. range readings: its env must give them
     except ValueError as e:  # ZooError is a ValueError: no pool, no meta tracker
         parser.error(str(e))
     if "table" in args.parts:
@@ -83,7 +83,7 @@ def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[st
             args.episodes,
             seed=args.seed,
             progress=progress,
-            range_readings=ranges,
+            view=view,
             **rules_of(args),
         )
         TableFile.of(
@@ -93,7 +93,7 @@ def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[st
                 "episodes": args.episodes,
                 "seed": args.seed,
                 **rules_of(args),
-                **({"range_readings": ranges} if ranges else {}),
+                **({"range_readings": view.range_readings} if view.range_readings else {}),
                 "command": command,
                 "rows": table,
             },
@@ -113,7 +113,7 @@ def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[st
             args.curriculum_episodes,
             seed=args.seed,
             progress=progress,
-            range_readings=ranges,
+            view=view,
         )
         meta = {
             "episodes": args.curriculum_episodes,

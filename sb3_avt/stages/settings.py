@@ -149,8 +149,8 @@ def run(
         parser.error(str(e))
     name, needed, size, method = (
         resolved.description,
-        resolved.observation,
-        resolved.image_size,
+        resolved.view.observation,
+        resolved.view.image_size,
         resolved.method,
     )
     observation = args.observation or needed
@@ -166,7 +166,7 @@ def run(
         **rules_of(args),
         **({"random_obstacles": args.random_obstacles} if args.random_obstacles else {}),
         # a tracker that reads range readings gets them (absent otherwise: files as before)
-        **({"range_readings": resolved.range_readings} if resolved.range_readings else {}),
+        **({"range_readings": resolved.view.range_readings} if resolved.view.range_readings else {}),
     }
     try:
         EnvConfig(**env_kwargs)  # e.g. a model's image size the env cannot render: refused before any episode

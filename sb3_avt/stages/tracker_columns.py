@@ -21,7 +21,7 @@ from sb3_avt.common.cli import (
 )
 from sb3_avt.common.config_io import git_revision
 from sb3_avt.common.torch_setup import configure_torch
-from sb3_avt.envs.observations import range_readings_of
+from sb3_avt.envs.observations import TrackerView
 from sb3_avt.evaluation.columns import check_opponents, evaluate_columns, results_path, table_columns
 from sb3_avt.evaluation.paper import PAPER_TABLES, budget_key, method
 from sb3_avt.evaluation.ray_tasks import RayColumnTasks
@@ -30,7 +30,6 @@ from sb3_avt.evaluation.trackers import (
     TRACKER_KINDS,
     describe,
     entry_method,
-    observation_of,
     tracker_entry,
 )
 from sb3_avt.pool.shipped import resolve_pool
@@ -125,7 +124,7 @@ def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[st
             opponents.verify()
         check_opponents(opponents, columns)
         policy = zoo.load_policy(entry)
-        observation, image_size = observation_of(policy.observation_space)
+        view = TrackerView.of(policy.observation_space)
         tasks = None
         if args.backend == "ray":
             tasks = RayColumnTasks(zoo.root, entry.step, args.deterministic, opponents.root, args.ray_address)
@@ -140,7 +139,9 @@ def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[st
         "command": command,
         "git_revision": git_revision(),
     }
-    print(f"{method(key).name}: {header['tracker']} (step {entry.step}), {observation} {image_size}px")
+    print(
+        f"{method(key).name}: {header['tracker']} (step {entry.step}), {view.observation} {view.image_size}px"
+    )
     rows = evaluate_columns(
         SB3Actor(policy, deterministic=args.deterministic),
         columns,
@@ -149,9 +150,7 @@ def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[st
         opponents=opponents,
         n_episodes=args.episodes,
         seed=args.seed,
-        observation=observation,
-        image_size=image_size,
-        range_readings=range_readings_of(policy.observation_space),
+        view=view,
         **rules_of(args),
         progress=not args.no_progress,
         redo=args.redo,
