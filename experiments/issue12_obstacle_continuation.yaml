@@ -1,4 +1,4 @@
-# Issue 12, transfer, third try (not yet run): the shipped `cpu` student (version 3, zoo/meta step
+# Issue 12, transfer, third try (run in session 15; no transfer: results/student_obstacles/): the shipped `cpu` student (version 3, zoo/meta step
 # 2552178) goes on learning in the training room with the wide looks *and* random obstacles
 # (game.augment_looks: wide; the phases set random_obstacles: 4 boxes of random size, place and wall
 # texture every episode).
