@@ -66,9 +66,10 @@ def range_readings_of(space: spaces.Space) -> int:
 @dataclass(frozen=True)
 class TrackerView:
     """What a tracker reads of a game, as the env's arguments: ``observation`` (one of
-    ``EnvConfig``'s ``OBSERVATIONS``), the image side ``image_size`` and how many ``range_readings`` its state
-    holds. One value travels from a loaded policy (:meth:`of`) to every game it plays
-    (:meth:`env_kwargs`), so an entry point that adds a reading changes one place.
+    ``EnvConfig``'s ``OBSERVATIONS``), the image side ``image_size`` and how many
+    ``range_readings`` its state holds. One value travels from a loaded policy (:meth:`of`) to
+    every game it plays (:meth:`env_kwargs`), so an entry point that adds a reading changes one
+    place.
 
     Raises:
         ValueError: an unknown observation, or a negative number of range readings.
