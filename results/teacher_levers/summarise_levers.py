@@ -4,7 +4,8 @@
 
 Reads RUN_DIR/eval_<rule>.json (written by ``python -m sb3_avt.evaluate``) for both collision rules
 and the fine-tuning's time file, and keeps, per lever: the overrides, the tracker file, the commands,
-the wall and CPU seconds of the fine-tuning, and AR / SR / EL / mislead / lost per setting and rule.
+the wall and CPU seconds of the fine-tuning, and AR / SR / EL / mislead / lost / collisions (steps in
+contact with a wall, an obstacle or a player, an episode's mean) per setting and rule.
 RUN_DIR/eval_obstacles.json, where ``obstacle_eval.sh`` wrote it (the room with 4 random
 obstacles, contact rule), is kept as the rule ``"contact, 4 random obstacles"``; a lever already
 in the file keeps its other rows.
@@ -51,7 +52,7 @@ def main(name: str, run: str, overrides: str) -> None:
             "command": meta["command"],
             "git_revision": meta["git_revision"],
             "settings": {
-                k: {x: v["summary"].get(x) for x in ("AR", "AR_se", "SR", "SR_se", "EL", "mislead", "lost")}
+                k: {x: v["summary"].get(x) for x in ("AR", "AR_se", "SR", "SR_se", "EL", "mislead", "lost", "collisions")}
                 for k, v in data["results"].items()
             },
         }
