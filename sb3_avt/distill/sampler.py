@@ -110,6 +110,8 @@ class DaggerSampler:
         self.state_dtype = np.dtype(state_dtype)
         self.sampler_id = sampler_id
         #: The step the beta schedule is evaluated at (the learner's collected steps, when published).
+        #: The learner counts whole episodes it has taken in, so this lags the steps really collected
+        #: by the episodes still running (up to games x max_steps): the schedule runs that late.
         self.beta_step = 0
         #: Env steps this sampler has taken (all games).
         self.steps = 0
