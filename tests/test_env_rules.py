@@ -105,6 +105,32 @@ def test_the_collision_rule_decides_which_contacts_cost_a_point(rule):
         parallel_env(collision="walls")
 
 
+@pytest.mark.parametrize("rule", ["contact", "players"])
+def test_player_contact_penalty_prices_touching_a_player_only(rule):
+    """``player_contact_penalty`` (issue 14): two players touching cost it each, under either
+    rule; a wall contact keeps costing 1 under ``"contact"`` and nothing under ``"players"``."""
+    env = _env(1, collision=rule, player_contact_penalty=-3.0)
+    env.set_world_poses(np.array([[0.0, 0.0, 0.0], [2.5, 0.0, 0.0], [2.5, 0.3, 0.0]]))
+    _, rewards, _, _, infos = _noop(env)
+    no_penalty = game_rewards(env._d, np.zeros(len(env._d), dtype=bool), -1.0)
+    assert infos["target"]["collision"] and infos["distractor_0"]["collision"]
+    assert rewards["target"] == pytest.approx(no_penalty[1] - 3.0)
+    assert rewards["distractor_0"] == pytest.approx(no_penalty[2] - 3.0)
+    assert rewards["tracker"] == pytest.approx(no_penalty[0])
+    half = env.scene.half_x
+    env.set_world_poses(np.array([[half - 0.24, 0.0, 0.0], [half - 2.74, 0.0, 0.0], [0.0, -3.0, 0.0]]))
+    _, rewards, _, _, infos = env.step({a: 0 for a in env.agents})  # the tracker into the wall
+    no_penalty = game_rewards(env._d, np.zeros(len(env._d), dtype=bool), -1.0)[0]
+    assert infos["tracker"]["collision"]
+    assert rewards["tracker"] == pytest.approx(no_penalty - 1.0 if rule == "contact" else no_penalty)
+    env.close()
+    for bad in (0.5, float("nan"), "high", True):
+        with pytest.raises(
+            ValueError, match=r"player_contact_penalty=.* invalid; valid: a number in -100\.\.0"
+        ):
+            parallel_env(player_contact_penalty=bad)
+
+
 def test_smoothing_filter_and_speed_scale():
     env = _env(0)
     env.set_world_poses(np.array([[0.0, 0.0, 0.0], [2.5, 0.0, 0.0]]))

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from sb3_avt.envs.constants import (
+    COLLISION_PENALTY,
     COLLISION_RULES,
     MAX_DISTRACTORS,
     MAX_RANDOM_OBSTACLES,
@@ -56,6 +57,11 @@ class EnvConfig:
             every pool here was trained with: any contact, walls and obstacles included) or
             ``"players"`` (another player's body only, as in the reference environment); a contact
             blocks the move either way (see :data:`~sb3_avt.envs.constants.COLLISION_RULES`).
+        player_contact_penalty: what a step in contact with another player's body costs each
+            player in it (``COLLISION_PENALTY``, -1, by default, the rule every pool here was
+            trained with; a wall or obstacle contact keeps costing ``COLLISION_PENALTY`` under the
+            ``"contact"`` rule). A training switch (issue 14: a larger cost gives a tracker a reason
+            to give way to the players it sees); every evaluation uses the default.
         range_readings: ``0`` (the default, the grounded state every pool here was trained with) or
             the number of range readings of walls and obstacles around the tracker, ``1..32``, added
             to the tracker's grounded state as ``ranges`` (see
@@ -78,6 +84,7 @@ class EnvConfig:
     renderer: str = "auto"
     visibility: str = "rays"
     collision: str = "contact"
+    player_contact_penalty: float = COLLISION_PENALTY
     range_readings: int = 0
     random_obstacles: int = 0
 
@@ -122,6 +129,9 @@ class EnvConfig:
             raise ValueError(f"unknown visibility rule {self.visibility!r}; valid: {list(VISIBILITY_RULES)}")
         if self.collision not in COLLISION_RULES:
             raise ValueError(f"unknown collision rule {self.collision!r}; valid: {list(COLLISION_RULES)}")
+        pen = self.player_contact_penalty
+        if isinstance(pen, bool) or not isinstance(pen, int | float) or not -100.0 <= pen <= 0.0:
+            raise ValueError(f"player_contact_penalty={pen!r} invalid; valid: a number in -100..0")
         r = self.range_readings
         if isinstance(r, bool) or not isinstance(r, int) or not 0 <= r <= MAX_RANGE_READINGS:
             raise ValueError(f"range_readings={r!r} invalid; valid: an int in 0..{MAX_RANGE_READINGS}")

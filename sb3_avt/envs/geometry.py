@@ -30,10 +30,11 @@ def tracking_distance(rho: np.ndarray, theta: np.ndarray) -> np.ndarray:
     return np.abs(rho - RHO_STAR) / RHO_MAX + np.abs(theta - THETA_STAR) / THETA_MAX
 
 
-def game_rewards(d: np.ndarray, collided: np.ndarray, penalty: float) -> np.ndarray:
+def game_rewards(d: np.ndarray, collided: np.ndarray, penalty: float | np.ndarray) -> np.ndarray:
     """Rewards of all agents from their tracker-centric distances ``d`` (row 0 the tracker, unused).
 
-    ``r1 = 1 - d(1,2)``, ``r2 = -r1``, ``r3^j = r2 - d(1,j)``, plus ``penalty`` for each agent that collided.
+    ``r1 = 1 - d(1,2)``, ``r2 = -r1``, ``r3^j = r2 - d(1,j)``, plus ``penalty`` for each agent that
+    collided (one number for all, or one per agent).
     """
     r = np.empty(len(d))
     r[0] = 1.0 - d[1]

@@ -297,7 +297,8 @@ class TrackingParallelEnv(ParallelEnv):
         self._lost = 0 if self._visible[1] else self._lost + 1
 
         penalised = collided if self.config.collision == "contact" else with_player
-        r = game_rewards(self._d, penalised, COLLISION_PENALTY)
+        penalty = np.where(with_player, self.config.player_contact_penalty, COLLISION_PENALTY)
+        r = game_rewards(self._d, penalised, penalty)
         rewards = {a: float(r[self._index[a]]) for a in self.agents}
         terminated = self._lost >= LOST_STEPS
         truncated = not terminated and self._step >= self.config.max_steps

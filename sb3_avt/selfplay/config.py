@@ -7,6 +7,7 @@ from typing import Any
 
 from sb3_avt.common.config_io import apply_overrides, build, load_preset
 from sb3_avt.envs.config import EnvConfig
+from sb3_avt.envs.constants import COLLISION_PENALTY
 from sb3_avt.envs.single_agent import ROLES
 from sb3_avt.pool.zoo import STRATEGIES
 
@@ -20,6 +21,7 @@ class GameConfig:
     max_steps: int = 500
     augment: bool = False
     collision: str = "contact"  # which contacts are penalised: contact (any) or players (EnvConfig)
+    player_contact_penalty: float = COLLISION_PENALTY  # a step touching another player (EnvConfig)
     range_readings: int = 0  # range readings of walls and obstacles in the tracker's state (EnvConfig)
     random_obstacles: int = 0  # boxes of random size and place added to the room every episode (EnvConfig)
 
@@ -32,6 +34,7 @@ class GameConfig:
             augment=self.augment,
             scripted=scripted,
             collision=self.collision,
+            player_contact_penalty=self.player_contact_penalty,
             range_readings=self.range_readings,
             random_obstacles=self.random_obstacles,
         )
