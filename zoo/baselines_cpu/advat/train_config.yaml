@@ -1,0 +1,52 @@
+method: advat
+seed: 0
+interactions: 2000000
+num_games: 4
+image_size: 120
+augment: false
+scene: simple_room
+max_steps: 500
+num_distractors: 2
+renderer: auto
+attention: null
+network:
+  lstm_hidden_size: 256
+  conv_lstm_channels: 32
+  conv_lstm_kernel: 3
+  attention_channels: 16
+  feature_channels: 16
+wall_seconds: 4644.0
+cpu_seconds: 8309.0
+phase_interactions: 10000
+target_phase_interactions: 10000
+checkpoint_every: 5000
+normalize_reward: true
+zoo: zoo/meta
+strategy: uniform
+pools_root: zoo/baselines_cpu
+runs_root: runs/baselines_cpu
+device: cpu
+tracker:
+  learning_rate: 0.001
+  n_steps: 64
+  batch_size: 128
+  n_epochs: 4
+  gamma: 0.9
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.01
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+target:
+  learning_rate: 0.001
+  n_steps: 64
+  batch_size: 128
+  n_epochs: 4
+  gamma: 0.9
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.03
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+threads: 2
+wandb: offline
