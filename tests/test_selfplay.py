@@ -265,6 +265,32 @@ def test_config_errors():
         MetaConfig.from_preset("quick", ["finetune.navigator_games=9"])
 
 
+def test_finetune_replaces_the_games_distractors_and_contact_price_for_its_games_only(tmp_path, tiny_pool):
+    """``finetune.num_distractors`` / ``finetune.player_contact_penalty`` give the fine-tuning games
+    the world that ``game.*`` overrides gave them in issue 14's levers, while self-play keeps the
+    game's; unset, the fine-tuning plays the game's world (the behaviour before the switch)."""
+    from sb3_avt.selfplay.trainer import TrackerFinetuner
+
+    stock = MetaConfig.from_preset("quick")
+    assert stock.finetune_env_config() == stock.game.env_config()
+    lever = MetaConfig.from_preset("quick", ["game.num_distractors=[2, 4]", "game.player_contact_penalty=-3"])
+    over = ["finetune.num_distractors=[2, 4]", "finetune.player_contact_penalty=-3"]
+    config = MetaConfig.from_preset(
+        "quick", [*over, f"zoo={tiny_pool.root}", f"run_dir={tmp_path}", "wandb=disabled"]
+    )
+    assert config.finetune_env_config() == lever.game.env_config()
+    assert config.game == stock.game  # self-play's world is unchanged
+    finetuner = TrackerFinetuner(config, progress=False)
+    try:
+        assert finetuner.env.config == lever.game.env_config()
+    finally:
+        finetuner.close()
+    with pytest.raises(ValueError, match=r"finetune: num_distractors=\(3, 9\) out of range"):
+        MetaConfig.from_preset("quick", ["finetune.num_distractors=[3, 9]"])
+    with pytest.raises(ValueError, match="finetune: player_contact_penalty=5.0 invalid"):
+        MetaConfig.from_preset("quick", ["finetune.player_contact_penalty=5"])
+
+
 def test_finetune_and_evaluate_meta_on_a_tiny_pool(tmp_path, tiny_finetune):
     from sb3_avt.evaluate_meta import main as evaluate_meta
 

@@ -34,5 +34,7 @@ finetune:
   ent_coef: null  # null keeps the tracker's own entropy bonus
   num_games: 8
   navigator_games: 0  # games whose target and distractors are the scripted Nav-x walkers
+  num_distractors: null  # the fine-tuning games' distractor range (null: the game's)
+  player_contact_penalty: null  # a fine-tuning step touching another player (null: the game's)
 threads: 1
 wandb: offline

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -109,7 +110,9 @@ class FinetuneConfig:
     ``gamma``, ``gae_lambda`` and ``ent_coef`` (optional) replace the discount, the GAE lambda and
     the entropy bonus the tracker was trained with; ``None`` keeps them. ``navigator_games`` of the ``num_games`` games have their
     target and distractors driven by the scripted navigator (the Nav-x walkers) instead of by pool
-    teams; 0, the SPEC's fine-tuning, uses pool teams only.
+    teams; 0, the SPEC's fine-tuning, uses pool teams only. ``num_distractors`` and
+    ``player_contact_penalty`` (optional) replace the ``game`` section's for the fine-tuning games
+    only, so that the self-play of the same preset keeps the game's (``None`` keeps them; issue 14).
     """
 
     interactions: int = 500_000
@@ -120,6 +123,8 @@ class FinetuneConfig:
     gae_lambda: float | None = None
     ent_coef: float | None = None
     navigator_games: int = 0
+    num_distractors: tuple[int, int] | None = None
+    player_contact_penalty: float | None = None
 
     def overrides(self) -> dict[str, float]:
         """The RecurrentPPO arguments that replace the loaded tracker's (learning rate included)."""
@@ -155,6 +160,10 @@ class MetaConfig:
 
     def __post_init__(self) -> None:
         self.game.env_config()  # validates scene and distractor range
+        try:
+            self.finetune_env_config()  # and the fine-tuning's replacements
+        except ValueError as e:
+            raise ValueError(f"finetune: {e}") from None
         sp = self.selfplay
         bad = [r for r in sp.order if r not in ROLES]
         if bad or not sp.order:
@@ -194,6 +203,19 @@ class MetaConfig:
             raise ValueError(f"threads={self.threads!r} invalid; valid: a positive int")
         if self.pool_mode not in POOL_MODES:
             raise ValueError(f"pool_mode={self.pool_mode!r} invalid; valid: {list(POOL_MODES)}")
+
+    def finetune_env_config(self) -> EnvConfig:
+        """The fine-tuning games' world: the ``game`` section's, with ``finetune``'s replacements."""
+        ft, game = self.finetune, self.game
+        return dataclasses.replace(
+            game,
+            num_distractors=game.num_distractors if ft.num_distractors is None else ft.num_distractors,
+            player_contact_penalty=(
+                game.player_contact_penalty
+                if ft.player_contact_penalty is None
+                else ft.player_contact_penalty
+            ),
+        ).env_config()
 
     def ppo(self, role: str) -> PPOConfig:
         if role not in ROLES:

@@ -280,7 +280,7 @@ class TrackerFinetuner(StageTrainer):
         ft = config.finetune
         gamma = config.tracker.gamma if ft.gamma is None else ft.gamma
         self.env = SelfPlayVecEnv(
-            config.game.env_config(),
+            config.finetune_env_config(),
             "tracker",
             PoolOpponents(self.pool, ft.strategy),
             num_games=ft.num_games,
