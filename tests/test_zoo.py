@@ -207,6 +207,47 @@ def test_custom_classes_need_registering(zoo: Zoo) -> None:
     assert type(zoo.load(zoo.add("target", custom, step=2))) is MyPPO
 
 
+def test_copy_from_ships_an_entry_byte_for_byte_and_never_replaces(
+    tmp_path: Path, zoo: Zoo, ppo: PPO
+) -> None:
+    scratch = Zoo.create(tmp_path / "scratch")
+    entry = scratch.add("tracker", ppo, step=40, metrics={"meta_tracker": True}, config={"a": 1}, run="run-1")
+    copied = zoo.copy_from(scratch, entry)
+    assert (zoo.root / copied.file).read_bytes() == (scratch.root / entry.file).read_bytes()
+    assert copied == entry  # the same record: file name, sha256, run, metrics, config
+    assert Zoo.open(zoo.root).get("tracker", 40) == copied and not zoo.verify(raise_errors=False)
+    obs = ppo.observation_space.sample()
+    assert (
+        zoo.load_policy(copied).predict(obs, deterministic=True)[0] == ppo.predict(obs, deterministic=True)[0]
+    )
+    with pytest.raises(ZooError, match="already lists 'tracker' at step 40"):
+        zoo.copy_from(scratch, entry)
+    path = scratch.root / entry.file
+    path.write_bytes(path.read_bytes()[:-1])
+    with pytest.raises(ZooError, match="is corrupt"):
+        Zoo.create(tmp_path / "other").copy_from(scratch, entry)
+    assert not Zoo.open(tmp_path / "other").entries()
+
+
+def test_copy_entry_script(tmp_path: Path, zoo: Zoo, ppo: PPO, capsys: pytest.CaptureFixture) -> None:
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "copy_entry", Path(__file__).parents[1] / "scripts/copy_entry.py"
+    )
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    scratch = Zoo.create(tmp_path / "scratch")
+    scratch.add("tracker", ppo, step=7)
+    args = [str(scratch.root), str(zoo.root), "--role", "tracker", "--step"]
+    script.main([*args, "7"])
+    assert zoo.get("tracker", 7).sha256 == scratch.get("tracker", 7).sha256
+    for bad, why in (("7", "already lists 'tracker' at step 7"), ("8", "8")):
+        with pytest.raises(SystemExit) as exit_:
+            script.main([*args, bad])
+        assert exit_.value.code == 2 and why in capsys.readouterr().err
+
+
 # ----------------------------------------------------------------------------- refusals
 def test_corrupt_file_is_refused(zoo: Zoo, ppo: PPO) -> None:
     entry = zoo.add("target", ppo, step=10)

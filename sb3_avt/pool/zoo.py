@@ -499,6 +499,42 @@ class Zoo:
             self._refresh()
         return entry
 
+    def copy_from(self, source: Zoo, entry: Entry) -> Entry:
+        """List ``source``'s ``entry`` in this pool too: its file copied byte for byte (checked against
+        the source manifest's sha256) and its manifest record kept, run id, metrics and config included.
+
+        This is how a checkpoint trained into a scratch copy of a pool (a candidate, e.g. one lever of
+        issue 14) is shipped into the pool it belongs in without being re-saved. Refused (``ZooError``)
+        when this pool already lists ``(entry.role, entry.step)``: an entry is never replaced this way.
+        """
+        data = source._read(entry)  # verifies the sha256
+        folder = pool_path(self.root, entry.role, folder=True)
+        folder.mkdir(exist_ok=True)
+        with _lock(self.root):
+            self._stamp = None
+            self._refresh()
+            old = next((e for e in self._entries if e.key == entry.key), None)
+            if old is not None:
+                raise ZooError(
+                    f"pool {self.root} already lists {entry.role!r} at step {entry.step} ({old.file}); "
+                    "copy_from never replaces an entry"
+                )
+            final = pool_path(
+                self.root, f"{entry.role}/{entry.role}-{entry.step:010d}-{entry.sha256[:12]}.zip"
+            )
+            tmp = pool_path(self.root, f"{entry.role}/{_TMP_PREFIX}{uuid.uuid4().hex}.zip")
+            try:
+                _fsync(tmp, data)
+                os.replace(tmp, final)
+                copied = dataclasses.replace(entry, file=final.relative_to(self.root).as_posix())
+                self._write_manifest([*self._entries, copied])
+            except BaseException:
+                tmp.unlink(missing_ok=True)
+                final.unlink(missing_ok=True)
+                raise
+            self._refresh()
+        return copied
+
     def remove(self, role: str, step: int, run: str | None = None) -> None:
         """Unlist the entry of ``role`` at ``step`` and delete its file.
 
