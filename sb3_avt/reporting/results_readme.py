@@ -227,6 +227,24 @@ def _read_meta_table(
         entry.settings.append(f"{scene}/{setting}")
 
 
+def read_measured(path: str | Path, method: str | None = None) -> list[Measured]:
+    """The rows of one results file (``evaluate``'s or ``evaluate_meta``'s table), read as the report
+    reads them (scene and setting from the file, the method from its metadata unless ``method``).
+
+    Raises:
+        ValueError: the file holds no such rows (e.g. a curriculum or an adversarial test's file).
+        OSError: it cannot be read.
+    """
+    path = Path(path)
+    out = CollectedResults(path.parent)
+    entry = _read_one(path, path.name, method, out)
+    if entry.kind not in ("results", "meta_table") or not out.measured:
+        raise ValueError(
+            f"{path} has no evaluation rows (a {entry.kind} file); valid: a file of evaluate or evaluate_meta"
+        )
+    return out.measured
+
+
 def _read_one(path: Path, name: str, chosen: str | None, out: CollectedResults) -> ResultsFile:
     entry = ResultsFile(name, "other")
     try:
@@ -552,6 +570,7 @@ __all__ = [
     "collect_results",
     "curriculum_markdown",
     "files_markdown",
+    "read_measured",
     "report_markdown",
     "write_report",
 ]
