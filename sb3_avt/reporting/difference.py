@@ -2,8 +2,8 @@
 
 A's and B's episodes are independent samples (other trackers, or other seeds), so the standard
 error of ``A - B`` is ``sqrt(se_A**2 + se_B**2)``; ``z`` is the difference in those units (about 2 or
-more: unlikely to be noise). Metrics without a standard error in the files (``mislead``, ``lost``,
-``Freq``) are shown as they are, and their difference without one.
+more: unlikely to be noise). A metric without a standard error in a file (e.g. ``Freq``) is shown as
+it is, and its difference without one. ``collisions``: steps an episode in contact with anything.
 """
 
 from __future__ import annotations
@@ -19,8 +19,8 @@ from sb3_avt.reporting.results_readme import read_measured
 from sb3_avt.reporting.tables import markdown_table
 
 #: Metrics a comparison may show; the first two are the default.
-METRICS = ("AR", "SR", "EL", "mislead", "lost", "Freq")
-_FORMATS = {"AR": "{:.1f}", "EL": "{:.0f}"}
+METRICS = ("AR", "SR", "EL", "mislead", "lost", "Freq", "collisions")
+_FORMATS = {"AR": "{:.1f}", "EL": "{:.0f}", "collisions": "{:.1f}"}
 
 __all__ = ["METRICS", "Difference", "compare_files", "difference_markdown", "differences"]
 
