@@ -27,6 +27,12 @@ TOUCH = 0.8  # m: the nearest player this close at a contact step is what the tr
 MOVING = 0.05  # m/s towards the other body
 
 
+def _along(poses: np.ndarray, velocity: np.ndarray, i: int, direction: np.ndarray) -> float:
+    """Player ``i``'s commanded speed along ``direction`` (its heading is the one the step kept)."""
+    yaw = poses[i, 2]
+    return float(velocity[i, 0] * (np.cos(yaw) * direction[0] + np.sin(yaw) * direction[1]))
+
+
 def main(pool: str, episodes: int) -> None:
     th.set_num_threads(1)
     th.manual_seed(0)  # the sampled actions
@@ -49,13 +55,9 @@ def main(pool: str, episodes: int) -> None:
                 walls += 1
                 continue
             to_k = (p[k, :2] - p[0, :2]) / max(d[k - 1], 1e-6)
-
-            def along(i: int, direction: np.ndarray) -> float:
-                return float(v[i, 0] * (np.cos(p[i, 2]) * direction[0] + np.sin(p[i, 2]) * direction[1]))
-
             who.append(k)
-            tracker_in.append(along(0, to_k) > MOVING)
-            other_in.append(along(k, -to_k) > MOVING)
+            tracker_in.append(_along(p, v, 0, to_k) > MOVING)
+            other_in.append(_along(p, v, k, -to_k) > MOVING)
     env.close()
     who, t, o = np.array(who), np.array(tracker_in), np.array(other_in)
     print(
