@@ -256,7 +256,15 @@ def test_config_errors():
     with pytest.raises(ValueError, match="num_distractors"):
         MetaConfig.from_preset("quick", ["game.num_distractors=[0, 7]"])
     assert MetaConfig.from_preset("paper").selfplay.total_interactions == 2_000_000
-    assert MetaConfig.from_preset("paper").finetune.interactions == 500_000
+    paper = MetaConfig.from_preset(
+        "paper"
+    )  # issue 14's teacher: 2M, 6 of 8 games on the walkers, 2-4 distractors
+    assert (paper.finetune.interactions, paper.finetune.navigator_games, paper.finetune.gamma) == (
+        2_000_000,
+        6,
+        0.99,
+    )
+    assert paper.finetune_env_config().num_distractors == (2, 4) and paper.game.num_distractors == (0, 4)
     with pytest.raises(ValueError, match="finetune.gamma=1.5 invalid"):
         MetaConfig.from_preset("quick", ["finetune.gamma=1.5"])
     with pytest.raises(
