@@ -7,8 +7,11 @@ and the fine-tuning's time file, and keeps, per lever: the overrides, the tracke
 the wall and CPU seconds of the fine-tuning, and AR / SR / EL / mislead / lost / collisions (steps in
 contact with a wall, an obstacle or a player, an episode's mean) per setting and rule.
 RUN_DIR/eval_obstacles.json, where ``obstacle_eval.sh`` wrote it (the room with 4 random
-obstacles, contact rule), is kept as the rule ``"contact, 4 random obstacles"``; a lever already
-in the file keeps its other rows.
+obstacles, contact rule), is kept as the rule ``"contact, 4 random obstacles"``, and
+RUN_DIR/cone/meta_tracker.json (``evaluate_meta --visibility cone``: Nav-0..4 and Meta-2 under the
+SPEC's rule) as ``"cone"``; a lever already in the file keeps its other rows. The cone tables live
+here and not as results files of their own, so that ``python -m sb3_avt.report`` never reads a
+candidate as the shipped teacher.
 """
 
 from __future__ import annotations
@@ -28,6 +31,16 @@ def _time(path: Path) -> dict[str, float]:
     system = float(re.search(r"System time \(seconds\): ([\d.]+)", text).group(1))
     h, m, s = ([0] + [float(x) for x in re.search(r"Elapsed .*: ([\d:.]+)", text).group(1).split(":")])[-3:]
     return {"wall_s": h * 3600 + m * 60 + s, "cpu_s": user + system}
+
+
+def add_cone(lever: dict, table: dict) -> None:
+    """``evaluate_meta``'s cone-rule table (``meta_tracker.json``) as the lever's rule ``"cone"``."""
+    keys = ("AR", "AR_se", "SR", "SR_se", "EL", "mislead", "lost", "Freq")
+    lever["rules"]["cone"] = {
+        "command": table["command"],
+        "tracker": table["tracker"],
+        "settings": {k: {x: row.get(x) for x in keys} for k, row in table["rows"].items()},
+    }
 
 
 def main(name: str, run: str, overrides: str) -> None:
@@ -56,6 +69,9 @@ def main(name: str, run: str, overrides: str) -> None:
                 for k, v in data["results"].items()
             },
         }
+    cone = Path(run) / "cone" / "meta_tracker.json"
+    if cone.exists():
+        add_cone(lever, json.loads(cone.read_text()))
     levers[name] = lever
     tmp = OUT.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(levers, indent=2) + "\n")
