@@ -11,18 +11,16 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 from sb3_avt.reporting.comparison import Measured
-from sb3_avt.reporting.results_readme import read_measured
 from sb3_avt.reporting.tables import markdown_table
 
 #: Metrics a comparison may show; the first two are the default.
 METRICS = ("AR", "SR", "EL", "mislead", "lost", "Freq", "collisions")
 _FORMATS = {"AR": "{:.1f}", "EL": "{:.0f}", "collisions": "{:.1f}"}
 
-__all__ = ["METRICS", "Difference", "compare_files", "difference_markdown", "differences"]
+__all__ = ["METRICS", "Difference", "difference_markdown", "differences"]
 
 
 @dataclass(frozen=True)
@@ -122,10 +120,3 @@ def difference_markdown(found: Sequence[Difference], label_a: str = "A", label_b
             ]
         rows.append(cells)
     return markdown_table(header, rows)
-
-
-def compare_files(
-    a: str | Path, b: str | Path, metrics: Sequence[str] = ("AR", "SR"), labels: tuple[str, str] = ("A", "B")
-) -> str:
-    """:func:`difference_markdown` of two results files (read as the report reads them)."""
-    return difference_markdown(differences(read_measured(a), read_measured(b), metrics), *labels)
