@@ -353,3 +353,26 @@ def test_the_teachers_levers_are_config_switches_with_todays_defaults():
         MetaConfig.from_preset("paper", ["game.collision=walls"])
     with pytest.raises(ValueError, match="finetune.gae_lambda=1.5 invalid"):
         MetaConfig.from_preset("paper", ["finetune.gae_lambda=1.5"])
+
+
+def test_finetune_start_step_continues_a_meta_tracker_or_refuses_a_missing_one(tmp_path, tiny_pool):
+    """``finetune.start_step`` picks the tracker to fine-tune (issue 14's longer fine-tunings continue
+    the pool's meta tracker); unset, the latest self-play snapshot, as the SPEC's fine-tuning."""
+    from sb3_avt.selfplay.trainer import TrackerFinetuner
+
+    base = [f"zoo={tiny_pool.root}", "wandb=disabled"]
+    for start, expected in ((None, 100), (150, 150)):
+        over = [] if start is None else [f"finetune.start_step={start}"]
+        config = MetaConfig.from_preset("quick", [*base, f"run_dir={tmp_path / str(start)}", *over])
+        finetuner = TrackerFinetuner(config, progress=False)
+        try:
+            assert finetuner.state["start_step"] == expected
+        finally:
+            finetuner.close()
+    config = MetaConfig.from_preset("quick", [*base, f"run_dir={tmp_path / 'bad'}", "finetune.start_step=7"])
+    with pytest.raises(
+        ValueError, match=r"finetune.start_step=7 is not a tracker of .*; valid: null or one of \[100, 150\]"
+    ):
+        TrackerFinetuner(config, progress=False)
+    with pytest.raises(ValueError, match="finetune.start_step=-1 invalid; valid: null or a tracker step"):
+        MetaConfig.from_preset("quick", ["finetune.start_step=-1"])

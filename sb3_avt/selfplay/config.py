@@ -113,6 +113,8 @@ class FinetuneConfig:
     teams; 0, the SPEC's fine-tuning, uses pool teams only. ``num_distractors`` and
     ``player_contact_penalty`` (optional) replace the ``game`` section's for the fine-tuning games
     only, so that the self-play of the same preset keeps the game's (``None`` keeps them; issue 14).
+    ``start_step`` names the pool's tracker entry to fine-tune (``None``, the SPEC's: the latest
+    self-play snapshot); a meta tracker's step continues its fine-tuning (issue 14's longer runs).
     """
 
     interactions: int = 500_000
@@ -125,6 +127,7 @@ class FinetuneConfig:
     navigator_games: int = 0
     num_distractors: tuple[int, int] | None = None
     player_contact_penalty: float | None = None
+    start_step: int | None = None
 
     def overrides(self) -> dict[str, float]:
         """The RecurrentPPO arguments that replace the loaded tracker's (learning rate included)."""
@@ -196,6 +199,11 @@ class MetaConfig:
             raise ValueError(
                 f"finetune.navigator_games={ft.navigator_games!r} invalid; valid: 0 to "
                 f"finetune.num_games={ft.num_games}"
+            )
+        start = ft.start_step
+        if start is not None and (type(start) is not int or start < 0):
+            raise ValueError(
+                f"finetune.start_step={start!r} invalid; valid: null or a tracker step of the pool"
             )
         if self.wandb not in ("offline", "online", "disabled"):
             raise ValueError(f"wandb={self.wandb!r} invalid; valid: 'offline', 'online', 'disabled'")

@@ -33,7 +33,7 @@ from sb3_avt.common.trainer import StageTrainer
 from sb3_avt.envs.observations import range_readings_of
 from sb3_avt.envs.single_agent import ROLES
 from sb3_avt.policies.meta import meta_policy_kwargs
-from sb3_avt.pool.zoo import Zoo, ZooError
+from sb3_avt.pool.zoo import Entry, Zoo, ZooError
 from sb3_avt.selfplay.algorithm import SelfPlayPPO
 from sb3_avt.selfplay.callbacks import phase_callbacks
 from sb3_avt.selfplay.config import MetaConfig
@@ -292,14 +292,7 @@ class TrackerFinetuner(StageTrainer):
             source, entry = self.checkpoints, checkpoint_entry(self.checkpoints, self.state, "tracker")
         else:
             source = self.pool
-            entry = max(
-                (
-                    e
-                    for e in self.pool.entries("tracker")
-                    if not e.metrics.get("meta_tracker") and not e.metrics.get("student")
-                ),
-                key=lambda e: e.step,
-            )
+            entry = self._start_entry(ft.start_step)
             self.state.update({"interactions": 0, "start_step": entry.step})
             save_run_info(self.run_dir, config, config.seed)
         wanted, has = config.game.range_readings, range_readings_of(source.spaces(entry)[0])
@@ -318,6 +311,22 @@ class TrackerFinetuner(StageTrainer):
         if "normalizer" in self.state:
             self.env.normalizer.load_state_dict(self.state["normalizer"])
         self._every = max(1, config.selfplay.snapshot_every)
+
+    def _start_entry(self, step: int | None) -> Entry:
+        """The tracker to fine-tune: the latest self-play snapshot, or the entry at ``step``."""
+        trackers = self.pool.entries("tracker")
+        if step is None:
+            return max(
+                (e for e in trackers if not e.metrics.get("meta_tracker") and not e.metrics.get("student")),
+                key=lambda e: e.step,
+            )
+        found = [e for e in trackers if e.step == step and not e.metrics.get("student")]
+        if not found:
+            valid = sorted({e.step for e in trackers if not e.metrics.get("student")})
+            raise ValueError(
+                f"finetune.start_step={step} is not a tracker of {self.pool.root}; valid: null or one of {valid}"
+            )
+        return found[0]
 
     def checkpoint(self) -> None:
         """Save the models and the run state now, so ``resume=True`` continues from here (Ctrl-C)."""
