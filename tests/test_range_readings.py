@@ -16,7 +16,7 @@ from sb3_avt.envs import EnvConfig
 from sb3_avt.envs.constants import RANGE_MAX
 from sb3_avt.envs.observations import range_readings_of, state_space
 from sb3_avt.envs.tracking_env import TrackingParallelEnv
-from sb3_avt.policies.meta import meta_policy_kwargs, widen_for_ranges
+from sb3_avt.policies.meta import meta_policy_kwargs, widen_inputs
 from sb3_avt.pool.zoo import Zoo
 
 
@@ -94,7 +94,7 @@ def _tracker(range_readings: int, seed: int) -> RecurrentPPO:
 
 def test_a_widened_tracker_acts_and_values_as_the_one_it_came_from():
     source, target = _tracker(0, seed=3), _tracker(6, seed=4)
-    widen_for_ranges(source.policy, target.policy)
+    widen_inputs(source.policy, target.policy)
     rng = np.random.default_rng(5)
     obs = {k: rng.uniform(0, 1, (5, *s.shape)).astype(np.float32) for k, s in state_space(6).spaces.items()}
     obs["mask"][:] = 0.0
@@ -112,8 +112,8 @@ def test_a_widened_tracker_acts_and_values_as_the_one_it_came_from():
     np.testing.assert_allclose(v_wide.numpy(), v_narrow.numpy(), atol=1e-6)
     assert not th.allclose(target.policy.lstm_actor.weight_ih_l0[:, -6:], th.ones(1))  # zeros, not junk
     assert th.count_nonzero(target.policy.lstm_actor.weight_ih_l0[:, -6:]) == 0
-    with pytest.raises(ValueError, match="needs a source without range readings"):
-        widen_for_ranges(target.policy, source.policy)
+    with pytest.raises(ValueError, match="needs a target whose inputs extend the source's"):
+        widen_inputs(target.policy, source.policy)
 
 
 def test_finetuning_with_readings_widens_the_self_play_tracker_and_evaluates(tmp_path, tiny_finetune):

@@ -10,6 +10,7 @@ game:
   collision: contact  # contact: any contact is penalised; players: only other players (issue 14)
   player_contact_penalty: -1.0  # what a step touching another player costs (-1: the SPEC; a training switch, issue 14)
   range_readings: 0  # range readings of walls and obstacles in the tracker's state (0: none; issue 14)
+  tracker_motion: false  # the tracker's own velocity and blocked flag in its state (issue 14)
   random_obstacles: 0  # boxes of random size and place added to the room every episode (issue 12)
 selfplay:
   total_interactions: 120000

@@ -20,7 +20,7 @@ from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy
 
 from sb3_avt.distill.config import DistillConfig
 from sb3_avt.envs.constants import NUM_ACTIONS
-from sb3_avt.envs.observations import both_space, range_readings_of, state_space
+from sb3_avt.envs.observations import both_space, motion_of, range_readings_of, state_space
 from sb3_avt.policies.visual import VisualTrackerPolicy
 from sb3_avt.pool.zoo import Entry, Zoo, ZooError
 
@@ -138,12 +138,13 @@ def load_teacher(zoo: Zoo, entry: Entry, device: th.device | str = "cpu") -> Rec
         ValueError: it is not a recurrent (LSTM) policy.
     """
     try:
-        # a meta tracker trained with range readings (issue 14) reads them; its games give them
-        ranges = range_readings_of(zoo.spaces(entry)[0])
+        # a meta tracker trained with range readings or its motion (issue 14) reads them; its games
+        # give them
+        space = zoo.spaces(entry)[0]
         policy = zoo.load_policy(
             entry,
             device=device,
-            expect_observation_space=state_space(ranges),
+            expect_observation_space=state_space(range_readings_of(space), motion_of(space)),
             expect_action_space=ACTION_SPACE,
         )
     except ZooError as e:

@@ -33,7 +33,7 @@ from sb3_avt.distill.beta import BetaSchedule, ConstantBeta
 from sb3_avt.distill.buffer import Episode, compress_frame
 from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.models import load_teacher
-from sb3_avt.envs.observations import range_readings_of
+from sb3_avt.envs.observations import motion_of, range_readings_of
 from sb3_avt.policies.visual import VisualTrackerPolicy
 from sb3_avt.pool.zoo import Entry, Zoo
 from sb3_avt.selfplay.opponents import PoolOpponents
@@ -102,7 +102,7 @@ class DaggerSampler:
         self.env = env
         self.student = student
         self.teacher = teacher
-        self._teacher_keys = tuple(teacher.observation_space.spaces)  # STATE_KEYS [+ "ranges"]
+        self._teacher_keys = tuple(teacher.observation_space.spaces)  # STATE_KEYS [+ "ranges", "motion"]
         self.beta = beta if beta is not None else ConstantBeta(0.0)
         self.window = window
         self.rng = rng if rng is not None else np.random.default_rng()
@@ -259,9 +259,9 @@ def make_sampler(
         device: where the teacher runs (the student stays where it is).
     """
     teacher_policy = load_teacher(zoo, teacher, device)
-    ranges = range_readings_of(teacher_policy.observation_space)  # the games give what it reads
+    space = teacher_policy.observation_space  # the games give what it reads
     env = SelfPlayVecEnv(
-        replace(config.game.env_config(), range_readings=ranges),
+        replace(config.game.env_config(), range_readings=range_readings_of(space), tracker_motion=motion_of(space)),
         "tracker",
         PoolOpponents(zoo, config.sampler.strategy),
         num_games=config.sampler.games_per_sampler,

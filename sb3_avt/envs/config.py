@@ -66,6 +66,11 @@ class EnvConfig:
             the number of range readings of walls and obstacles around the tracker, ``1..32``, added
             to the tracker's grounded state as ``ranges`` (see
             :data:`~sb3_avt.envs.constants.RANGE_MAX`); target and distractors never get them.
+        tracker_motion: ``False`` (the default, the grounded state every pool here was trained with)
+            or ``True``: the tracker's grounded state also holds ``motion``, its own smoothed
+            velocity and whether its last move was blocked by a contact (issue 14: a body that
+            touches another keeps its place, and without this the tracker cannot tell that it is
+            pushing against a walker behind it); target and distractors never get it.
         random_obstacles: ``0`` (the default: the scene as it is) or ``1..8`` boxes of random size,
             place and wall texture added to the scene every episode (the room's own wall looks, or
             with ``augment`` the looks it draws from); they block, hide and collide like the scene's
@@ -86,6 +91,7 @@ class EnvConfig:
     collision: str = "contact"
     player_contact_penalty: float = COLLISION_PENALTY
     range_readings: int = 0
+    tracker_motion: bool = False
     random_obstacles: int = 0
 
     def __post_init__(self) -> None:
@@ -138,6 +144,13 @@ class EnvConfig:
         if r and self.observation == "image":
             raise ValueError(
                 f"range_readings={r} needs the grounded state; valid with observation 'state' or 'both', "
+                "not 'image'"
+            )
+        if not isinstance(self.tracker_motion, bool):
+            raise ValueError(f"tracker_motion={self.tracker_motion!r} invalid; valid: True or False")
+        if self.tracker_motion and self.observation == "image":
+            raise ValueError(
+                "tracker_motion=True needs the grounded state; valid with observation 'state' or 'both', "
                 "not 'image'"
             )
         k = self.random_obstacles

@@ -42,6 +42,12 @@ FLIP_ACTIONS = np.array([0, 1, 3, 2, 5, 4, 6], dtype=np.int64)
 
 #: Smoothing filter on learned agents: v_t = ALPHA * v_{t-1} + (1 - ALPHA) * v_cmd.
 SMOOTHING_ALPHA = 0.6
+#: The tracker's ``motion`` readings (``EnvConfig.tracker_motion``, issue 14): its smoothed velocity
+#: divided by these (m/s, rad/s: the forward speed and the turn rate of the action table), and a
+#: blocked flag; the Box bound covers the per-episode speed scales (at most 1.2).
+MOTION_SCALE = (2.0, math.radians(45.0))
+MOTION_FEATURES = 3
+MOTION_BOUND = 2.0
 #: Per-episode speed scale ranges (linear, angular).
 LINEAR_SCALE_RANGE = (0.8, 1.2)
 ANGULAR_SCALE_RANGE = (0.7, 1.2)

@@ -10,6 +10,9 @@ Grounded state of agent ``i`` (a ``gymnasium.spaces.Dict``, fixed shape so SB3 c
 - ``ranges`` (the tracker's only, with ``EnvConfig.range_readings`` ``R > 0``): ``(R,)`` float32 in
   ``0..1``, how near walls and obstacles are around it, ``1 - distance / RANGE_MAX`` (0: nothing within
   ``RANGE_MAX``; the first ray straight ahead, then counter-clockwise; :meth:`sb3_avt.envs.world.World.ranges`).
+- ``motion`` (the tracker's only, with ``EnvConfig.tracker_motion``): ``(3,)`` float32, the tracker's
+  own smoothed velocity after its last action, ``(v / 2 m/s, w / 45 deg/s)``, and ``1`` if its last
+  move was blocked by a contact (else ``0``); what it would feel of its own body (issue 14).
 - ``tracker_action``: ``(7,)`` float32 one-hot of the tracker's action, 0 for the tracker itself.
   The env fills in the tracker's last executed action; a caller that lets the tracker act first
   (self-play, SPEC section 4) overwrites it with :func:`with_tracker_action`.
@@ -27,7 +30,16 @@ import numpy as np
 from gymnasium import spaces
 
 from sb3_avt.envs.config import OBSERVATIONS
-from sb3_avt.envs.constants import MAX_AGENTS, MAX_RHO_OBS, NUM_ACTIONS, POSE_FEATURES, RHO_OBS_SCALE
+from sb3_avt.envs.constants import (
+    MAX_AGENTS,
+    MAX_RHO_OBS,
+    MOTION_BOUND,
+    MOTION_FEATURES,
+    MOTION_SCALE,
+    NUM_ACTIONS,
+    POSE_FEATURES,
+    RHO_OBS_SCALE,
+)
 from sb3_avt.envs.dynamics import wrap_angle
 
 
@@ -42,9 +54,9 @@ def pose_bounds() -> tuple[float, float]:
     return -MAX_RHO_OBS, MAX_RHO_OBS
 
 
-def state_space(range_readings: int = 0) -> spaces.Dict:
+def state_space(range_readings: int = 0, motion: bool = False) -> spaces.Dict:
     """The grounded-state observation space: every role's, and with ``range_readings > 0`` the
-    tracker's, which then also holds ``ranges``."""
+    tracker's, which then also holds ``ranges`` (and with ``motion``, ``motion``)."""
     low, high = pose_bounds()
     keys = {
         "poses": spaces.Box(low, high, shape=(MAX_AGENTS, POSE_FEATURES), dtype=np.float32),
@@ -53,6 +65,8 @@ def state_space(range_readings: int = 0) -> spaces.Dict:
     }
     if range_readings:
         keys["ranges"] = spaces.Box(0.0, 1.0, shape=(range_readings,), dtype=np.float32)
+    if motion:
+        keys["motion"] = spaces.Box(-MOTION_BOUND, MOTION_BOUND, shape=(MOTION_FEATURES,), dtype=np.float32)
     return spaces.Dict(keys)
 
 
@@ -63,11 +77,23 @@ def range_readings_of(space: spaces.Space) -> int:
     return 0
 
 
+def motion_of(space: spaces.Space) -> bool:
+    """Whether an observation space holds the tracker's ``motion`` readings."""
+    return isinstance(space, spaces.Dict) and "motion" in space.spaces
+
+
+def motion_readings(velocity: np.ndarray, blocked: bool) -> np.ndarray:
+    """The ``motion`` key from the tracker's smoothed ``(v m/s, w rad/s)`` and its blocked flag."""
+    return np.array(
+        [velocity[0] / MOTION_SCALE[0], velocity[1] / MOTION_SCALE[1], float(blocked)], dtype=np.float32
+    )
+
+
 @dataclass(frozen=True)
 class TrackerView:
     """What a tracker reads of a game, as the env's arguments: ``observation`` (one of
-    ``EnvConfig``'s ``OBSERVATIONS``), the image side ``image_size`` and how many
-    ``range_readings`` its state holds. One value travels from a loaded policy (:meth:`of`) to
+    ``EnvConfig``'s ``OBSERVATIONS``), the image side ``image_size``, how many
+    ``range_readings`` its state holds and whether it holds its ``motion``. One value travels from a loaded policy (:meth:`of`) to
     every game it plays (:meth:`env_kwargs`), so an entry point that adds a reading changes one
     place.
 
@@ -78,6 +104,7 @@ class TrackerView:
     observation: str = "state"
     image_size: int = 120
     range_readings: int = 0
+    motion: bool = False
 
     def __post_init__(self) -> None:
         if self.observation not in OBSERVATIONS:
@@ -94,10 +121,10 @@ class TrackerView:
             ValueError: a space that is neither the grounded state, an image, nor both.
         """
         if isinstance(space, spaces.Dict):
-            ranges = range_readings_of(space)
+            ranges, motion = range_readings_of(space), motion_of(space)
             if "image" not in space.spaces:
-                return cls("state", 120, ranges)
-            return cls("both", _image_side(space["image"]), ranges)
+                return cls("state", 120, ranges, motion)
+            return cls("both", _image_side(space["image"]), ranges, motion)
         if isinstance(space, spaces.Box) and len(space.shape) == 3:
             return cls("image", _image_side(space))
         raise ValueError(
@@ -105,12 +132,16 @@ class TrackerView:
         )
 
     def env_kwargs(self) -> dict[str, Any]:
-        """``EnvConfig`` keyword arguments (``observation``, ``image_size``, ``range_readings``)."""
-        return {
+        """``EnvConfig`` keyword arguments (``observation``, ``image_size``, ``range_readings`` and,
+        when set, ``tracker_motion``: absent otherwise, so that callers' env kwargs stay as before)."""
+        kwargs: dict[str, Any] = {
             "observation": self.observation,
             "image_size": self.image_size,
             "range_readings": self.range_readings,
         }
+        if self.motion:
+            kwargs["tracker_motion"] = True
+        return kwargs
 
 
 def _image_side(space: spaces.Space) -> int:
@@ -126,9 +157,9 @@ def image_space(size: int) -> spaces.Box:
     return spaces.Box(0, 255, shape=(size, size, 3), dtype=np.uint8)
 
 
-def both_space(size: int, range_readings: int = 0) -> spaces.Dict:
+def both_space(size: int, range_readings: int = 0, motion: bool = False) -> spaces.Dict:
     """Grounded state plus the image, for the teacher-student stage."""
-    return spaces.Dict({**state_space(range_readings).spaces, "image": image_space(size)})
+    return spaces.Dict({**state_space(range_readings, motion).spaces, "image": image_space(size)})
 
 
 def pairwise_poses(poses: np.ndarray) -> np.ndarray:

@@ -74,7 +74,14 @@ from sb3_avt.envs.dynamics import (
 )
 from sb3_avt.envs.geometry import game_rewards, relative_polar, tracking_distance
 from sb3_avt.envs.navigator import Navigator
-from sb3_avt.envs.observations import both_space, image_space, make_state, pose_rows, state_space
+from sb3_avt.envs.observations import (
+    both_space,
+    image_space,
+    make_state,
+    motion_readings,
+    pose_rows,
+    state_space,
+)
 from sb3_avt.envs.scenes import get_scene
 from sb3_avt.envs.world import World
 
@@ -131,11 +138,11 @@ class TrackingParallelEnv(ParallelEnv):
         self.possible_agents = [n for n, learned in zip(names, self._learned, strict=True) if learned]
         self.agents: list[str] = []
         self._index = {n: k for k, n in enumerate(names)}
-        ranges = config.range_readings
+        ranges, motion = config.range_readings, config.tracker_motion
         self._tracker_space = {
-            "state": state_space(ranges),
+            "state": state_space(ranges, motion),
             "image": image_space(config.image_size),
-            "both": both_space(config.image_size, ranges),
+            "both": both_space(config.image_size, ranges, motion),
         }[config.observation]
         self._state_space = state_space()
         self._action_space = spaces.Discrete(NUM_ACTIONS)
@@ -332,6 +339,8 @@ class TrackingParallelEnv(ParallelEnv):
             obs[a] = make_state(rows[k], self._active, self._tracker_action, k == 0)
         if self.config.range_readings and TRACKER in obs:
             obs[TRACKER]["ranges"] = self.world.ranges(self.poses[0], self.config.range_readings)
+        if self.config.tracker_motion and TRACKER in obs:
+            obs[TRACKER]["motion"] = motion_readings(self._velocity[0], bool(self._collided[0]))
         if self._needs_image:
             image = self.tracker_view()
             obs[TRACKER] = image if self.config.observation == "image" else {**obs[TRACKER], "image": image}

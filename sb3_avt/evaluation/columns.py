@@ -154,8 +154,8 @@ def evaluate_columns(
         seed: episode and sampling seed of every setting.
         visibility: the "in view" rule.
         view: what the tracker reads (the state, its image, both; range readings for a meta
-            tracker trained with them); the files record it as ``observation``, ``image_size``
-            and ``range_readings``.
+            tracker trained with them, its own motion for one trained with it); the files record it
+            as ``observation``, ``image_size``, ``range_readings`` and ``tracker_motion``.
         max_steps: episode limit (the paper's 500).
         collision: which contacts are penalised (``"contact"``, as trained, or ``"players"``).
         progress: progress bars.

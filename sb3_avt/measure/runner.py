@@ -40,6 +40,7 @@ ENV_KWARGS = (
     "augment",
     "augment_looks",
     "range_readings",
+    "tracker_motion",
     "random_obstacles",
     "max_steps",
     "renderer",

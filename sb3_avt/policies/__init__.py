@@ -18,7 +18,7 @@ from sb3_avt.policies.fast_recurrent import (
     FastRecurrentPPO,
     fused_lstm_sequence,
 )
-from sb3_avt.policies.meta import META_ROLES, PoseSequenceExtractor, meta_policy_kwargs, widen_for_ranges
+from sb3_avt.policies.meta import META_ROLES, PoseSequenceExtractor, meta_policy_kwargs, widen_inputs
 from sb3_avt.policies.visual import (
     VALID_IMAGE_SIZES,
     RecurrentAttentionCore,
@@ -44,5 +44,5 @@ __all__ = [
     "TrackerCNN",
     "VisualLstmPolicy",
     "VisualTrackerPolicy",
-    "widen_for_ranges",
+    "widen_inputs",
 ]

@@ -6,6 +6,7 @@ and ``tracker_action`` ``(7,)``. The network of the paper is
 
     poses[:n] -> Bi-GRU(64) -> 128-d  [+ tracker action one-hot (7) for target and distractors]
               [+ range readings (R) for a tracker given them, issue 14]
+              [+ its own motion (3) for a tracker given it, issue 14]
               -> LSTM(128) -> actor Linear(7), critic Linear(1)
 
 :class:`PoseSequenceExtractor` is the part before the LSTM, as an SB3 features extractor; the LSTM
@@ -47,8 +48,10 @@ class PoseSequenceExtractor(BaseFeaturesExtractor):
         hidden_size: GRU hidden units per direction (the paper: 64, so a 128-d feature).
         use_tracker_action: append the ``tracker_action`` one-hot (target and distractor roles).
         use_ranges: append the ``ranges`` readings (a tracker whose env gives them:
-            ``EnvConfig.range_readings``); they come last, so :func:`widen_for_ranges` can start such a
+            ``EnvConfig.range_readings``); they come last, so :func:`widen_inputs` can start such a
             policy from one without them.
+        use_motion: append the ``motion`` readings (a tracker whose env gives them:
+            ``EnvConfig.tracker_motion``), after the range readings, for the same reason.
     """
 
     def __init__(
@@ -57,6 +60,7 @@ class PoseSequenceExtractor(BaseFeaturesExtractor):
         hidden_size: int = 64,
         use_tracker_action: bool = False,
         use_ranges: bool = False,
+        use_motion: bool = False,
     ) -> None:
         if not isinstance(observation_space, spaces.Dict):
             raise TypeError(
@@ -66,6 +70,7 @@ class PoseSequenceExtractor(BaseFeaturesExtractor):
             ["poses", "mask"]
             + (["tracker_action"] if use_tracker_action else [])
             + (["ranges"] if use_ranges else [])
+            + (["motion"] if use_motion else [])
         )
         missing = [k for k in needed if k not in observation_space.spaces]
         if missing:
@@ -82,10 +87,14 @@ class PoseSequenceExtractor(BaseFeaturesExtractor):
             raise ValueError(f"hidden_size must be positive, got {hidden_size}")
         action_dim = int(observation_space["tracker_action"].shape[0]) if use_tracker_action else 0
         range_dim = int(observation_space["ranges"].shape[0]) if use_ranges else 0
-        super().__init__(observation_space, features_dim=2 * hidden_size + action_dim + range_dim)
+        motion_dim = int(observation_space["motion"].shape[0]) if use_motion else 0
+        super().__init__(
+            observation_space, features_dim=2 * hidden_size + action_dim + range_dim + motion_dim
+        )
         self.max_agents, self.pose_features = int(poses_shape[0]), int(poses_shape[1])
         self.use_tracker_action = use_tracker_action
         self.use_ranges = use_ranges
+        self.use_motion = use_motion
         self.gru = nn.GRU(self.pose_features, hidden_size, batch_first=True, bidirectional=True)
 
     def forward(self, observations: dict[str, th.Tensor]) -> th.Tensor:
@@ -108,10 +117,12 @@ class PoseSequenceExtractor(BaseFeaturesExtractor):
             features = th.cat([features, observations["tracker_action"]], dim=1)
         if self.use_ranges:
             features = th.cat([features, observations["ranges"]], dim=1)
+        if self.use_motion:
+            features = th.cat([features, observations["motion"]], dim=1)
         return features
 
 
-def meta_policy_kwargs(role: str, range_readings: int = 0) -> dict[str, Any]:
+def meta_policy_kwargs(role: str, range_readings: int = 0, motion: bool = False) -> dict[str, Any]:
     """``policy_kwargs`` of a meta policy for sb3_contrib ``RecurrentPPO``'s ``MultiInputLstmPolicy``.
 
     The same dict fits :class:`~sb3_avt.policies.fast_recurrent.FastMultiInputLstmPolicy`.
@@ -126,19 +137,21 @@ def meta_policy_kwargs(role: str, range_readings: int = 0) -> dict[str, Any]:
             tracker's action (SPEC section 4: the tracker acts first).
         range_readings: the tracker's env gives it this many range readings (``ranges``), which its
             extractor then reads; ``0`` (the default) for the paper's network.
+        motion: the tracker's env gives it its ``motion`` readings, which its extractor then reads.
 
     Returns:
         A fresh dict, safe to modify.
     """
     if role not in META_ROLES:
         raise ValueError(f"unknown role {role!r}; valid: {list(META_ROLES)}")
-    if range_readings and role != "tracker":
-        raise ValueError(
-            f"range_readings={range_readings} given for role {role!r}; only the tracker reads them"
-        )
+    for name, value in (("range_readings", range_readings), ("motion", motion)):
+        if value and role != "tracker":
+            raise ValueError(f"{name}={value} given for role {role!r}; only the tracker reads them")
     extractor: dict[str, Any] = {"hidden_size": 64, "use_tracker_action": META_ROLES[role]}
     if range_readings:  # absent otherwise, so that every pool's stored kwargs stay as they were
         extractor["use_ranges"] = True
+    if motion:
+        extractor["use_motion"] = True
     return {
         "features_extractor_class": PoseSequenceExtractor,
         "features_extractor_kwargs": extractor,
@@ -157,19 +170,31 @@ def meta_policy_kwargs(role: str, range_readings: int = 0) -> dict[str, Any]:
 _LSTM_INPUTS = ("lstm_actor.weight_ih_l0", "lstm_critic.weight_ih_l0")
 
 
-def widen_for_ranges(source: nn.Module, target: nn.Module) -> None:
-    """Start ``target``, a meta tracker policy whose extractor reads range readings, from ``source``,
-    the same network without them: every parameter is copied, and the LSTM input columns of the new
-    features (the readings, which come last) start at zero, so ``target`` acts and values exactly as
-    ``source`` until training teaches it to use them (issue 14: a lever tried by fine-tuning the
-    pool's self-play tracker instead of retraining the meta stage).
+#: The optional inputs of a tracker's extractor, in the order its features append them.
+_EXTRA_INPUTS = ("use_ranges", "use_motion")
+
+
+def _extra_inputs(extractor: nn.Module) -> list[str]:
+    return [flag for flag in _EXTRA_INPUTS if getattr(extractor, flag, False)]
+
+
+def widen_inputs(source: nn.Module, target: nn.Module) -> None:
+    """Start ``target``, a meta tracker policy whose extractor reads more inputs (range readings,
+    its own motion) than ``source``, the same network otherwise: every parameter is copied, and the
+    LSTM input columns of the new features (which come last) start at zero, so ``target`` acts and
+    values exactly as ``source`` until training teaches it to use them (issue 14: levers tried by
+    fine-tuning the pool's trackers instead of retraining the meta stage).
 
     Raises:
-        ValueError: ``target`` does not read ranges, ``source`` does, or their other shapes differ.
+        ValueError: ``target`` reads nothing ``source`` does not, its inputs do not extend
+            ``source``'s, or their other shapes differ.
     """
     src_ex, dst_ex = source.features_extractor, target.features_extractor
-    if getattr(src_ex, "use_ranges", False) or not getattr(dst_ex, "use_ranges", False):
-        raise ValueError("widen_for_ranges needs a source without range readings and a target with them")
+    have, want = _extra_inputs(src_ex), _extra_inputs(dst_ex)
+    if len(want) <= len(have) or want[: len(have)] != have:
+        raise ValueError(
+            f"widen_inputs needs a target whose inputs extend the source's; source reads {have}, target {want}"
+        )
     wide = src_ex.features_dim
     src, dst = source.state_dict(), target.state_dict()
     if set(src) != set(dst):

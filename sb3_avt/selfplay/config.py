@@ -24,6 +24,7 @@ class GameConfig:
     collision: str = "contact"  # which contacts are penalised: contact (any) or players (EnvConfig)
     player_contact_penalty: float = COLLISION_PENALTY  # a step touching another player (EnvConfig)
     range_readings: int = 0  # range readings of walls and obstacles in the tracker's state (EnvConfig)
+    tracker_motion: bool = False  # the tracker's own velocity and blocked flag in its state (EnvConfig)
     random_obstacles: int = 0  # boxes of random size and place added to the room every episode (EnvConfig)
 
     def env_config(self, scripted: tuple[str, ...] = ()) -> EnvConfig:
@@ -37,6 +38,7 @@ class GameConfig:
             collision=self.collision,
             player_contact_penalty=self.player_contact_penalty,
             range_readings=self.range_readings,
+            tracker_motion=self.tracker_motion,
             random_obstacles=self.random_obstacles,
         )
 

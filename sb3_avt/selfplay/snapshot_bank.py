@@ -34,8 +34,10 @@ def bankable(policy: Any) -> bool:
     """Whether ``policy`` is a meta policy the bank can run (extractor, LSTM and heads of that shape)."""
     extractor = getattr(policy, "features_extractor", None)
     lstm = getattr(policy, "lstm_actor", None)
-    if not isinstance(extractor, PoseSequenceExtractor) or lstm is None or extractor.use_ranges:
-        return False  # a tracker reading range readings (issue 14) runs through SB3Actor
+    if not isinstance(extractor, PoseSequenceExtractor) or lstm is None:
+        return False
+    if extractor.use_ranges or getattr(extractor, "use_motion", False):
+        return False  # a tracker reading range readings or its motion (issue 14) runs through SB3Actor
     pi_net = getattr(getattr(policy, "mlp_extractor", None), "policy_net", None)
     return (
         getattr(policy, "pi_features_extractor", extractor) is extractor

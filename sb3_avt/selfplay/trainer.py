@@ -30,7 +30,7 @@ from sb3_avt.common.run_state import (
     save_run_checkpoint,
 )
 from sb3_avt.common.trainer import StageTrainer
-from sb3_avt.envs.observations import range_readings_of
+from sb3_avt.envs.observations import motion_of, range_readings_of
 from sb3_avt.envs.single_agent import ROLES
 from sb3_avt.policies.meta import meta_policy_kwargs
 from sb3_avt.pool.zoo import Entry, Zoo, ZooError
@@ -150,7 +150,9 @@ class AlternatingSelfPlay(StageTrainer):
             vf_coef=ppo.vf_coef,
             max_grad_norm=ppo.max_grad_norm,
             policy_kwargs=meta_policy_kwargs(
-                role, self.config.game.range_readings if role == "tracker" else 0
+                role,
+                self.config.game.range_readings if role == "tracker" else 0,
+                self.config.game.tracker_motion and role == "tracker",
             ),
             tensorboard_log=str(self.run_dir / "tb"),
             seed=self.config.seed + ROLES.index(role),
@@ -295,18 +297,21 @@ class TrackerFinetuner(StageTrainer):
             entry = self._start_entry(ft.start_step)
             self.state.update({"interactions": 0, "start_step": entry.step})
             save_run_info(self.run_dir, config, config.seed)
-        wanted, has = config.game.range_readings, range_readings_of(source.spaces(entry)[0])
-        if not resume and wanted and not has:
-            # The lever of issue 14 tried as a fine-tuning: the self-play tracker, which never had
-            # range readings, starts with their LSTM input weights at zero (widen_for_ranges).
-            self.model = widened_model(source, entry, self.env, ft.overrides())
-        elif wanted != has:
-            raise ValueError(
-                f"game.range_readings={wanted}, but the tracker at step {entry.step} of {source.root} reads "
-                f"{has}; valid: {has}, or {wanted} from a tracker without range readings"
-            )
-        else:
+        space = source.spaces(entry)[0]
+        wanted = (config.game.range_readings, config.game.tracker_motion)
+        has = (range_readings_of(space), motion_of(space))
+        if wanted == has:
             self.model = source.load(entry, env=self.env, **ft.overrides())
+        elif not resume and all(not h or h == w for w, h in zip(wanted, has, strict=True)):
+            # Issue 14's levers tried as a fine-tuning: a tracker without range readings or its own
+            # motion starts with their LSTM input weights at zero (widen_inputs).
+            self.model = widened_model(source, entry, self.env, ft.overrides())
+        else:
+            raise ValueError(
+                f"game.range_readings={wanted[0]} and game.tracker_motion={wanted[1]}, but the tracker at "
+                f"step {entry.step} of {source.root} reads {has[0]} range readings and motion={has[1]}; "
+                "valid: the tracker's own, or more inputs than a tracker has (it starts without them)"
+            )
         self.model.tensorboard_log = str(self.run_dir / "tb")
         if "normalizer" in self.state:
             self.env.normalizer.load_state_dict(self.state["normalizer"])

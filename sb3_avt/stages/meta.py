@@ -94,6 +94,7 @@ def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[st
                 "seed": args.seed,
                 **rules_of(args),
                 **({"range_readings": view.range_readings} if view.range_readings else {}),
+                **({"tracker_motion": True} if view.motion else {}),
                 "command": command,
                 "rows": table,
             },

@@ -1,0 +1,149 @@
+"""Issue 14's motion readings: off by default, what they say (the tracker's smoothed velocity and
+whether its last move was blocked), a tracker widened to read them that acts as it did without
+them, and the stages that give a tracker trained with them what it reads."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+import torch as th
+from gymnasium import spaces
+from pettingzoo.test import parallel_api_test
+from sb3_contrib import RecurrentPPO
+
+from sb3_avt.envs import EnvConfig
+from sb3_avt.envs.observations import TrackerView, motion_of, state_space
+from sb3_avt.envs.tracking_env import TrackingParallelEnv
+from sb3_avt.policies.meta import meta_policy_kwargs, widen_inputs
+from sb3_avt.pool.zoo import Zoo
+
+
+def test_off_by_default_and_only_the_trackers_state_holds_them():
+    env = TrackingParallelEnv(EnvConfig())
+    obs, _ = env.reset(seed=0)
+    assert "motion" not in obs["tracker"] and not motion_of(env.observation_space("tracker"))
+    assert "use_motion" not in meta_policy_kwargs("tracker")["features_extractor_kwargs"]
+    assert "tracker_motion" not in TrackerView().env_kwargs()  # files and env kwargs as before
+    env.close()
+    env = TrackingParallelEnv(EnvConfig(tracker_motion=True, num_distractors=1))
+    obs, _ = env.reset(seed=0)
+    assert obs["tracker"]["motion"].shape == (3,) and "motion" not in obs["target"]
+    np.testing.assert_array_equal(obs["tracker"]["motion"], 0.0)  # at rest, not blocked
+    assert "motion" not in env.observation_space("target").spaces
+    assert TrackerView.of(env.observation_space("tracker")).env_kwargs()["tracker_motion"] is True
+    env.close()
+
+
+@pytest.mark.parametrize("bad", [1, "yes", None])
+def test_bad_values_are_refused(bad):
+    with pytest.raises(ValueError, match=r"tracker_motion=.* invalid; valid: True or False"):
+        EnvConfig(tracker_motion=bad)
+
+
+def test_they_need_the_grounded_state_and_only_the_tracker_reads_them():
+    with pytest.raises(ValueError, match="tracker_motion=True needs the grounded state"):
+        EnvConfig(tracker_motion=True, observation="image")
+    with pytest.raises(ValueError, match="motion=True given for role 'distractor'; only the tracker"):
+        meta_policy_kwargs("distractor", 0, True)
+
+
+def test_pettingzoo_api_with_motion_on():
+    env = TrackingParallelEnv(EnvConfig(tracker_motion=True, range_readings=4, num_distractors=2))
+    parallel_api_test(env, num_cycles=40)
+    env.close()
+
+
+def test_they_read_the_smoothed_velocity_and_the_blocked_flag():
+    env = TrackingParallelEnv(EnvConfig(tracker_motion=True, num_distractors=0))
+    env.reset(seed=3)
+    obs, *_ = env.step({a: 0 for a in env.agents})  # forward: 2 m/s through the 0.6 filter
+    v, w, blocked = obs["tracker"]["motion"]
+    assert v == pytest.approx(env._velocity[0, 0] / 2.0, abs=1e-6) and v > 0.0
+    assert w == pytest.approx(0.0, abs=1e-6) and blocked == 0.0
+    obs, *_ = env.step({a: 4 for a in env.agents})  # turn left: 45 deg/s through the filter
+    assert obs["tracker"]["motion"][1] == pytest.approx(env._velocity[0, 1] / math.radians(45.0), abs=1e-6)
+    # Drive the tracker and the target into each other: the moves are blocked.
+    half = env.scene.half_x
+    env.poses = np.array([[half - 3.0, 0.0, 0.0], [half - 2.4, 0.0, math.pi]])  # facing each other
+    env.world.place(env.poses, 2)
+    for _ in range(3):
+        obs, *_ = env.step({a: 0 for a in env.agents})
+    assert obs["tracker"]["motion"][2] == 1.0 and env._collided[0]
+    env.close()
+
+
+def _tracker(motion: bool, seed: int, range_readings: int = 0) -> RecurrentPPO:
+    model = RecurrentPPO(
+        "MultiInputLstmPolicy",
+        None,  # type: ignore[arg-type]
+        n_steps=8,
+        batch_size=8,
+        policy_kwargs=meta_policy_kwargs("tracker", range_readings, motion),
+        seed=seed,
+        _init_setup_model=False,
+    )
+    model.observation_space, model.action_space, model.n_envs = (
+        state_space(range_readings, motion),
+        spaces.Discrete(7),
+        1,
+    )
+    model._setup_model()
+    return model
+
+
+def test_a_widened_tracker_acts_and_values_as_the_one_it_came_from():
+    source, target = _tracker(False, seed=3, range_readings=4), _tracker(True, seed=4, range_readings=4)
+    widen_inputs(source.policy, target.policy)
+    rng = np.random.default_rng(5)
+    obs = {
+        k: rng.uniform(0, 1, (5, *s.shape)).astype(np.float32) for k, s in state_space(4, True).spaces.items()
+    }
+    obs["mask"][:] = 0.0
+    obs["mask"][:, :3] = 1.0
+    with th.no_grad():
+        wide, _ = target.policy.obs_to_tensor(obs)
+        narrow, _ = source.policy.obs_to_tensor({k: v for k, v in obs.items() if k != "motion"})
+        state = (th.zeros(1, 5, 128), th.zeros(1, 5, 128))
+        starts = th.ones(5)
+        p_wide = target.policy.get_distribution(wide, state, starts)[0].distribution.probs
+        p_narrow = source.policy.get_distribution(narrow, state, starts)[0].distribution.probs
+    np.testing.assert_allclose(p_wide.numpy(), p_narrow.numpy(), atol=1e-6)
+    assert th.count_nonzero(target.policy.lstm_actor.weight_ih_l0[:, -3:]) == 0
+    assert th.count_nonzero(target.policy.lstm_critic.weight_ih_l0[:, -3:]) == 0
+    # the new inputs come last: a source with motion cannot be widened to add range readings
+    with pytest.raises(ValueError, match="inputs extend the source's"):
+        widen_inputs(_tracker(True, seed=6).policy, target.policy)
+
+
+def test_finetuning_with_motion_widens_the_tracker_and_evaluates(tmp_path, tiny_finetune):
+    from sb3_avt.evaluate_meta import main as evaluate_meta
+
+    entry = tiny_finetune(tmp_path, "finetune.interactions=32", "game.tracker_motion=true")
+    zoo = Zoo.open(tmp_path / "zoo")
+    assert motion_of(zoo.load_policy(entry).observation_space)
+    assert not motion_of(zoo.load_policy(zoo.get("tracker", 200)).observation_space)
+    out = tmp_path / "results"
+    common = ["--zoo", str(tmp_path / "zoo"), "--episodes", "1", "--max-steps", "5", "--no-progress"]
+    evaluate_meta([*common, "--out", str(out), "--parts", "table"])
+    assert json.loads((out / "meta_tracker.json").read_text())["tracker_motion"] is True
+
+
+def test_a_tracker_with_motion_refuses_to_lose_it(tmp_path, tiny_finetune):
+    from sb3_avt.selfplay.config import MetaConfig
+    from sb3_avt.selfplay.trainer import TrackerFinetuner
+
+    entry = tiny_finetune(tmp_path, "finetune.interactions=32", "game.tracker_motion=true")
+    config = MetaConfig.from_preset(
+        "quick",
+        [
+            f"zoo={tmp_path / 'zoo'}",
+            f"run_dir={tmp_path / 'again'}",
+            "wandb=disabled",
+            f"finetune.start_step={entry.step}",
+        ],
+    )
+    with pytest.raises(ValueError, match="reads 0 range readings and motion=True; valid: the tracker's own"):
+        TrackerFinetuner(config, progress=False)
