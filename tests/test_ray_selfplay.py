@@ -111,3 +111,53 @@ def test_self_play_on_the_ray_backend_runs_and_leaves_no_ray_behind(tmp_path, ti
     assert state["interactions"] >= 200
     assert [e.step for e in Zoo.open(tmp_path / "zoo").entries("target")][-1] == 200
     assert not ray.is_initialized()
+
+
+def test_scripted_games_split_over_the_actors_as_the_last_games_of_the_local_layout(meta_model) -> None:
+    """``scripted_games`` counts all the games: the last ones are the walkers' wherever they run, so
+    actor 0 of 2 x 2 games holds one of 3 scripted games and actor 1 holds two."""
+    game = EnvConfig(num_distractors=1, max_steps=10)
+    frozen = {r: SB3Actor(meta_model(r, 4), deterministic=True) for r in ("target", "distractor")}
+    actions = np.random.default_rng(2).integers(7, size=(25, 4))
+    env = RaySelfPlayVecEnv(
+        game, "tracker", FixedOpponents(frozen), num_actors=2, games_per_actor=2, seed=5, scripted_games=3
+    )
+    try:
+        assert env.scripted_games == 3 and env.num_games == 4
+        env.seed(5)
+        remote = [(env.reset(),)] + [env.step(a)[:3] for a in actions]
+    finally:
+        env.close()
+    parts = []
+    for k, scripted in enumerate((1, 2)):
+        e = SelfPlayVecEnv(
+            game, "tracker", FixedOpponents(frozen), num_games=2, seed=5 + k, scripted_games=scripted
+        )
+        try:
+            e.seed(5 + k)
+            parts.append([(e.reset(),)] + [e.step(a[2 * k : 2 * k + 2])[:3] for a in actions])
+        finally:
+            e.close()
+    _same(remote, _concat(parts))
+    with pytest.raises(ValueError, match="scripted_games=5 invalid; valid: 0 to num_games=4"):
+        RaySelfPlayVecEnv(
+            game, "tracker", FixedOpponents({}), num_actors=2, games_per_actor=2, scripted_games=5
+        )
+
+
+def test_fine_tuning_on_the_ray_backend_splits_its_games_and_leaves_no_ray_behind(tmp_path, tiny_finetune):
+    from sb3_avt.selfplay.config import MetaConfig
+
+    entry = tiny_finetune(
+        tmp_path,
+        "finetune.interactions=32",
+        "finetune.navigator_games=1",
+        "selfplay.backend=ray",
+        "selfplay.ray_actors=2",
+    )
+    assert entry.metrics["meta_tracker"] and entry.metrics["finetune_interactions"] >= 32
+    assert not ray.is_initialized()
+    with pytest.raises(
+        ValueError, match="finetune.num_games=3 invalid with selfplay.backend=ray; valid: a multiple"
+    ):
+        MetaConfig.from_preset("quick", ["selfplay.backend=ray", "finetune.num_games=3"])

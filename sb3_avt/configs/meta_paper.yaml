@@ -23,7 +23,7 @@ selfplay:
   num_games: 8
   strategy: mostly_latest
   normalize_reward: true
-  backend: local  # ray: the games on ray_actors Ray actors, num_games each (pip install 'sb3_avt[ray]')
+  backend: local  # ray: the games on ray_actors Ray actors, num_games each (fine-tuning: split over them; pip install 'sb3_avt[ray]')
   ray_actors: 2
   ray_address: null  # a Ray cluster to join (null: RAY_ADDRESS, else a local instance)
 tracker: {learning_rate: 0.001, n_steps: 128, batch_size: 128, n_epochs: 4, gamma: 0.95, ent_coef: 0.01}

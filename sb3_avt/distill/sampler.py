@@ -261,7 +261,9 @@ def make_sampler(
     teacher_policy = load_teacher(zoo, teacher, device)
     space = teacher_policy.observation_space  # the games give what it reads
     env = SelfPlayVecEnv(
-        replace(config.game.env_config(), range_readings=range_readings_of(space), tracker_motion=motion_of(space)),
+        replace(
+            config.game.env_config(), range_readings=range_readings_of(space), tracker_motion=motion_of(space)
+        ),
         "tracker",
         PoolOpponents(zoo, config.sampler.strategy),
         num_games=config.sampler.games_per_sampler,

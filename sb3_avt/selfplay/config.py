@@ -86,7 +86,9 @@ class SelfPlayConfig:
         normalize_reward: one running reward normaliser per role.
         backend: ``"local"`` (the games in this process) or ``"ray"`` (``ray_actors`` Ray actors,
             ``num_games`` games each: :mod:`sb3_avt.selfplay.ray_vec_env`; ``pip install 'sb3_avt[ray]'``).
-        ray_actors: actors of the Ray backend (so ``ray_actors x num_games`` games in all).
+        ray_actors: actors of the Ray backend (so ``ray_actors x num_games`` games in all). The
+            fine-tuning runs on the same backend, its ``finetune.num_games`` split evenly over the
+            actors (the same games and batches as the local backend's).
         ray_address: the Ray cluster to join (``null``: ``RAY_ADDRESS``, else a local instance).
     """
 
@@ -197,6 +199,11 @@ class MetaConfig:
         ft = self.finetune
         if ft.num_games < 1:
             raise ValueError(f"finetune.num_games={ft.num_games!r} invalid; valid: a positive int")
+        if sp.backend == "ray" and ft.num_games % sp.ray_actors:
+            raise ValueError(
+                f"finetune.num_games={ft.num_games} invalid with selfplay.backend=ray; valid: a multiple of "
+                f"selfplay.ray_actors={sp.ray_actors} (the fine-tuning's games are split evenly over the actors)"
+            )
         if not 0 <= ft.navigator_games <= ft.num_games:
             raise ValueError(
                 f"finetune.navigator_games={ft.navigator_games!r} invalid; valid: 0 to "

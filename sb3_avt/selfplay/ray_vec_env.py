@@ -96,12 +96,16 @@ def build_opponents(spec: dict[str, Any]) -> OpponentSource:
 class GamesActor:
     """One actor's games: a local ``SelfPlayVecEnv`` (wrapped by ``ray.remote`` in the VecEnv)."""
 
-    def __init__(self, config: EnvConfig, learner: str, games: int, seed: int, threads: int) -> None:
+    def __init__(
+        self, config: EnvConfig, learner: str, games: int, seed: int, threads: int, scripted_games: int = 0
+    ) -> None:
         from sb3_avt.common.torch_setup import configure_torch
 
         configure_torch(threads)
         th.manual_seed(seed)  # the opponents' sampled actions
-        self.env = SelfPlayVecEnv(config, learner, FixedOpponents({}), num_games=games, seed=seed)
+        self.env = SelfPlayVecEnv(
+            config, learner, FixedOpponents({}), num_games=games, seed=seed, scripted_games=scripted_games
+        )
 
     def set_opponents(self, spec: dict[str, Any]) -> bool:
         self.env.opponents = build_opponents(spec)
@@ -147,6 +151,9 @@ class RaySelfPlayVecEnv(VecEnv):
         threads: torch threads per actor.
         num_cpus: CPUs each actor reserves (self-play holds three learners' games, one stepping at a
             time, and reserves a third each).
+        scripted_games: how many of all the games, the last ones as in the local VecEnv (so the
+            later actors hold them), have their target and distractors on the scripted walkers
+            (the tracker learner's fine-tuning, ``finetune.navigator_games``).
     """
 
     def __init__(
@@ -162,10 +169,13 @@ class RaySelfPlayVecEnv(VecEnv):
         ray_address: str | None = None,
         threads: int = 1,
         num_cpus: float = 1.0,
+        scripted_games: int = 0,
     ) -> None:
         for name, value in (("num_actors", num_actors), ("games_per_actor", games_per_actor)):
             if not is_positive_int(value):
                 raise ValueError(f"{name}={value!r} invalid; valid: a positive int")
+        total = num_actors * games_per_actor
+        SelfPlayVecEnv.check_scripted(scripted_games, total, learner)
         probe = SelfPlayVecEnv(config, learner, FixedOpponents({}), num_games=1, seed=seed)  # validates
         try:
             observation_space, action_space = probe.observation_space, probe.action_space
@@ -175,11 +185,21 @@ class RaySelfPlayVecEnv(VecEnv):
         self.ray = import_ray("selfplay.backend=ray")
         self._started = start_ray(self.ray, ray_address)
         remote = self.ray.remote(num_cpus=num_cpus)(GamesActor)
+        first = total - scripted_games  # the index of the first scripted game
         self.actors = [
-            remote.remote(config, learner, games_per_actor, seed + k, threads) for k in range(num_actors)
+            remote.remote(
+                config,
+                learner,
+                games_per_actor,
+                seed + k,
+                threads,
+                min(games_per_actor, max(0, (k + 1) * games_per_actor - first)),
+            )
+            for k in range(num_actors)
         ]
         self.learner = learner
-        self.num_games = num_actors * games_per_actor
+        self.scripted_games = scripted_games
+        self.num_games = total
         self.per_actor = games_per_actor * self.slots
         self.normalizer = normalizer
         self.episode_stats: deque[dict[str, float]] = deque(maxlen=stats_window)

@@ -272,7 +272,8 @@ class TrackerFinetuner(StageTrainer):
             fresh={},
             what="fine-tuning",
             budget_keys=("finetune.interactions",),
-            ignored=("wandb", "selfplay.total_interactions"),  # self-play's budget, not fine-tuning's
+            # self-play's budget, not fine-tuning's; where the games run
+            ignored=("wandb", "selfplay.total_interactions", "selfplay.backend", "selfplay.ray_address"),
         )
         self.pool = Zoo.open(config.zoo)
         self.pool.verify()
@@ -281,15 +282,7 @@ class TrackerFinetuner(StageTrainer):
         self.checkpoints = Zoo.create(self.run_dir / "checkpoint")
         ft = config.finetune
         gamma = config.tracker.gamma if ft.gamma is None else ft.gamma
-        self.env = SelfPlayVecEnv(
-            config.finetune_env_config(),
-            "tracker",
-            PoolOpponents(self.pool, ft.strategy),
-            num_games=ft.num_games,
-            seed=config.seed + 7919,
-            normalizer=ReturnNormalizer(gamma=gamma),
-            scripted_games=ft.navigator_games,
-        )
+        self.env = self._games(ReturnNormalizer(gamma=gamma))
         if resume:
             source, entry = self.checkpoints, checkpoint_entry(self.checkpoints, self.state, "tracker")
         else:
@@ -316,6 +309,37 @@ class TrackerFinetuner(StageTrainer):
         if "normalizer" in self.state:
             self.env.normalizer.load_state_dict(self.state["normalizer"])
         self._every = max(1, config.selfplay.snapshot_every)
+
+    def _games(self, normalizer: ReturnNormalizer) -> SelfPlayVecEnv | RaySelfPlayVecEnv:
+        """The fine-tuning's ``finetune.num_games`` games: in this process, or split evenly over
+        ``selfplay.ray_actors`` Ray actors (``selfplay.backend: ray``), the walkers' games the last
+        ones either way, so that the rollouts and PPO's batches are those of the local backend."""
+        config, ft, sp = self.config, self.config.finetune, self.config.selfplay
+        opponents = PoolOpponents(self.pool, ft.strategy)
+        seed = config.seed + 7919
+        if sp.backend == "local":
+            return SelfPlayVecEnv(
+                config.finetune_env_config(),
+                "tracker",
+                opponents,
+                num_games=ft.num_games,
+                seed=seed,
+                normalizer=normalizer,
+                scripted_games=ft.navigator_games,
+            )
+        from sb3_avt.selfplay.ray_vec_env import RaySelfPlayVecEnv
+
+        return RaySelfPlayVecEnv(
+            config.finetune_env_config(),
+            "tracker",
+            opponents,
+            num_actors=sp.ray_actors,
+            games_per_actor=ft.num_games // sp.ray_actors,
+            seed=seed,
+            normalizer=normalizer,
+            ray_address=sp.ray_address,
+            scripted_games=ft.navigator_games,
+        )
 
     def _start_entry(self, step: int | None) -> Entry:
         """The tracker to fine-tune: the latest self-play snapshot, or the entry at ``step``."""

@@ -100,6 +100,16 @@ class SelfPlayVecEnv(VecEnv):
             mix of pool teams and Nav-x walkers); 0 to ``num_games``.
     """
 
+    @staticmethod
+    def check_scripted(scripted_games: int, num_games: int, learner: str) -> None:
+        """Raise ``ValueError`` unless ``scripted_games`` of ``num_games`` games can be scripted."""
+        if not 0 <= scripted_games <= num_games:
+            raise ValueError(f"scripted_games={scripted_games!r} invalid; valid: 0 to num_games={num_games}")
+        if scripted_games and learner != "tracker":
+            raise ValueError(
+                f"scripted_games needs the tracker learner (the navigator drives the others), got {learner!r}"
+            )
+
     def __init__(
         self,
         config: EnvConfig,
@@ -117,12 +127,7 @@ class SelfPlayVecEnv(VecEnv):
             raise ValueError(f"learner role {learner!r} is scripted in the config; remove it from scripted")
         if num_games < 1:
             raise ValueError(f"num_games={num_games!r} invalid; valid: a positive int")
-        if not 0 <= scripted_games <= num_games:
-            raise ValueError(f"scripted_games={scripted_games!r} invalid; valid: 0 to num_games={num_games}")
-        if scripted_games and learner != "tracker":
-            raise ValueError(
-                f"scripted_games needs the tracker learner (the navigator drives the others), got {learner!r}"
-            )
+        self.check_scripted(scripted_games, num_games, learner)
         low, high = config.distractor_range
         if learner == "distractor" and high == 0:
             raise ValueError("the distractor learner needs num_distractors with a high end of at least 1")
