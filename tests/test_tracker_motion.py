@@ -147,3 +147,37 @@ def test_a_tracker_with_motion_refuses_to_lose_it(tmp_path, tiny_finetune):
     )
     with pytest.raises(ValueError, match="reads 0 range readings and motion=True; valid: the tracker's own"):
         TrackerFinetuner(config, progress=False)
+
+
+def test_a_teacher_that_reads_its_motion_gets_it_in_the_students_games(tmp_path, meta_model):
+    from sb3_avt.distill.config import DistillConfig
+    from sb3_avt.distill.models import make_student_policy, teacher_entry
+    from sb3_avt.distill.sampler import make_sampler
+
+    zoo = Zoo.create(tmp_path / "pool")
+    zoo.add("target", meta_model("target", 0), 0, optimizer=False)
+    zoo.add("distractor", meta_model("distractor", 1), 0, optimizer=False)
+    zoo.add("tracker", _tracker(True, seed=2), 10, metrics={"meta_tracker": True}, optimizer=False)
+    config = DistillConfig.from_preset(
+        "quick", ["game.max_steps=8", "game.renderer=tiny", "student.attention=false"]
+    )
+    sampler = make_sampler(config, zoo, teacher_entry(zoo), make_student_policy(config), seed=1)
+    try:
+        episode = sampler.collect(min_episodes=1)[0]
+        assert all(g.config.tracker_motion for g in sampler.env.games)
+        assert episode.length >= 1 and np.isfinite(episode.teacher_probs).all()
+    finally:
+        sampler.close()
+
+
+def test_evaluate_gives_a_tracker_its_motion(tmp_path, meta_model):
+    from sb3_avt.evaluate import main as evaluate
+
+    zoo = Zoo.create(tmp_path / "pool")
+    zoo.add("tracker", _tracker(True, seed=2), 10, metrics={"meta_tracker": True}, optimizer=False)
+    out = tmp_path / "nav.json"
+    evaluate(
+        ["--zoo", str(zoo.root), "--settings", "nav-1", "--episodes", "1", "--max-steps", "5"]
+        + ["--no-progress", "--out", str(out)]
+    )
+    assert json.loads(out.read_text())["metadata"]["env_kwargs"]["tracker_motion"] is True
