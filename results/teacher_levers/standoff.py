@@ -17,6 +17,7 @@ import numpy as np
 import torch as th
 
 from sb3_avt.envs import parallel_env
+from sb3_avt.envs.observations import TrackerView
 from sb3_avt.evaluation.meta import meta_tracker_entry, sb3_tracker
 from sb3_avt.measure.runner import Setting
 from sb3_avt.pool.zoo import Zoo
@@ -31,7 +32,9 @@ def measure(spec: str, setting: str, episodes: int) -> str:
     th.manual_seed(0)
     actor = sb3_tracker(zoo, entry)
     n = Setting.parse(setting).num_distractors
-    env = parallel_env(num_distractors=n, scripted=("target", "distractor"), observation="state")
+    # the game gives the tracker what it reads (its motion, for one trained with it)
+    view = TrackerView.of(actor.model.observation_space)
+    env = parallel_env(num_distractors=n, scripted=("target", "distractor"), **view.env_kwargs())
     rho, distance_term, contacts, returns = [], [], 0, []
     for ep in range(episodes):
         obs, _ = env.reset(seed=SEED + ep)

@@ -65,7 +65,10 @@ def main(name: str, run: str, overrides: str) -> None:
             "command": meta["command"],
             "git_revision": meta["git_revision"],
             "settings": {
-                k: {x: v["summary"].get(x) for x in ("AR", "AR_se", "SR", "SR_se", "EL", "mislead", "lost", "collisions")}
+                k: {
+                    x: v["summary"].get(x)
+                    for x in ("AR", "AR_se", "SR", "SR_se", "EL", "mislead", "lost", "collisions")
+                }
                 for k, v in data["results"].items()
             },
         }

@@ -19,6 +19,7 @@ import numpy as np
 import torch as th
 
 from sb3_avt.envs import parallel_env
+from sb3_avt.envs.observations import TrackerView
 from sb3_avt.evaluation.meta import meta_tracker_entry, sb3_tracker
 from sb3_avt.pool.zoo import Zoo
 
@@ -38,7 +39,9 @@ def main(pool: str, episodes: int) -> None:
     th.manual_seed(0)  # the sampled actions
     zoo = Zoo.open(pool)
     actor = sb3_tracker(zoo, meta_tracker_entry(zoo))
-    env = parallel_env(num_distractors=4, scripted=("target", "distractor"), observation="state")
+    # the game gives the tracker what it reads (its motion, for one trained with it)
+    view = TrackerView.of(actor.model.observation_space)
+    env = parallel_env(num_distractors=4, scripted=("target", "distractor"), **view.env_kwargs())
     steps, walls, who, tracker_in, other_in = 0, 0, [], [], []
     for ep in range(episodes):
         obs, _ = env.reset(seed=SEED + ep)
