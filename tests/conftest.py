@@ -17,8 +17,9 @@ def pytest_configure(config: pytest.Config) -> None:
         pass
 
 
-def _meta_model(role: str, seed: int):
-    """An untrained meta policy of ``role`` (built without an env: only its spaces matter)."""
+def _meta_model(role: str, seed: int, range_readings: int = 0, motion: bool = False):
+    """An untrained meta policy of ``role`` (built without an env: only its spaces matter); a
+    tracker may read ``range_readings`` and its ``motion`` (issue 14)."""
     from gymnasium import spaces
     from sb3_contrib import RecurrentPPO
 
@@ -30,11 +31,12 @@ def _meta_model(role: str, seed: int):
         None,  # type: ignore[arg-type]
         n_steps=8,
         batch_size=8,
-        policy_kwargs=meta_policy_kwargs(role),
+        policy_kwargs=meta_policy_kwargs(role, range_readings, motion),
         seed=seed,
         _init_setup_model=False,
     )
-    model.observation_space, model.action_space, model.n_envs = state_space(), spaces.Discrete(7), 1
+    model.observation_space = state_space(range_readings, motion)
+    model.action_space, model.n_envs = spaces.Discrete(7), 1
     model._setup_model()
     return model
 

@@ -8,13 +8,11 @@ import json
 import numpy as np
 import pytest
 import torch as th
-from gymnasium import spaces
 from pettingzoo.test import parallel_api_test
-from sb3_contrib import RecurrentPPO
 
 from sb3_avt.envs import EnvConfig
 from sb3_avt.envs.constants import RANGE_MAX
-from sb3_avt.envs.observations import range_readings_of, state_space
+from sb3_avt.envs.observations import range_readings_of
 from sb3_avt.envs.tracking_env import TrackingParallelEnv
 from sb3_avt.policies.meta import meta_policy_kwargs, widen_inputs
 from sb3_avt.pool.zoo import Zoo
@@ -73,35 +71,26 @@ def test_readings_measure_walls_and_obstacles_not_players():
     env.close()
 
 
-def _tracker(range_readings: int, seed: int) -> RecurrentPPO:
-    model = RecurrentPPO(
-        "MultiInputLstmPolicy",
-        None,  # type: ignore[arg-type]
-        n_steps=8,
-        batch_size=8,
-        policy_kwargs=meta_policy_kwargs("tracker", range_readings),
-        seed=seed,
-        _init_setup_model=False,
-    )
-    model.observation_space, model.action_space, model.n_envs = (
-        state_space(range_readings),
-        spaces.Discrete(7),
-        1,
-    )
-    model._setup_model()
-    return model
-
-
-def test_a_widened_tracker_acts_and_values_as_the_one_it_came_from():
-    source, target = _tracker(0, seed=3), _tracker(6, seed=4)
+@pytest.mark.parametrize(
+    ("source_inputs", "target_inputs", "new"),
+    [((0, False), (6, False), 6), ((4, False), (4, True), 3), ((0, False), (4, True), 7)],
+    ids=["ranges", "motion", "both"],
+)
+def test_a_widened_tracker_acts_and_values_as_the_one_it_came_from(
+    meta_model, source_inputs, target_inputs, new
+):
+    """Range readings, the tracker's motion (``tests/test_tracker_motion.py``) or both, added by
+    :func:`widen_inputs`: the new inputs' LSTM columns start at zero, so nothing changes."""
+    source, target = meta_model("tracker", 3, *source_inputs), meta_model("tracker", 4, *target_inputs)
     widen_inputs(source.policy, target.policy)
     rng = np.random.default_rng(5)
-    obs = {k: rng.uniform(0, 1, (5, *s.shape)).astype(np.float32) for k, s in state_space(6).spaces.items()}
+    space = target.observation_space
+    obs = {k: rng.uniform(0, 1, (5, *s.shape)).astype(np.float32) for k, s in space.spaces.items()}
     obs["mask"][:] = 0.0
     obs["mask"][:, :3] = 1.0
     with th.no_grad():
         wide, _ = target.policy.obs_to_tensor(obs)
-        narrow, _ = source.policy.obs_to_tensor({k: v for k, v in obs.items() if k != "ranges"})
+        narrow, _ = source.policy.obs_to_tensor({k: obs[k] for k in source.observation_space.spaces})
         state = (th.zeros(1, 5, 128), th.zeros(1, 5, 128))
         starts = th.ones(5)
         p_wide = target.policy.get_distribution(wide, state, starts)[0].distribution.probs
@@ -110,10 +99,15 @@ def test_a_widened_tracker_acts_and_values_as_the_one_it_came_from():
         v_narrow = source.policy.predict_values(narrow, state, starts)
     np.testing.assert_allclose(p_wide.numpy(), p_narrow.numpy(), atol=1e-6)
     np.testing.assert_allclose(v_wide.numpy(), v_narrow.numpy(), atol=1e-6)
-    assert not th.allclose(target.policy.lstm_actor.weight_ih_l0[:, -6:], th.ones(1))  # zeros, not junk
-    assert th.count_nonzero(target.policy.lstm_actor.weight_ih_l0[:, -6:]) == 0
+    for lstm in (target.policy.lstm_actor, target.policy.lstm_critic):
+        assert th.count_nonzero(lstm.weight_ih_l0[:, -new:]) == 0  # zeros, not junk
+        assert th.count_nonzero(lstm.weight_ih_l0[:, :-new]) > 0
     with pytest.raises(ValueError, match="needs a target whose inputs extend the source's"):
         widen_inputs(target.policy, source.policy)
+    # the new inputs come last: a source with its motion cannot be widened to add range readings
+    if target_inputs[1]:
+        with pytest.raises(ValueError, match="inputs extend the source's"):
+            widen_inputs(meta_model("tracker", 6, 0, True).policy, target.policy)
 
 
 def test_finetuning_with_readings_widens_the_self_play_tracker_and_evaluates(tmp_path, tiny_finetune):
@@ -137,7 +131,7 @@ def test_a_teacher_that_reads_ranges_gets_them_in_the_students_games(tmp_path, m
     zoo = Zoo.create(tmp_path / "pool")
     zoo.add("target", meta_model("target", 0), 0, optimizer=False)
     zoo.add("distractor", meta_model("distractor", 1), 0, optimizer=False)
-    zoo.add("tracker", _tracker(4, seed=2), 10, metrics={"meta_tracker": True}, optimizer=False)
+    zoo.add("tracker", meta_model("tracker", 2, 4), 10, metrics={"meta_tracker": True}, optimizer=False)
     config = DistillConfig.from_preset(
         "quick", ["game.max_steps=8", "game.renderer=tiny", "student.attention=false"]
     )
@@ -159,7 +153,7 @@ def test_evaluate_tracker_and_the_adversarial_test_give_a_tracker_its_readings(t
     zoo = Zoo.create(tmp_path / "pool")
     zoo.add("target", meta_model("target", 0), 0, optimizer=False)
     zoo.add("distractor", meta_model("distractor", 1), 0, optimizer=False)
-    zoo.add("tracker", _tracker(4, seed=2), 10, metrics={"meta_tracker": True}, optimizer=False)
+    zoo.add("tracker", meta_model("tracker", 2, 4), 10, metrics={"meta_tracker": True}, optimizer=False)
     out = tmp_path / "columns"
     rows = evaluate_tracker(
         [

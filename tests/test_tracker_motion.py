@@ -1,6 +1,6 @@
 """Issue 14's motion readings: off by default, what they say (the tracker's smoothed velocity and
-whether its last move was blocked), a tracker widened to read them that acts as it did without
-them, and the stages that give a tracker trained with them what it reads."""
+whether its last move was blocked), and the stages that give a tracker trained with them what it
+reads (a tracker widened to read them acts as it did without: ``tests/test_range_readings.py``)."""
 
 from __future__ import annotations
 
@@ -9,15 +9,12 @@ import math
 
 import numpy as np
 import pytest
-import torch as th
-from gymnasium import spaces
 from pettingzoo.test import parallel_api_test
-from sb3_contrib import RecurrentPPO
 
 from sb3_avt.envs import EnvConfig
-from sb3_avt.envs.observations import TrackerView, motion_of, state_space
+from sb3_avt.envs.observations import TrackerView, motion_of
 from sb3_avt.envs.tracking_env import TrackingParallelEnv
-from sb3_avt.policies.meta import meta_policy_kwargs, widen_inputs
+from sb3_avt.policies.meta import meta_policy_kwargs
 from sb3_avt.pool.zoo import Zoo
 
 
@@ -75,49 +72,6 @@ def test_they_read_the_smoothed_velocity_and_the_blocked_flag():
     env.close()
 
 
-def _tracker(motion: bool, seed: int, range_readings: int = 0) -> RecurrentPPO:
-    model = RecurrentPPO(
-        "MultiInputLstmPolicy",
-        None,  # type: ignore[arg-type]
-        n_steps=8,
-        batch_size=8,
-        policy_kwargs=meta_policy_kwargs("tracker", range_readings, motion),
-        seed=seed,
-        _init_setup_model=False,
-    )
-    model.observation_space, model.action_space, model.n_envs = (
-        state_space(range_readings, motion),
-        spaces.Discrete(7),
-        1,
-    )
-    model._setup_model()
-    return model
-
-
-def test_a_widened_tracker_acts_and_values_as_the_one_it_came_from():
-    source, target = _tracker(False, seed=3, range_readings=4), _tracker(True, seed=4, range_readings=4)
-    widen_inputs(source.policy, target.policy)
-    rng = np.random.default_rng(5)
-    obs = {
-        k: rng.uniform(0, 1, (5, *s.shape)).astype(np.float32) for k, s in state_space(4, True).spaces.items()
-    }
-    obs["mask"][:] = 0.0
-    obs["mask"][:, :3] = 1.0
-    with th.no_grad():
-        wide, _ = target.policy.obs_to_tensor(obs)
-        narrow, _ = source.policy.obs_to_tensor({k: v for k, v in obs.items() if k != "motion"})
-        state = (th.zeros(1, 5, 128), th.zeros(1, 5, 128))
-        starts = th.ones(5)
-        p_wide = target.policy.get_distribution(wide, state, starts)[0].distribution.probs
-        p_narrow = source.policy.get_distribution(narrow, state, starts)[0].distribution.probs
-    np.testing.assert_allclose(p_wide.numpy(), p_narrow.numpy(), atol=1e-6)
-    assert th.count_nonzero(target.policy.lstm_actor.weight_ih_l0[:, -3:]) == 0
-    assert th.count_nonzero(target.policy.lstm_critic.weight_ih_l0[:, -3:]) == 0
-    # the new inputs come last: a source with motion cannot be widened to add range readings
-    with pytest.raises(ValueError, match="inputs extend the source's"):
-        widen_inputs(_tracker(True, seed=6).policy, target.policy)
-
-
 def test_finetuning_with_motion_widens_the_tracker_and_evaluates(tmp_path, tiny_finetune):
     from sb3_avt.evaluate_meta import main as evaluate_meta
 
@@ -157,7 +111,7 @@ def test_a_teacher_that_reads_its_motion_gets_it_in_the_students_games(tmp_path,
     zoo = Zoo.create(tmp_path / "pool")
     zoo.add("target", meta_model("target", 0), 0, optimizer=False)
     zoo.add("distractor", meta_model("distractor", 1), 0, optimizer=False)
-    zoo.add("tracker", _tracker(True, seed=2), 10, metrics={"meta_tracker": True}, optimizer=False)
+    zoo.add("tracker", meta_model("tracker", 2, 0, True), 10, metrics={"meta_tracker": True}, optimizer=False)
     config = DistillConfig.from_preset(
         "quick", ["game.max_steps=8", "game.renderer=tiny", "student.attention=false"]
     )
@@ -174,7 +128,7 @@ def test_evaluate_gives_a_tracker_its_motion(tmp_path, meta_model):
     from sb3_avt.evaluate import main as evaluate
 
     zoo = Zoo.create(tmp_path / "pool")
-    zoo.add("tracker", _tracker(True, seed=2), 10, metrics={"meta_tracker": True}, optimizer=False)
+    zoo.add("tracker", meta_model("tracker", 2, 0, True), 10, metrics={"meta_tracker": True}, optimizer=False)
     out = tmp_path / "nav.json"
     evaluate(
         ["--zoo", str(zoo.root), "--settings", "nav-1", "--episodes", "1", "--max-steps", "5"]
