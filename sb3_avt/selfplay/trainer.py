@@ -282,29 +282,36 @@ class TrackerFinetuner(StageTrainer):
         self.checkpoints = Zoo.create(self.run_dir / "checkpoint")
         ft = config.finetune
         gamma = config.tracker.gamma if ft.gamma is None else ft.gamma
-        self.env = self._games(ReturnNormalizer(gamma=gamma))
         if resume:
             source, entry = self.checkpoints, checkpoint_entry(self.checkpoints, self.state, "tracker")
         else:
             source = self.pool
             entry = self._start_entry(ft.start_step)
-            self.state.update({"interactions": 0, "start_step": entry.step})
-            save_run_info(self.run_dir, config, config.seed)
+        # what the tracker reads against what the fine-tuning's games give, before any game starts
         space = source.spaces(entry)[0]
         wanted = (config.game.range_readings, config.game.tracker_motion)
         has = (range_readings_of(space), motion_of(space))
-        if wanted == has:
-            self.model = source.load(entry, env=self.env, **ft.overrides())
-        elif not resume and all(not h or h == w for w, h in zip(wanted, has, strict=True)):
-            # Issue 14's levers tried as a fine-tuning: a tracker without range readings or its own
-            # motion starts with their LSTM input weights at zero (widen_inputs).
-            self.model = widened_model(source, entry, self.env, ft.overrides())
-        else:
+        widen = wanted != has
+        if widen and (resume or not all(not h or h == w for w, h in zip(wanted, has, strict=True))):
             raise ValueError(
                 f"game.range_readings={wanted[0]} and game.tracker_motion={wanted[1]}, but the tracker at "
                 f"step {entry.step} of {source.root} reads {has[0]} range readings and motion={has[1]}; "
                 "valid: the tracker's own, or more inputs than a tracker has (it starts without them)"
             )
+        if not resume:
+            self.state.update({"interactions": 0, "start_step": entry.step})
+            save_run_info(self.run_dir, config, config.seed)
+        self.env = self._games(ReturnNormalizer(gamma=gamma))
+        try:
+            if widen:
+                # Issue 14's levers tried as a fine-tuning: a tracker without range readings or its
+                # own motion starts with their LSTM input weights at zero (widen_inputs).
+                self.model = widened_model(source, entry, self.env, ft.overrides())
+            else:
+                self.model = source.load(entry, env=self.env, **ft.overrides())
+        except BaseException:
+            self.env.close()  # the games (and a Ray instance this run started) end with the refusal
+            raise
         self.model.tensorboard_log = str(self.run_dir / "tb")
         if "normalizer" in self.state:
             self.env.normalizer.load_state_dict(self.state["normalizer"])
