@@ -143,6 +143,12 @@ class TrackerView:
             kwargs["tracker_motion"] = True
         return kwargs
 
+    def readings(self) -> dict[str, Any]:
+        """The extra readings of the tracker's state as ``EnvConfig`` arguments, only those it has
+        (``range_readings``, ``tracker_motion``), for results files that record them when present."""
+        kwargs = self.env_kwargs()
+        return {k: kwargs[k] for k in ("range_readings", "tracker_motion") if kwargs.get(k)}
+
 
 def _image_side(space: spaces.Space) -> int:
     """The side of a square image space, channels last (the env's) or first (SB3 transposes image

@@ -165,9 +165,8 @@ def run(
         "renderer": args.renderer,
         **rules_of(args),
         **({"random_obstacles": args.random_obstacles} if args.random_obstacles else {}),
-        # a tracker that reads range readings gets them (absent otherwise: files as before)
-        **({"range_readings": resolved.view.range_readings} if resolved.view.range_readings else {}),
-        **({"tracker_motion": True} if resolved.view.motion else {}),
+        # a tracker that reads range readings or its motion gets them (absent otherwise: files as before)
+        **resolved.view.readings(),
     }
     try:
         EnvConfig(**env_kwargs)  # e.g. a model's image size the env cannot render: refused before any episode
