@@ -85,6 +85,24 @@ def test_finetuning_with_motion_widens_the_tracker_and_evaluates(tmp_path, tiny_
     assert json.loads((out / "meta_tracker.json").read_text())["tracker_motion"] is True
 
 
+def test_finetune_tracker_motion_gives_it_in_the_finetuning_only(tmp_path, tiny_finetune):
+    from sb3_avt.selfplay.config import MetaConfig
+
+    config = MetaConfig.from_preset("quick", ["finetune.tracker_motion=true"])
+    assert not config.game.env_config().tracker_motion  # self-play: the game's
+    assert config.finetune_env_config().tracker_motion
+    assert (
+        MetaConfig.from_preset("quick").finetune_env_config()
+        == MetaConfig.from_preset("quick").game.env_config()
+    )
+    with pytest.raises(ValueError, match="finetune.tracker_motion: 'maybe' fits none of bool"):
+        MetaConfig.from_preset("quick", ["finetune.tracker_motion=maybe"])
+    entry = tiny_finetune(tmp_path, "finetune.interactions=32", "finetune.tracker_motion=true")
+    zoo = Zoo.open(tmp_path / "zoo")
+    assert motion_of(zoo.load_policy(entry).observation_space)
+    assert not motion_of(zoo.load_policy(zoo.get("tracker", 200)).observation_space)
+
+
 def test_a_tracker_with_motion_refuses_to_lose_it(tmp_path, tiny_finetune):
     from sb3_avt.selfplay.config import MetaConfig
     from sb3_avt.selfplay.trainer import TrackerFinetuner

@@ -52,6 +52,7 @@ finetune:
   navigator_games: 6  # games whose target and distractors are the scripted Nav-x walkers
   num_distractors: [2, 4]  # the fine-tuning games' distractor range (null: the game's)
   player_contact_penalty: null  # a fine-tuning step touching another player (null: the game's)
+  tracker_motion: null  # the tracker reads its motion in the fine-tuning only (null: the game's)
   start_step: null  # the pool tracker to fine-tune (null: the latest self-play snapshot)
 threads: 1
 wandb: offline

@@ -115,8 +115,10 @@ class FinetuneConfig:
     the entropy bonus the tracker was trained with; ``None`` keeps them. ``navigator_games`` of the ``num_games`` games have their
     target and distractors driven by the scripted navigator (the Nav-x walkers) instead of by pool
     teams; 0, the SPEC's fine-tuning, uses pool teams only. ``num_distractors`` and
-    ``player_contact_penalty`` (optional) replace the ``game`` section's for the fine-tuning games
-    only, so that the self-play of the same preset keeps the game's (``None`` keeps them; issue 14).
+    ``player_contact_penalty`` and ``tracker_motion`` (optional) replace the ``game`` section's for
+    the fine-tuning games only, so that the self-play of the same preset keeps the game's (``None``
+    keeps them; issue 14). A tracker that did not read its motion in self-play starts reading it
+    with those inputs' weights at zero (:func:`~sb3_avt.policies.meta.widen_inputs`).
     ``start_step`` names the pool's tracker entry to fine-tune (``None``, the SPEC's: the latest
     self-play snapshot); a meta tracker's step continues its fine-tuning (issue 14's longer runs).
     """
@@ -131,6 +133,7 @@ class FinetuneConfig:
     navigator_games: int = 0
     num_distractors: tuple[int, int] | None = None
     player_contact_penalty: float | None = None
+    tracker_motion: bool | None = None
     start_step: int | None = None
 
     def overrides(self) -> dict[str, float]:
@@ -232,6 +235,7 @@ class MetaConfig:
                 if ft.player_contact_penalty is None
                 else ft.player_contact_penalty
             ),
+            tracker_motion=game.tracker_motion if ft.tracker_motion is None else ft.tracker_motion,
         ).env_config()
 
     def ppo(self, role: str) -> PPOConfig:

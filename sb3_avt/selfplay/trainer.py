@@ -289,12 +289,14 @@ class TrackerFinetuner(StageTrainer):
             entry = self._start_entry(ft.start_step)
         # what the tracker reads against what the fine-tuning's games give, before any game starts
         space = source.spaces(entry)[0]
-        wanted = (config.game.range_readings, config.game.tracker_motion)
+        world = config.finetune_env_config()
+        wanted = (world.range_readings, world.tracker_motion)
         has = (range_readings_of(space), motion_of(space))
         widen = wanted != has
         if widen and (resume or not all(not h or h == w for w, h in zip(wanted, has, strict=True))):
             raise ValueError(
-                f"game.range_readings={wanted[0]} and game.tracker_motion={wanted[1]}, but the tracker at "
+                f"the fine-tuning's games give range_readings={wanted[0]} and tracker_motion={wanted[1]} "
+                f"(game.*, finetune.tracker_motion), but the tracker at "
                 f"step {entry.step} of {source.root} reads {has[0]} range readings and motion={has[1]}; "
                 "valid: the tracker's own, or more inputs than a tracker has (it starts without them)"
             )
