@@ -376,3 +376,39 @@ def test_finetune_start_step_continues_a_meta_tracker_or_refuses_a_missing_one(t
         TrackerFinetuner(config, progress=False)
     with pytest.raises(ValueError, match="finetune.start_step=-1 invalid; valid: null or a tracker step"):
         MetaConfig.from_preset("quick", ["finetune.start_step=-1"])
+
+
+def test_finetune_keep_every_keeps_a_learning_curve_and_resumes_it(tmp_path, tiny_pool):
+    """``finetune.keep_every`` keeps the tracker every so many interactions in
+    ``run_dir/finetune/curve``; the last one is the meta tracker; a resumed run drops the ones kept
+    after its checkpoint and keeps them again."""
+    import shutil
+
+    from sb3_avt.selfplay.trainer import TrackerFinetuner
+
+    pool = Zoo.open(shutil.copytree(tiny_pool.root, tmp_path / "pool"))  # the shared one stays as it is
+    base = [f"zoo={pool.root}", "wandb=disabled", f"run_dir={tmp_path / 'run'}"]
+    base += ["finetune.num_games=2", "tracker.n_steps=16", "tracker.batch_size=32", "finetune.keep_every=32"]
+
+    def finetune(interactions: int, resume: bool):
+        config = MetaConfig.from_preset("quick", [*base, f"finetune.interactions={interactions}"])
+        finetuner = TrackerFinetuner(config, resume=resume, progress=False)
+        try:
+            return finetuner.run()
+        finally:
+            finetuner.close()
+
+    meta = finetune(64, resume=False)
+    curve = Zoo.open(tmp_path / "run" / "finetune" / "curve")
+    assert [e.step for e in curve.entries("tracker")] == [132, 164] == [100 + 32, meta.step]
+    assert curve.get("tracker", 132).metrics["finetune_interactions"] == 32
+    kept, final = curve.load_policy(curve.get("tracker", 164)), pool.load_policy(meta)
+    for a, b in zip(kept.state_dict().values(), final.state_dict().values(), strict=True):
+        assert th.equal(a, b)
+    stray = curve.add("tracker", pool.load(meta), 196, run="stray")  # as if kept after the last checkpoint
+    pool.remove("tracker", meta.step, run=meta.run)
+    finetune(96, resume=True)
+    again = curve.get("tracker", 196)
+    assert [e.step for e in curve.entries("tracker")] == [132, 164, 196] and again.run != stray.run
+    with pytest.raises(ValueError, match="finetune.keep_every=0 invalid; valid: null or a positive int"):
+        MetaConfig.from_preset("quick", ["finetune.keep_every=0"])

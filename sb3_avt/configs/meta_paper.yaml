@@ -54,5 +54,6 @@ finetune:
   player_contact_penalty: null  # a fine-tuning step touching another player (null: the game's)
   tracker_motion: null  # the tracker reads its motion in the fine-tuning only (null: the game's)
   start_step: null  # the pool tracker to fine-tune (null: the latest self-play snapshot)
+  keep_every: null  # also keep the tracker every this many interactions in run_dir/finetune/curve (null: only the final one)
 threads: 1
 wandb: offline

@@ -121,6 +121,8 @@ class FinetuneConfig:
     with those inputs' weights at zero (:func:`~sb3_avt.policies.meta.widen_inputs`).
     ``start_step`` names the pool's tracker entry to fine-tune (``None``, the SPEC's: the latest
     self-play snapshot); a meta tracker's step continues its fine-tuning (issue 14's longer runs).
+    ``keep_every`` also keeps the tracker every this many fine-tuning interactions in a pool of its
+    own, ``run_dir/finetune/curve``, for a learning curve (``None``: only the final one, in the pool).
     """
 
     interactions: int = 500_000
@@ -135,6 +137,7 @@ class FinetuneConfig:
     player_contact_penalty: float | None = None
     tracker_motion: bool | None = None
     start_step: int | None = None
+    keep_every: int | None = None
 
     def overrides(self) -> dict[str, float]:
         """The RecurrentPPO arguments that replace the loaded tracker's (learning rate included)."""
@@ -217,6 +220,9 @@ class MetaConfig:
             raise ValueError(
                 f"finetune.start_step={start!r} invalid; valid: null or a tracker step of the pool"
             )
+        keep = ft.keep_every
+        if keep is not None and (type(keep) is not int or keep < 1):
+            raise ValueError(f"finetune.keep_every={keep!r} invalid; valid: null or a positive int")
         if self.wandb not in ("offline", "online", "disabled"):
             raise ValueError(f"wandb={self.wandb!r} invalid; valid: 'offline', 'online', 'disabled'")
         if self.threads < 1:

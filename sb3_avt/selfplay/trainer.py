@@ -281,6 +281,7 @@ class TrackerFinetuner(StageTrainer):
             raise ZooError(f"pool {config.zoo} has no tracker or no target snapshot: run train_meta first")
         self.checkpoints = Zoo.create(self.run_dir / "checkpoint")
         ft = config.finetune
+        self.curve = self._curve(ft.keep_every, resume)
         gamma = config.tracker.gamma if ft.gamma is None else ft.gamma
         if resume:
             source, entry = self.checkpoints, checkpoint_entry(self.checkpoints, self.state, "tracker")
@@ -366,9 +367,31 @@ class TrackerFinetuner(StageTrainer):
             )
         return found[0]
 
+    def _curve(self, every: int | None, resume: bool) -> Zoo | None:
+        """The pool of the trackers kept every ``finetune.keep_every`` interactions (``None``: none
+        kept). A resumed run drops those kept after its checkpoint: it trains them again."""
+        if every is None:
+            return None
+        curve = Zoo.create(self.run_dir / "curve")
+        if resume:
+            last = self.state["start_step"] + self.state["interactions"]
+            for e in curve.entries("tracker"):
+                if e.step > last:
+                    curve.remove("tracker", e.step, run=e.run)
+        return curve
+
     def checkpoint(self) -> None:
         """Save the models and the run state now, so ``resume=True`` continues from here (Ctrl-C)."""
         self._checkpoint()
+
+    def _keep(self) -> None:
+        """Add the tracker as it is now to ``run_dir/finetune/curve`` (``finetune.keep_every``)."""
+        assert self.curve is not None
+        done = self.state["interactions"]
+        metrics = {"finetune_interactions": done, "start_step": self.state["start_step"]}
+        self.curve.add(
+            "tracker", self.model, self.state["start_step"] + done, metrics=metrics, run=self.run_id
+        )
 
     def _checkpoint(self) -> None:
         self.state["normalizer"] = self.env.normalizer.state_dict()
@@ -379,6 +402,9 @@ class TrackerFinetuner(StageTrainer):
     def _on_interactions(self, n: int) -> None:
         before = self.state["interactions"]
         self.state["interactions"] = before + n
+        keep = self.config.finetune.keep_every
+        if keep is not None and self.state["interactions"] // keep > before // keep:
+            self._keep()
         if self.state["interactions"] // self._every > before // self._every:
             self._checkpoint()
             stats = list(self.env.episode_stats)
