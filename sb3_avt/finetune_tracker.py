@@ -4,8 +4,9 @@
     python -m sb3_avt.finetune_tracker --preset paper [--resume]
 
 Reads the pool written by ``python -m sb3_avt.train_meta`` (same preset), trains the latest
-tracker snapshot (SPEC: 0.5M interactions, lr 5e-4; the paper preset: 2M at discount 0.99, 6 of the 8
-games on the scripted Nav-x walkers, 2-4 distractors, issue 14) and adds the result to the pool as the meta
+tracker snapshot (SPEC: 0.5M interactions, lr 5e-4; the paper preset: 4M at discount 0.99, 6 of the 8
+games on the scripted Nav-x walkers, 2-4 distractors, the tracker reading its own motion, issue 14) and
+adds the result to the pool as the meta
 tracker (``metrics.meta_tracker = true``), the teacher of stage 2.
 """
 

@@ -256,15 +256,18 @@ def test_config_errors():
     with pytest.raises(ValueError, match="num_distractors"):
         MetaConfig.from_preset("quick", ["game.num_distractors=[0, 7]"])
     assert MetaConfig.from_preset("paper").selfplay.total_interactions == 2_000_000
-    paper = MetaConfig.from_preset(
-        "paper"
-    )  # issue 14's teacher: 2M, 6 of 8 games on the walkers, 2-4 distractors
+    # issue 14's teacher: 4M, 6 of 8 games on the walkers, 2-4 distractors, its motion read
+    paper = MetaConfig.from_preset("paper")
     assert (paper.finetune.interactions, paper.finetune.navigator_games, paper.finetune.gamma) == (
-        2_000_000,
+        4_000_000,
         6,
         0.99,
     )
     assert paper.finetune_env_config().num_distractors == (2, 4) and paper.game.num_distractors == (0, 4)
+    # the fine-tuning's world is the one the lever ran in (game.* overrides), self-play's is not
+    lever = MetaConfig.from_preset("paper", ["game.tracker_motion=true", "finetune.tracker_motion=null"])
+    assert paper.finetune_env_config() == lever.finetune_env_config()
+    assert paper.game.env_config().tracker_motion is False
     with pytest.raises(ValueError, match="finetune.gamma=1.5 invalid"):
         MetaConfig.from_preset("quick", ["finetune.gamma=1.5"])
     with pytest.raises(

@@ -30,14 +30,16 @@ tracker: {learning_rate: 0.001, n_steps: 128, batch_size: 128, n_epochs: 4, gamm
 target: {learning_rate: 0.001, n_steps: 128, batch_size: 128, n_epochs: 4, gamma: 0.95, ent_coef: 0.03}
 distractor: {learning_rate: 0.001, n_steps: 64, batch_size: 256, n_epochs: 4, gamma: 0.95, ent_coef: 0.03}
 finetune:
-  # Issue 14: 2M interactions (the SPEC's fine-tuning is 0.5M), 6 of the 8 games on the scripted Nav-x
-  # walkers and 2-4 distractors in every fine-tuning game, so that the teacher follows closely as
-  # well as it survives. Measured from the same 2M self-play snapshot as the SPEC's recipe (held-out
-  # seeds 7M+, 100 episodes a setting): Nav-0 AR 228 -> 380, Nav-4 AR 258 -> 309 at SR 1.00 / 0.92
-  # (cone rule: SR >= 0.98 in Nav-0..4 and Meta-2), 49 min of one core (results/teacher_levers).
+  # Issue 14: 4M interactions (the SPEC's fine-tuning is 0.5M), 6 of the 8 games on the scripted Nav-x
+  # walkers, 2-4 distractors in every fine-tuning game, and the tracker reading its own motion (its
+  # smoothed velocity and whether its last move was blocked) in the fine-tuning only, so that the
+  # teacher follows closely as well as it survives. Measured from the 2M self-play snapshot of
+  # zoo/meta (held-out seeds 7M+, 100 episodes a setting, results/teacher_levers): the SPEC's recipe
+  # Nav-0 AR 228, Nav-4 258; 2M of this recipe without the motion 380 / 309 (SR 1.00 / 0.92); all of
+  # it (4M, motion) 395 / 348 (SR 0.99 / 0.91), about 108 min of one core with the other busy.
   # The SPEC's fine-tuning: --set finetune.interactions=500000 --set finetune.navigator_games=0
-  # --set finetune.num_distractors=null.
-  interactions: 2000000
+  # --set finetune.num_distractors=null --set finetune.tracker_motion=null.
+  interactions: 4000000
   learning_rate: 0.0005
   strategy: uniform
   # Fine-tuning discounts at 0.99 instead of the self-play 0.95: the episode ends after the target
@@ -52,7 +54,7 @@ finetune:
   navigator_games: 6  # games whose target and distractors are the scripted Nav-x walkers
   num_distractors: [2, 4]  # the fine-tuning games' distractor range (null: the game's)
   player_contact_penalty: null  # a fine-tuning step touching another player (null: the game's)
-  tracker_motion: null  # the tracker reads its motion in the fine-tuning only (null: the game's)
+  tracker_motion: true  # the tracker reads its motion in the fine-tuning only (null: the game's)
   start_step: null  # the pool tracker to fine-tune (null: the latest self-play snapshot)
   keep_every: null  # also keep the tracker every this many interactions in run_dir/finetune/curve (null: only the final one)
 threads: 1
