@@ -281,7 +281,6 @@ class TrackerFinetuner(StageTrainer):
             raise ZooError(f"pool {config.zoo} has no tracker or no target snapshot: run train_meta first")
         self.checkpoints = Zoo.create(self.run_dir / "checkpoint")
         ft = config.finetune
-        self.curve = self._curve(ft.keep_every, resume)
         gamma = config.tracker.gamma if ft.gamma is None else ft.gamma
         if resume:
             source, entry = self.checkpoints, checkpoint_entry(self.checkpoints, self.state, "tracker")
@@ -304,6 +303,7 @@ class TrackerFinetuner(StageTrainer):
         if not resume:
             self.state.update({"interactions": 0, "start_step": entry.step})
             save_run_info(self.run_dir, config, config.seed)
+        self.curve = self._curve(ft.keep_every, resume)
         self.env = self._games(ReturnNormalizer(gamma=gamma))
         try:
             if widen:
