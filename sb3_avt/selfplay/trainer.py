@@ -401,11 +401,14 @@ class TrackerFinetuner(StageTrainer):
 
     def _on_interactions(self, n: int) -> None:
         before = self.state["interactions"]
-        self.state["interactions"] = before + n
-        keep = self.config.finetune.keep_every
-        if keep is not None and self.state["interactions"] // keep > before // keep:
+        self.state["interactions"] = after = before + n
+
+        def crossed(every: int | None) -> bool:  # a multiple of ``every`` lies in (before, after]
+            return every is not None and after // every > before // every
+
+        if crossed(self.config.finetune.keep_every):
             self._keep()
-        if self.state["interactions"] // self._every > before // self._every:
+        if crossed(self._every):
             self._checkpoint()
             stats = list(self.env.episode_stats)
             if self.log is not None and stats:
