@@ -1,6 +1,6 @@
 seed: 0
-zoo: runs/lever_motion_2m/pool
-run_dir: runs/lever_motion_2m/run
+zoo: runs/lever_motion_4m/pool
+run_dir: runs/lever_motion_4m/run
 pool_mode: own
 game:
   scene: simple_room
@@ -63,7 +63,7 @@ distractor:
   vf_coef: 0.5
   max_grad_norm: 0.5
 finetune:
-  interactions: 2000000
+  interactions: 4000000
   learning_rate: 0.0005
   strategy: uniform
   num_games: 8
@@ -75,6 +75,6 @@ finetune:
   - 2
   - 4
   player_contact_penalty: null
-  start_step: 4000000
+  start_step: null
 threads: 1
 wandb: offline
