@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
-# Issue 14, session 21: fine-tune zoo/meta's teacher (the meta tracker at step 6M) for 1M more
+# Issue 14, session 21: fine-tune zoo/meta's step-6M meta tracker (the paper preset's) for 1M more
 # interactions with one setting changed, then measure it on held-out seeds (7,000,000 and up, 100
 # episodes a setting, sampled actions): `evaluate` in Nav-0 and Nav-4 (contact rule) and the rays
 # table of results/meta (`evaluate_meta`, Nav-0..4 and Meta-2).
 #   bash results/teacher_levers/continue_teacher.sh lr1e4_1m --set finetune.learning_rate=0.0001
-# The pool is a copy of zoo/meta without its student (the teacher stays: the run starts from it).
+# The pool is a copy of zoo/meta without its student and its later meta trackers (the pool the
+# session-21 runs used; the run starts from step 6M).
 # Output: runs/lever_<name>/ (the run, finetune.time, the evaluation files).
 set -eu
 cd "$(dirname "$0")/../.."; source .venv/bin/activate
@@ -15,10 +16,10 @@ cp -r zoo/meta "$RUN/pool.tmp"
 python - "$RUN/pool.tmp" <<'PY'
 import sys
 from sb3_avt.pool.zoo import Zoo
-students = Zoo.open(sys.argv[1])
-for entry in students.entries("tracker"):
-    if entry.metrics.get("student"):
-        students.remove("tracker", entry.step, run=entry.run)
+pool = Zoo.open(sys.argv[1])
+for entry in pool.entries("tracker"):  # the student, and the teacher made from step 6M (step 7M)
+    if entry.metrics.get("student") or entry.step > 6_000_000:
+        pool.remove("tracker", entry.step, run=entry.run)
 PY
 mv "$RUN/pool.tmp" "$RUN/pool"
 /usr/bin/time -v -o "$RUN/finetune.time" python -m sb3_avt.finetune_tracker --preset paper \
