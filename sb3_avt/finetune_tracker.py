@@ -7,7 +7,10 @@ Reads the pool written by ``python -m sb3_avt.train_meta`` (same preset), trains
 tracker snapshot (SPEC: 0.5M interactions, lr 5e-4; the paper preset: 4M at discount 0.99, 6 of the 8
 games on the scripted Nav-x walkers, 2-4 distractors, the tracker reading its own motion, issue 14) and
 adds the result to the pool as the meta
-tracker (``metrics.meta_tracker = true``), the teacher of stage 2.
+tracker (``metrics.meta_tracker = true``), the teacher of stage 2. ``zoo/meta``'s teacher (step 7M)
+is the paper preset's tracker fine-tuned once more, ``--set finetune.start_step=6000000 --set
+finetune.interactions=1000000 --set finetune.learning_rate=0.0001 --set finetune.ent_coef=0.0``
+(``results/teacher_levers/continue_teacher.sh``).
 """
 
 from __future__ import annotations
