@@ -12,21 +12,11 @@ cd "$(dirname "$0")/../.."; source .venv/bin/activate
 NAME=$1; shift
 RUN=runs/lever_$NAME
 mkdir -p "$RUN"
-cp -r zoo/meta "$RUN/pool.tmp"
-python - "$RUN/pool.tmp" <<'PY'
-import sys
-from sb3_avt.pool.zoo import Zoo
-pool = Zoo.open(sys.argv[1])
-for entry in pool.entries("tracker"):  # the student, and the teacher made from step 6M (step 7M)
-    if entry.metrics.get("student") or entry.step > 6_000_000:
-        pool.remove("tracker", entry.step, run=entry.run)
-PY
-mv "$RUN/pool.tmp" "$RUN/pool"
+python results/teacher_levers/lever_pool.py "$RUN/pool" --meta-until 6000000
 /usr/bin/time -v -o "$RUN/finetune.time" python -m sb3_avt.finetune_tracker --preset paper \
   --set zoo="$RUN/pool" --set run_dir="$RUN/run" --no-progress --set finetune.start_step=6000000 \
   --set finetune.interactions=1000000 "$@" > "$RUN/finetune.log" 2>&1
-python -m sb3_avt.evaluate --zoo "$RUN/pool" --pool-tracker meta --settings nav-0 nav-4 --episodes 100 \
-  --seed 7000000 --collision contact --no-progress --out "$RUN/eval_contact.json" > "$RUN/eval_contact.log" 2>&1
+bash results/teacher_levers/eval_nav.sh "$RUN/eval_contact" contact --zoo "$RUN/pool" --pool-tracker meta
 python -m sb3_avt.evaluate_meta --zoo "$RUN/pool" --out "$RUN/table" --parts table --episodes 100 \
   --seed 7000000 --threads 1 --no-progress > "$RUN/table.log" 2>&1
 echo "done $NAME"

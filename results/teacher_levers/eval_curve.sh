@@ -11,7 +11,6 @@ DIR=$1
 for ZIP in $(find "$DIR" -name 'tracker-*.zip' | sort); do
   OUT="$DIR/eval_$(basename "$ZIP" .zip).json"
   [ -e "$OUT" ] && continue
-  python -m sb3_avt.evaluate --model "$ZIP" --settings nav-0 nav-4 --episodes 100 --seed 7000000 \
-    --collision contact --no-progress --out "$OUT" > "${OUT%.json}.log" 2>&1
+  bash results/teacher_levers/eval_nav.sh "${OUT%.json}" contact --model "$ZIP"
   echo "evaluated $ZIP"
 done

@@ -15,25 +15,11 @@ cd "$(dirname "$0")/../.."; source .venv/bin/activate
 NAME=$1; shift
 RUN=runs/lever_$NAME; OUT=results/teacher_levers
 mkdir -p "$RUN"
-if [ ! -d "$RUN/pool" ]; then
-  cp -r zoo/meta "$RUN/pool.tmp"
-  python - "$RUN/pool.tmp" <<'PY'
-import sys
-from sb3_avt.pool.zoo import Zoo
-zoo = Zoo.open(sys.argv[1])
-for e in zoo.entries("tracker"):
-    if e.metrics.get("meta_tracker") or e.metrics.get("student"):
-        zoo.remove("tracker", e.step, run=e.run)
-print("fine-tuning starts from tracker step", zoo.latest("tracker").step)
-PY
-  mv "$RUN/pool.tmp" "$RUN/pool"
-fi
+[ -d "$RUN/pool" ] || python results/teacher_levers/lever_pool.py "$RUN/pool"
 /usr/bin/time -v -o "$OUT/$NAME.time" python -m sb3_avt.finetune_tracker --preset paper \
   --set zoo="$RUN/pool" --set run_dir="$RUN/run" --no-progress "$@" > "$RUN/finetune.log" 2>&1
 for RULE in contact players; do
-  python -m sb3_avt.evaluate --zoo "$RUN/pool" --pool-tracker meta --settings nav-0 nav-4 \
-    --episodes 100 --seed 7000000 --collision "$RULE" --no-progress --out "$RUN/eval_$RULE.json" \
-    > "$RUN/eval_$RULE.log" 2>&1
+  bash results/teacher_levers/eval_nav.sh "$RUN/eval_$RULE" "$RULE" --zoo "$RUN/pool" --pool-tracker meta
 done
 python results/teacher_levers/summarise_levers.py "$NAME" "$RUN" "$*"
 echo "lever $NAME done"

@@ -186,7 +186,7 @@ class AlternatingSelfPlay(StageTrainer):
         before = self.state["interactions"]
         self.state["interactions"] = before + n
         self.state["phase_done"] += n
-        if self.state["interactions"] // every > before // every:
+        if _crossed(before, self.state["interactions"], every):
             roles = ("target", "distractor", "tracker")
             # In a shared pool (pool_mode "append") another run may hold this step: take the next free one.
             step = self.pool.free_step(roles, (self.state["interactions"] // every) * every, self.run_id)
@@ -402,13 +402,9 @@ class TrackerFinetuner(StageTrainer):
     def _on_interactions(self, n: int) -> None:
         before = self.state["interactions"]
         self.state["interactions"] = after = before + n
-
-        def crossed(every: int | None) -> bool:  # a multiple of ``every`` lies in (before, after]
-            return every is not None and after // every > before // every
-
-        if crossed(self.config.finetune.keep_every):
+        if _crossed(before, after, self.config.finetune.keep_every):
             self._keep()
-        if crossed(self._every):
+        if _crossed(before, after, self._every):
             self._checkpoint()
             stats = list(self.env.episode_stats)
             if self.log is not None and stats:
@@ -462,3 +458,8 @@ class TrackerFinetuner(StageTrainer):
 
     def close(self) -> None:
         self.env.close()
+
+
+def _crossed(before: int, after: int, every: int | None) -> bool:
+    """Whether a multiple of ``every`` lies in ``(before, after]`` (``None``: never)."""
+    return every is not None and after // every > before // every
