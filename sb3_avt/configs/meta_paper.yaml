@@ -57,5 +57,10 @@ finetune:
   tracker_motion: true  # the tracker reads its motion in the fine-tuning only (null: the game's)
   start_step: null  # the pool tracker to fine-tune (null: the latest self-play snapshot)
   keep_every: null  # also keep the tracker every this many interactions in run_dir/finetune/curve (null: only the final one)
+  # Then a second fine-tuning of that meta tracker, in run_dir/polish, with the same games and discount:
+  # 1M more at lr 1e-4 without the entropy bonus (issue 14, session 21: zoo/meta's step-7M teacher).
+  # Measured (held-out seeds 7M+, 100 episodes a setting, results/teacher_levers): Nav-0 AR 394.3 ->
+  # 403.2, Nav-4 342.7 -> 349.8 (seeds 9M+); about 24 min of one core. None: interactions 0.
+  polish: {interactions: 1000000, learning_rate: 0.0001, ent_coef: 0.0}
 threads: 1
 wandb: offline

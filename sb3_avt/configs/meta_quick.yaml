@@ -40,5 +40,6 @@ finetune:
   tracker_motion: null  # the tracker reads its motion in the fine-tuning only (null: the game's)
   start_step: null  # the pool tracker to fine-tune (null: the latest self-play snapshot)
   keep_every: null  # also keep the tracker every this many interactions in run_dir/finetune/curve (null: only the final one)
+  polish: {interactions: 0, learning_rate: 0.0001, ent_coef: 0.0}  # a second fine-tuning of the result, in run_dir/polish (0: none)
 threads: 1
 wandb: offline

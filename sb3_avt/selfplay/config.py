@@ -108,6 +108,22 @@ BACKENDS = ("local", "ray")
 
 
 @dataclass(frozen=True)
+class PolishConfig:
+    """A second fine-tuning that continues the first's meta tracker (issue 14; 0 interactions: none).
+
+    The same games, opponents, discount and GAE lambda as the first fine-tuning, for
+    ``interactions`` more at ``learning_rate``, with the entropy bonus ``ent_coef`` (``None``: the
+    first fine-tuning's). It adds its tracker to the pool as the meta tracker at step ``first's
+    step + interactions``; its run lives in ``run_dir/polish``. The paper preset: 1M at lr 1e-4 without
+    the entropy bonus, which made zoo/meta's teacher (results/teacher_levers).
+    """
+
+    interactions: int = 0
+    learning_rate: float = 1e-4
+    ent_coef: float | None = 0.0
+
+
+@dataclass(frozen=True)
 class FinetuneConfig:
     """Fine-tuning the meta tracker against opponents drawn from the whole pool.
 
@@ -123,6 +139,7 @@ class FinetuneConfig:
     self-play snapshot); a meta tracker's step continues its fine-tuning (issue 14's longer runs).
     ``keep_every`` also keeps the tracker every this many fine-tuning interactions in a pool of its
     own, ``run_dir/finetune/curve``, for a learning curve (``None``: only the final one, in the pool).
+    ``polish`` is a second fine-tuning of the result (:class:`PolishConfig`; none by default).
     """
 
     interactions: int = 500_000
@@ -138,6 +155,7 @@ class FinetuneConfig:
     tracker_motion: bool | None = None
     start_step: int | None = None
     keep_every: int | None = None
+    polish: PolishConfig = field(default_factory=PolishConfig)
 
     def overrides(self) -> dict[str, float]:
         """The RecurrentPPO arguments that replace the loaded tracker's (learning rate included)."""
@@ -223,6 +241,16 @@ class MetaConfig:
         keep = ft.keep_every
         if keep is not None and (type(keep) is not int or keep < 1):
             raise ValueError(f"finetune.keep_every={keep!r} invalid; valid: null or a positive int")
+        polish = ft.polish
+        if type(polish.interactions) is not int or polish.interactions < 0:
+            raise ValueError(
+                f"finetune.polish.interactions={polish.interactions!r} invalid; valid: 0 (no second "
+                "fine-tuning) or a positive int"
+            )
+        if not polish.learning_rate > 0:
+            raise ValueError(f"finetune.polish.learning_rate={polish.learning_rate!r} invalid; valid: > 0")
+        if polish.ent_coef is not None and not polish.ent_coef >= 0:
+            raise ValueError(f"finetune.polish.ent_coef={polish.ent_coef!r} invalid; valid: null or >= 0")
         if self.wandb not in ("offline", "online", "disabled"):
             raise ValueError(f"wandb={self.wandb!r} invalid; valid: 'offline', 'online', 'disabled'")
         if self.threads < 1:
@@ -243,6 +271,24 @@ class MetaConfig:
             ),
             tracker_motion=game.tracker_motion if ft.tracker_motion is None else ft.tracker_motion,
         ).env_config()
+
+    def polish_config(self, start_step: int) -> MetaConfig:
+        """The config of the second fine-tuning (``finetune.polish``), which continues the meta
+        tracker the first wrote at ``start_step``: the first's, with the polish's budget, learning
+        rate and entropy bonus (and no polish of its own)."""
+        ft = self.finetune
+        p = ft.polish
+        return dataclasses.replace(
+            self,
+            finetune=dataclasses.replace(
+                ft,
+                interactions=p.interactions,
+                learning_rate=p.learning_rate,
+                ent_coef=ft.ent_coef if p.ent_coef is None else p.ent_coef,
+                start_step=start_step,
+                polish=PolishConfig(),
+            ),
+        )
 
     def ppo(self, role: str) -> PPOConfig:
         if role not in ROLES:

@@ -251,9 +251,10 @@ class AlternatingSelfPlay(StageTrainer):
 class TrackerFinetuner(StageTrainer):
     """Fine-tunes the pool's latest tracker against opponents drawn from the whole pool (SPEC: 0.5M, lr 5e-4).
 
-    Resumable like self-play: its checkpoint and state live in ``run_dir/finetune``. The result
-    is added to the pool as the tracker at step ``selfplay interactions + fine-tune interactions``,
-    with ``metrics["meta_tracker"] = True``.
+    Resumable like self-play: its checkpoint and state live in ``run_dir/<folder>`` (``finetune``;
+    the second fine-tuning's, ``polish``: :class:`~sb3_avt.selfplay.polish.MetaTrackerFinetune`).
+    The result is added to the pool as the tracker at step ``start step + fine-tune interactions``,
+    with ``metrics["meta_tracker"] = True``. It does not run ``finetune.polish``.
     """
 
     def __init__(
@@ -262,18 +263,26 @@ class TrackerFinetuner(StageTrainer):
         resume: bool = False,
         progress: bool = True,
         log: Callable[[dict], None] | None = None,
+        folder: str = "finetune",
     ) -> None:
         super().__init__(
             config,
-            Path(config.run_dir) / "finetune",
+            Path(config.run_dir) / folder,
             resume,
             progress,
             log,
             fresh={},
             what="fine-tuning",
             budget_keys=("finetune.interactions",),
-            # self-play's budget, not fine-tuning's; where the games run
-            ignored=("wandb", "selfplay.total_interactions", "selfplay.backend", "selfplay.ray_address"),
+            # self-play's budget, not fine-tuning's; where the games run; the second fine-tuning's
+            # (it has a run of its own)
+            ignored=(
+                "wandb",
+                "selfplay.total_interactions",
+                "selfplay.backend",
+                "selfplay.ray_address",
+                "finetune.polish",
+            ),
         )
         self.pool = Zoo.open(config.zoo)
         self.pool.verify()
