@@ -89,8 +89,9 @@ def _run(tmp_path: Path, pool: Zoo, resume: bool, *overrides: str):
         return runner.run()
 
 
-def _same(pool: Zoo, a, b) -> bool:
-    pa, pb = pool.load_policy(a).state_dict(), pool.load_policy(b).state_dict()
+def _same(pool: Zoo, a, b, other: Zoo | None = None) -> bool:
+    """Whether entries ``a`` of ``pool`` and ``b`` (of ``other``, default ``pool``) hold the same policy."""
+    pa, pb = pool.load_policy(a).state_dict(), (other or pool).load_policy(b).state_dict()
     return all(th.equal(x, y) for x, y in zip(pa.values(), pb.values(), strict=True))
 
 
@@ -131,3 +132,24 @@ def test_without_polish_it_is_the_first_fine_tuning_alone(tmp_path, tiny_pool):
     assert entry.step == 132 and entry.metrics["start_step"] == 100
     assert not (tmp_path / "run" / "polish").exists()
     assert [e.step for e in pool.entries("tracker")] == [100, 132, 150]
+
+
+def test_the_second_phase_is_the_same_run_as_a_fine_tuning_of_its_own(tmp_path, tiny_pool):
+    """The second phase, run after the first in one process, trains exactly what a separate
+    fine-tuning with its config trains (``continue_teacher.sh``'s way of making the teacher): a
+    fine-tuning's draws follow from its seed, not from the process's history."""
+    from sb3_avt.selfplay.trainer import TrackerFinetuner
+
+    pool = Zoo.open(shutil.copytree(tiny_pool.root, tmp_path / "pool"))
+    second = _run(tmp_path, pool, False, "finetune.polish.interactions=32")
+    alone = Zoo.open(shutil.copytree(pool.root, tmp_path / "alone"))
+    config = MetaConfig.from_preset(
+        "quick",
+        [f"zoo={alone.root}", "wandb=disabled", f"run_dir={tmp_path / 'separate'}", "finetune.num_games=2"]
+        + ["tracker.n_steps=16", "tracker.batch_size=32", "finetune.interactions=32"]
+        + ["finetune.polish.interactions=32"],
+    ).polish_config(132)
+    with TrackerFinetuner(config, progress=False) as finetuner:
+        separate = finetuner.run()
+    assert separate.step == 165  # 164 is the first run's
+    assert _same(pool, second, alone.get("tracker", 165), alone)

@@ -312,6 +312,9 @@ class TrackerFinetuner(StageTrainer):
         if not resume:
             self.state.update({"interactions": 0, "start_step": entry.step})
             save_run_info(self.run_dir, config, config.seed)
+        # the run's draws follow from its seed and progress, not from what this process ran before
+        # (MetaTrackerFinetune runs the second fine-tuning after the first in one process)
+        set_random_seed(config.seed + self.state["interactions"])
         self.curve = self._curve(ft.keep_every, resume)
         self.env = self._games(ReturnNormalizer(gamma=gamma))
         try:
