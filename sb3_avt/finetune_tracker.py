@@ -8,9 +8,9 @@ tracker snapshot (SPEC: 0.5M interactions, lr 5e-4; the paper preset: 4M at disc
 games on the scripted Nav-x walkers, 2-4 distractors, the tracker reading its own motion, issue 14) and
 adds the result to the pool as the meta tracker (``metrics.meta_tracker = true``), the teacher of
 stage 2. With ``finetune.polish.interactions`` above 0 it then fine-tunes that tracker once more
-(``run_dir/polish``) and adds the second result as the meta tracker too: the paper preset's polish,
-1M more at lr 1e-4 without the entropy bonus, made ``zoo/meta``'s teacher (step 7M; step 6M is the
-first fine-tuning's). The first fine-tuning alone: ``--set finetune.polish.interactions=0``.
+(``run_dir/polish``) and adds the second result as the meta tracker too. The paper preset's polish,
+1M more at lr 1e-4 without the entropy bonus, is the fine-tuning that made ``zoo/meta``'s teacher
+(step 7M; step 6M is the first fine-tuning's). The first alone: ``--set finetune.polish.interactions=0``.
 """
 
 from __future__ import annotations
