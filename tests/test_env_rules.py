@@ -305,3 +305,29 @@ def test_pixel_rule_image_is_the_render_it_measured():
     obs, *_ = env.step({"tracker": NOOP})
     np.testing.assert_array_equal(obs["tracker"], env.world.render(env.world_poses()[0]))
     env.close()
+
+
+def test_the_diagnostic_views_are_the_steps_physics_and_reward_terms():
+    """``num_players``, ``collided``, ``velocities``, ``distances`` and ``tracking_errors`` are what
+    the step used (results/teacher_levers' scripts read them), and copies the caller cannot change."""
+    env = _env(2)
+    half = env.scene.half_x
+    env.set_world_poses(
+        np.array([[half - 0.3, 0.0, 0.0], [half - 2.8, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, -2.0, 0.0]])
+    )
+    assert env.num_players == 4
+    for _ in range(10):
+        _, rewards, _, _, infos = env.step({a: 0 if a == "tracker" else NOOP for a in env.agents})
+        poses = env.world_poses()
+        rho = np.hypot(*(poses[:, :2] - poses[0, :2]).T)
+        np.testing.assert_allclose(env.distances, rho)
+        collided = env.collided
+        assert collided.shape == (4,) and bool(collided[0]) == bool(infos["tracker"]["collision"])
+        expected = 1.0 - env.tracking_errors[1] - float(collided[0])
+        assert rewards["tracker"] == pytest.approx(expected)
+    assert env.collided[0]  # it walked into the wall
+    assert env.velocities.shape == (4, 2) and env.velocities[0, 0] > 0  # still commanding forward
+    view = env.collided
+    view[:] = False
+    assert env.collided[0]
+    env.close()

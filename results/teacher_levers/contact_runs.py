@@ -46,7 +46,7 @@ def main(pool: str, episodes: int, step: int | None) -> None:
             p = env.poses
             d = np.hypot(p[1:, 0] - p[0, 0], p[1:, 1] - p[0, 1])
             k = 1 + int(np.argmin(d))
-            touching = bool(env._collided[0])
+            touching = bool(env.collided[0])
             trace.append(
                 (
                     int(action["tracker"]),
@@ -54,7 +54,7 @@ def main(pool: str, episodes: int, step: int | None) -> None:
                     k,
                     round(float(d[k - 1]), 2),
                     round(float(d[0]), 2),
-                    [bool(x) for x in env._collided[: env._active]],
+                    [bool(x) for x in env.collided],
                 )
             )
             if touching:

@@ -42,9 +42,9 @@ def measure(spec: str, setting: str, episodes: int) -> str:
         total = 0.0
         while env.agents:
             obs, rewards, *_ = env.step(actor.act({"tracker": obs["tracker"]}))
-            rho.append(env._rho[1])
-            distance_term.append(1.0 - env._d[1])
-            contacts += int(env._collided[0])
+            rho.append(env.distances[1])
+            distance_term.append(1.0 - env.tracking_errors[1])
+            contacts += int(env.collided[0])
             total += rewards["tracker"]
         returns.append(total)
     env.close()

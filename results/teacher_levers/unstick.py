@@ -40,7 +40,7 @@ def main(override: bool, episodes: int, step: int) -> None:
         while env.agents:
             action = actor.act({"tracker": obs["tracker"]})
             if override and blocked:
-                p, n = env.poses, env._active
+                p, n = env.poses, env.num_players
                 d = np.hypot(p[1:n, 0] - p[0, 0], p[1:n, 1] - p[0, 1])
                 k = 1 + int(np.argmin(d))
                 if d[k - 1] < 0.6:
@@ -49,7 +49,7 @@ def main(override: bool, episodes: int, step: int) -> None:
                     action = {"tracker": 0 if abs(bearing) > np.pi / 2 else 1}
             obs, rewards, terminations, _, _ = env.step(action)
             total += rewards["tracker"]
-            blocked = bool(env._collided[0])
+            blocked = bool(env.collided[0])
             touched += blocked
             if not env.agents:
                 wins.append(not any(terminations.values()))

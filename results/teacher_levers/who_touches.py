@@ -49,9 +49,9 @@ def main(pool: str, episodes: int) -> None:
         while env.agents:
             obs, *_ = env.step(actor.act({"tracker": obs["tracker"]}))
             steps += 1
-            if not env._collided[0]:
+            if not env.collided[0]:
                 continue
-            p, v = env.poses, env._velocity
+            p, v = env.poses, env.velocities
             d = np.hypot(p[1:, 0] - p[0, 0], p[1:, 1] - p[0, 1])
             k = 1 + int(np.argmin(d))
             if d[k - 1] > TOUCH:

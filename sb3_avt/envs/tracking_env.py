@@ -417,6 +417,33 @@ class TrackingParallelEnv(ParallelEnv):
         """Per present player, whether the tracker sees it now (row 0, the tracker, is False)."""
         return self._visible.copy()
 
+    # Read-only views of the step's physics and reward terms, for diagnostics (results/teacher_levers).
+    @property
+    def num_players(self) -> int:
+        """Players present this episode: the tracker, the target and the distractors."""
+        return self._active
+
+    @property
+    def collided(self) -> np.ndarray:
+        """Per present player, whether its last move touched something (it kept its position)."""
+        return self._collided.copy()
+
+    @property
+    def velocities(self) -> np.ndarray:
+        """Per present player, the smoothed ``(linear, angular)`` velocity of its last move."""
+        return self._velocity.copy()
+
+    @property
+    def distances(self) -> np.ndarray:
+        """Per present player, its distance from the tracker ``rho`` (m; row 0, the tracker, is 0)."""
+        return self._rho.copy()
+
+    @property
+    def tracking_errors(self) -> np.ndarray:
+        """Per present player, the reward's error term ``d(1, i)``: the tracker's reward is
+        ``1 - tracking_errors[1]`` before a contact's penalty (row 0 is unused)."""
+        return self._d.copy()
+
     def close(self) -> None:
         """Release the PyBullet client (idempotent); the env cannot be reset or stepped after it."""
         if getattr(self, "world", None) is not None:
