@@ -210,3 +210,36 @@ def test_many_resets_and_closes_do_not_grow_memory():
     assert _open_clients() == before
     assert resets < 8 * 1024, f"1000 resets grew RSS by {resets} KiB"
     assert rss2 - rss1 < 8 * 1024, f"200 create/close cycles grew RSS by {rss2 - rss1} KiB"
+
+
+def test_a_stage_game_section_is_the_env_config_it_names():
+    """The meta and distillation stages' ``game`` sections reach the env field for field
+    (``EnvConfig.of``); a section field the env does not have is refused, not dropped."""
+    import dataclasses
+
+    from sb3_avt.distill.config import DistillGameConfig
+    from sb3_avt.envs.config import EnvConfig
+    from sb3_avt.selfplay.config import GameConfig
+
+    game = GameConfig(num_distractors=(1, 3), tracker_motion=True, random_obstacles=2, collision="players")
+    env = game.env_config(scripted=("target",))
+    assert (env.num_distractors, env.tracker_motion, env.random_obstacles, env.collision) == (
+        (1, 3),
+        True,
+        2,
+        "players",
+    )
+    assert (env.observation, env.scripted) == ("state", ("target",))
+    student = DistillGameConfig(
+        image_size=84, augment_looks="wide", scripted=["target", "distractor"]
+    ).env_config()
+    assert (student.observation, student.image_size, student.augment_looks) == ("both", 84, "wide")
+    assert student.scripted == ("target", "distractor")
+
+    @dataclasses.dataclass(frozen=True)
+    class Section:
+        scene: str = "simple_room"
+        gravity: float = 9.8
+
+    with pytest.raises(TypeError, match="gravity"):
+        EnvConfig.of(Section())

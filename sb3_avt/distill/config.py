@@ -50,18 +50,7 @@ class DistillGameConfig:
     scripted: tuple[str, ...] = ()
 
     def env_config(self) -> EnvConfig:
-        return EnvConfig(
-            scene=self.scene,
-            num_distractors=self.num_distractors,
-            observation="both",
-            image_size=self.image_size,
-            augment=self.augment,
-            augment_looks=self.augment_looks,
-            random_obstacles=self.random_obstacles,
-            max_steps=self.max_steps,
-            renderer=self.renderer,
-            scripted=tuple(self.scripted),
-        )
+        return EnvConfig.of(replace(self, scripted=tuple(self.scripted)), observation="both")
 
 
 @dataclass(frozen=True)

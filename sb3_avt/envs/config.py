@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
+from typing import Any
 
 from sb3_avt.envs.constants import (
     COLLISION_PENALTY,
@@ -161,6 +163,15 @@ class EnvConfig:
         if self.augment_looks not in AUGMENT_LOOKS:
             raise ValueError(f"augment_looks={self.augment_looks!r} invalid; valid: {list(AUGMENT_LOOKS)}")
         del scene
+
+    @classmethod
+    def of(cls, section: Any, **fixed: Any) -> EnvConfig:
+        """The world a stage config's game section describes: its fields (each named as an
+        ``EnvConfig`` field, e.g. ``scene``, ``num_distractors``) with the stage's ``fixed`` values
+        (e.g. ``observation="state"``). A field ``EnvConfig`` lacks is a ``TypeError`` here, so a
+        section cannot drop one of its fields on the way to the env."""
+        values = {f.name: getattr(section, f.name) for f in dataclasses.fields(section)}
+        return cls(**values, **fixed)
 
     @property
     def distractor_range(self) -> tuple[int, int]:

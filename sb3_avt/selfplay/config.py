@@ -28,19 +28,7 @@ class GameConfig:
     random_obstacles: int = 0  # boxes of random size and place added to the room every episode (EnvConfig)
 
     def env_config(self, scripted: tuple[str, ...] = ()) -> EnvConfig:
-        return EnvConfig(
-            scene=self.scene,
-            num_distractors=self.num_distractors,
-            observation="state",
-            max_steps=self.max_steps,
-            augment=self.augment,
-            scripted=scripted,
-            collision=self.collision,
-            player_contact_penalty=self.player_contact_penalty,
-            range_readings=self.range_readings,
-            tracker_motion=self.tracker_motion,
-            random_obstacles=self.random_obstacles,
-        )
+        return EnvConfig.of(self, observation="state", scripted=scripted)
 
 
 @dataclass(frozen=True)
