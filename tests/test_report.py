@@ -362,3 +362,29 @@ def test_the_shared_cells_and_tables():
     assert value_se(261.4, "{:.0f}") == "261" and value_se(None) == "-"
     assert value_se(1.0, "{:.2f}", 0.0) == "1.00"  # a zero standard error is not shown
     assert markdown_table(["a", "b"], [["1", "2"]]).splitlines() == ["| a | b |", "|---|---|", "| 1 | 2 |"]
+
+
+def test_the_normalised_reward_legend_leaves_the_panel_clear_when_it_is_long():
+    """With the repository's many trackers the left panel's legend goes below the panels (one
+    entry per curve, none over a panel); with a few it stays inside, as before."""
+    import matplotlib.pyplot as plt
+
+    from sb3_avt.reporting.comparison import LEGEND_INSIDE, plot_normalised_reward
+
+    found = collect_results(REPO / "results")
+    curves = normalised_curves(found.measured)
+    assert len(curves) > LEGEND_INSIDE
+    fig = plot_normalised_reward(found.measured)
+    fig.canvas.draw()
+    (legend,) = fig.legends
+    assert len(legend.get_texts()) == len(curves)
+    box = legend.get_window_extent()
+    assert box.y0 >= 0  # all of it inside the figure
+    for ax in fig.axes:
+        assert box.y1 < ax.get_window_extent().y0
+        assert ax.get_legend() is None or ax is fig.axes[1]  # the paper's panel keeps its own
+    plt.close(fig)
+    few = found.measured[:3]
+    fig = plot_normalised_reward(few)
+    assert not fig.legends
+    plt.close(fig)

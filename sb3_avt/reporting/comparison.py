@@ -256,6 +256,11 @@ def normalised_curves(
     return curves
 
 
+#: Our curves up to which the legend stays inside the panel; the panels' height and a legend line's
+#: (inches); the columns of a legend below the panels.
+LEGEND_INSIDE, PANEL_HEIGHT, LEGEND_LINE, LEGEND_COLUMNS = 8, 4.2, 0.18, 2
+
+
 def plot_normalised_reward(
     measured: Iterable[Measured] | Mapping[tuple[str, str, str], Measured], include_paper: bool = True
 ) -> plt.Figure:
@@ -270,15 +275,25 @@ def plot_normalised_reward(
         include_paper: add the paper's panel.
     """
     curves = normalised_curves(measured)
+    # Beyond a handful of our curves the legend would cover the panel: it goes below both panels,
+    # one entry a line, and the figure grows to hold it; tab20 keeps up to 20 colours apart.
+    below = len(curves) > LEGEND_INSIDE
+    height = PANEL_HEIGHT + (LEGEND_LINE * -(-len(curves) // LEGEND_COLUMNS) + 0.3 if below else 0.0)
     fig, axes = plt.subplots(
-        1, 2 if include_paper else 1, figsize=(11 if include_paper else 6, 4.2), sharey=True, squeeze=False
+        1, 2 if include_paper else 1, figsize=(11 if include_paper else 6, height), sharey=True, squeeze=False
     )
     ax = axes[0, 0]
-    for key, points in curves.items():
+    palette = plt.get_cmap("tab20").colors
+    for i, (key, points) in enumerate(curves.items()):
+        colour = palette[i % len(palette)] if below else None
         style = (
             {"color": "black", "ls": "--"}
             if key == "teacher"
-            else {"marker": "o", "lw": 2.5 if key == "ours" else 1.5}
+            else {
+                "marker": "os^"[i // len(palette) % 3],
+                "lw": 2.5 if key == "ours" else 1.5,
+                "color": colour,
+            }
         )
         ax.plot(*zip(*points, strict=True), label=method(key).name, **style)
     if not curves:
@@ -308,10 +323,24 @@ def plot_normalised_reward(
         a.set_xlabel("number of distractors (Nav-x, Simple Room)")
         a.set_xticks(nav_counts())
         a.grid(alpha=0.3)
-        if a.get_legend_handles_labels()[0]:
+        if a.get_legend_handles_labels()[0] and not (below and a is ax):
             a.legend(fontsize=7)
     ax.set_ylabel("normalised reward (AR / teacher AR)")
-    fig.tight_layout()
+    if below:
+        legend = height - PANEL_HEIGHT  # inches under the panels (their titles and x labels above it)
+        fig.subplots_adjust(top=1 - 0.35 / height, bottom=(legend + 0.6) / height, left=0.07, right=0.98)
+        handles, labels = ax.get_legend_handles_labels()
+        fig.legend(
+            handles,
+            labels,
+            fontsize=7,
+            loc="upper left",
+            bbox_to_anchor=(0.07, legend / height),
+            frameon=False,
+            ncol=LEGEND_COLUMNS,
+        )
+    else:
+        fig.tight_layout()
     return fig
 
 
