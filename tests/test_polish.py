@@ -153,3 +153,47 @@ def test_the_second_phase_is_the_same_run_as_a_fine_tuning_of_its_own(tmp_path, 
         separate = finetuner.run()
     assert separate.step == 165  # 164 is the first run's
     assert _same(pool, second, alone.get("tracker", 165), alone)
+
+
+def test_ctrl_c_in_the_second_phase_checkpoints_it_and_the_command_resumes(
+    tmp_path, tiny_pool, monkeypatch, capsys
+):
+    """``python -m sb3_avt.finetune_tracker``: Ctrl-C during the second phase saves its checkpoint
+    in ``run_dir/polish`` and prints the command that resumes; that command finishes both phases."""
+    import json
+
+    from sb3_avt.finetune_tracker import main
+    from sb3_avt.selfplay.trainer import TrackerFinetuner
+
+    pool = shutil.copytree(tiny_pool.root, tmp_path / "pool")
+    sets = {
+        "zoo": pool,
+        "run_dir": tmp_path / "run",
+        "wandb": "disabled",
+        "finetune.num_games": 2,
+        "tracker.n_steps": 16,
+        "tracker.batch_size": 32,
+        "finetune.interactions": 32,
+        "finetune.polish.interactions": 64,
+        "selfplay.snapshot_every": 16,
+    }
+    args = [a for k, v in sets.items() for a in ("--set", f"{k}={v}")] + ["--no-progress"]
+    original = TrackerFinetuner._on_interactions
+
+    def interrupted(self, n: int) -> None:
+        original(self, n)
+        if self.run_dir.name == "polish" and self.state["interactions"] >= 40:
+            raise KeyboardInterrupt  # Ctrl-C between two checkpoints of the second phase
+
+    monkeypatch.setattr(TrackerFinetuner, "_on_interactions", interrupted)
+    with pytest.raises(SystemExit) as stopped:
+        main(args)
+    assert stopped.value.code == 130
+    err = capsys.readouterr().err
+    (line,) = [x for x in err.splitlines() if x.startswith("interrupted:")]
+    assert f"checkpoint saved in {tmp_path / 'run' / 'polish'}" in line and line.endswith(" --resume")
+    assert json.loads((tmp_path / "run" / "polish" / "state.json").read_text())["interactions"] >= 40
+    monkeypatch.setattr(TrackerFinetuner, "_on_interactions", original)
+    entry = main([*args, "--resume"])
+    assert entry.step == 132 + 64 and entry.metrics["start_step"] == 132
+    assert "meta tracker: " in capsys.readouterr().out
