@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import torch as th
 
+from sb3_avt.common.machine import describe_cpu
 from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.models import make_student
 from sb3_avt.pool.zoo import Zoo
@@ -57,6 +58,7 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--preset", default="cpu", help="the distillation preset of the fresh student")
     p.add_argument("--repeats", type=int, default=3)
     args = p.parse_args(argv)
+    print(f"machine: {describe_cpu()}")  # figures compare only on the same processor
     th.set_num_threads(1)
     config = DistillConfig.from_preset(args.preset)
     zoo = Zoo.open(args.checkpoint)

@@ -42,6 +42,7 @@ import numpy as np
 import torch as th
 
 from sb3_avt.common.cli import add_config_arguments
+from sb3_avt.common.machine import describe_cpu
 from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.distill.buffer import Episode, EpisodeBuffer
 from sb3_avt.distill.config import DistillConfig
@@ -601,6 +602,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--threads", type=int, default=1, help="torch intra-op threads")
     parser.add_argument("--quick", action="store_true", help="a tiny run for a smoke test")
     args = parser.parse_args(argv)
+    print(f"machine: {describe_cpu()}")  # figures compare only on the same processor
     if args.quick:
         args.steps, args.warmup, args.updates, args.repeats = 10, 3, 1, 1
         args.fill_episodes, args.fill_episode_steps = 2, 25

@@ -15,13 +15,12 @@ Episode resets are included in the step figures, as in training.
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import statistics
 import time
 
 import numpy as np
 
+from sb3_avt.common.machine import describe_cpu
 from sb3_avt.envs import parallel_env
 
 
@@ -64,6 +63,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3, help="repeats; the median is reported")
     parser.add_argument("--image-size", type=int, default=120)
     args = parser.parse_args()
+    print(f"machine: {describe_cpu()}")  # figures compare only on the same processor
     nav = {"scripted": ("target", "distractor")}
     size = args.image_size
     cases = {
@@ -82,13 +82,7 @@ def main() -> None:
             {"num_distractors": 2, "observation": "both", "image_size": size, **nav},
         ),
     }
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo") as f:
-            cpu = next(line.split(":", 1)[1].strip() for line in f if line.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
-    print(f"machine: {os.cpu_count()} cores, {cpu}; one process, one thread")
+    print("one process, one thread")
     print(f"{'case':32s} {'steps/s (median)':>18s}   runs")
     for name, (steps, kwargs) in cases.items():
         runs = [_steps_per_second(steps, **kwargs) for _ in range(args.repeats)]

@@ -19,6 +19,7 @@ import numpy as np
 import torch as th
 from bench_denormal import update_inputs  # benchmarks/, next to this script
 
+from sb3_avt.common.machine import describe_cpu
 from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.models import make_student
 
@@ -39,6 +40,7 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     p.add_argument("--repeats", type=int, default=5)
     args = p.parse_args(argv)
+    print(f"machine: {describe_cpu()}")  # figures compare only on the same processor
     th.set_flush_denormal(True)
     config = DistillConfig.from_preset(args.preset)
     policy = make_student(config, "cpu", seed=0).policy

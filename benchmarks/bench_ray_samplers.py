@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import time
 
+from sb3_avt.common.machine import describe_cpu
 from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.models import make_student, state_dict_to_numpy, teacher_entry
 from sb3_avt.distill.ray_workers import RaySamplers
@@ -45,6 +46,7 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--seconds", type=float, default=60.0)
     p.add_argument("--max-steps", type=int, default=100, help="episode length (short, so episodes flow)")
     args = p.parse_args(argv)
+    print(f"machine: {describe_cpu()}")  # figures compare only on the same processor
     sets = [
         f"zoo={args.zoo}",
         f"sampler.num_samplers={args.samplers}",

@@ -18,6 +18,7 @@ import time
 
 import numpy as np
 
+from sb3_avt.common.machine import describe_cpu
 from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.envs.config import EnvConfig
 from sb3_avt.pool.zoo import Zoo
@@ -47,6 +48,7 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--seconds", type=float, default=60.0)
     p.add_argument("--warmup", type=int, default=50)
     args = p.parse_args(argv)
+    print(f"machine: {describe_cpu()}")  # figures compare only on the same processor
     configure_torch(1)
     game = EnvConfig(num_distractors=(0, 4))
     opponents = PoolOpponents(Zoo.open(args.zoo), "uniform")

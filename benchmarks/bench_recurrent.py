@@ -21,6 +21,7 @@ import torch as th
 from sb3_contrib import RecurrentPPO
 from stable_baselines3.common.vec_env import DummyVecEnv
 
+from sb3_avt.common.machine import describe_cpu
 from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.envs import SingleAgentEnv, parallel_env
 from sb3_avt.policies.fast_recurrent import FastMultiInputLstmPolicy
@@ -102,6 +103,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of every run")
     parser.add_argument("--threads", type=int, default=1, help="torch intra-op threads")
     args = parser.parse_args()
+    print(f"machine: {describe_cpu()}")  # figures compare only on the same processor
     configure_torch(args.threads)
 
     variants: list[tuple[str, str | type]] = [

@@ -19,6 +19,7 @@ import argparse
 import time
 
 from sb3_avt.common.actors import SB3Actor
+from sb3_avt.common.machine import describe_cpu
 from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.pool.zoo import Zoo
 from sb3_avt.selfplay.config import MetaConfig
@@ -90,6 +91,7 @@ def main() -> None:
         help="pool opponents without the SnapshotBank (one SB3 call per snapshot), to measure what it saves",
     )
     args = parser.parse_args()
+    print(f"machine: {describe_cpu()}")  # figures compare only on the same processor
     configure_torch(1)
     zoo = Zoo.open(args.zoo)
     config = MetaConfig.from_preset("paper")

@@ -1,4 +1,4 @@
-"""Shared fixtures: a private texture cache and one thread per test process."""
+"""Shared fixtures: a private texture cache, and torch and OpenCV set up as every worker is."""
 
 from __future__ import annotations
 
@@ -9,12 +9,15 @@ import pytest
 
 def pytest_configure(config: pytest.Config) -> None:
     os.environ.setdefault("SB3_AVT_CACHE", str(config.rootpath / ".pytest_cache" / "sb3_avt"))
-    try:
-        import torch
+    # As every worker process is (configure_torch: one thread, denormals flushed to zero), so a test's
+    # floating-point path does not depend on whether an earlier test called it; OpenCV (the
+    # two-stage trackers) likewise on one thread (issue 37).
+    import cv2
 
-        torch.set_num_threads(1)
-    except ImportError:  # pragma: no cover - torch is a dependency
-        pass
+    from sb3_avt.common.torch_setup import configure_torch
+
+    configure_torch(1)
+    cv2.setNumThreads(1)
 
 
 def _meta_model(role: str, seed: int, range_readings: int = 0, motion: bool = False):

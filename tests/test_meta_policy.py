@@ -69,7 +69,7 @@ def test_mixed_lengths_in_one_batch_match_each_alone(extractor: PoseSequenceExtr
     with th.no_grad():
         batched = extractor(obs)
         alone = th.cat([extractor({k: v[i : i + 1] for k, v in obs.items()}) for i in range(len(lengths))])
-    th.testing.assert_close(batched, alone, atol=1e-6, rtol=0.0)
+    th.testing.assert_close(batched, alone, atol=1e-5, rtol=0.0)  # tanh-bounded: 1e-5 is float32 noise x 100
 
 
 def test_features_are_forward_last_valid_and_backward_at_row_0() -> None:
@@ -88,7 +88,7 @@ def test_features_are_forward_last_valid_and_backward_at_row_0() -> None:
             rows = obs["poses"][i : i + 1, :n]
             _, h_fwd = forward(rows)
             _, h_bwd = backward(rows.flip(1))
-            th.testing.assert_close(out[i], th.cat([h_fwd[0, 0], h_bwd[0, 0]]), atol=1e-6, rtol=0.0)
+            th.testing.assert_close(out[i], th.cat([h_fwd[0, 0], h_bwd[0, 0]]), atol=1e-5, rtol=0.0)
 
 
 def test_order_tells_target_from_distractor() -> None:

@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pytest
 import torch as th
+from numerics import assert_close_by_norm  # tests/numerics.py
 
 from sb3_avt.common.actors import CallableActor, RandomActor
 from sb3_avt.envs import EnvConfig
@@ -138,7 +139,7 @@ def test_dropping_dead_sequences_changes_no_loss_or_gradient():
         fewer += n_compact < n_full
         assert loss_compact == pytest.approx(loss_full, rel=1e-5, abs=1e-6)
         for a, b in zip(grads_full, grads_compact, strict=True):
-            th.testing.assert_close(b, a, rtol=1e-4, atol=1e-6)
+            assert_close_by_norm(b, a, rel=1e-4, msg="gradient")  # element-wise 1e-6 sits at float32 noise
     assert fewer > 0, "no minibatch had a dead sequence to drop"
     env.close()
 

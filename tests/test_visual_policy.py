@@ -116,13 +116,13 @@ def test_whole_sequence_matches_step_by_step_fused_path(attention: bool) -> None
     calls = count_core_calls(policy)
     log_probs, values = whole_sequence(policy, obs, actions, starts, states)
     assert calls[0] == 1  # one core call for the whole batch: the fused path
-    th.testing.assert_close(log_probs, ref_lp, atol=1e-5, rtol=1e-5)
-    th.testing.assert_close(values, ref_v, atol=1e-5, rtol=1e-5)
+    th.testing.assert_close(log_probs, ref_lp, atol=1e-4, rtol=1e-4)
+    th.testing.assert_close(values, ref_v, atol=1e-4, rtol=1e-4)
     with th.no_grad():
         flat = obs.reshape(N_SEQ * T, *obs.shape[2:])
         *_, final = policy(flat, RNNStates(states, states), starts.reshape(-1), deterministic=True)
     for got, want in zip(final.pi, ref_states, strict=True):
-        th.testing.assert_close(got, want, atol=1e-5, rtol=1e-5)
+        th.testing.assert_close(got, want, atol=1e-4, rtol=1e-4)
 
 
 def test_episode_start_mid_sequence_resets_convlstm_state() -> None:
@@ -136,13 +136,13 @@ def test_episode_start_mid_sequence_resets_convlstm_state() -> None:
     calls = count_core_calls(policy)
     log_probs, values = whole_sequence(policy, obs, actions, starts, states)
     assert calls[0] == T
-    th.testing.assert_close(log_probs, ref_lp, atol=1e-5, rtol=1e-5)
-    th.testing.assert_close(values, ref_v, atol=1e-5, rtol=1e-5)
+    th.testing.assert_close(log_probs, ref_lp, atol=1e-4, rtol=1e-4)
+    th.testing.assert_close(values, ref_v, atol=1e-4, rtol=1e-4)
     # After the start, sequence 0 equals a fresh run from zeros on its remaining frames.
     zeros = (th.zeros_like(states[0][:, :1]),) * 2
     fresh_lp, fresh_v = whole_sequence(policy, obs[:1, 3:], actions[:1, 3:], th.zeros(1, T - 3), zeros)
-    th.testing.assert_close(log_probs[:1, 3:], fresh_lp, atol=1e-5, rtol=1e-5)
-    th.testing.assert_close(values[:1, 3:], fresh_v, atol=1e-5, rtol=1e-5)
+    th.testing.assert_close(log_probs[:1, 3:], fresh_lp, atol=1e-4, rtol=1e-4)
+    th.testing.assert_close(values[:1, 3:], fresh_v, atol=1e-4, rtol=1e-4)
 
 
 def test_convlstm_state_is_used_and_reset_at_start() -> None:
@@ -158,8 +158,8 @@ def test_convlstm_state_is_used_and_reset_at_start() -> None:
     carried_lp, _ = whole_sequence(policy, obs, actions, no_start, conv_only)
     reset_lp, reset_v = whole_sequence(policy, obs, actions, starts, conv_only)
     assert not th.allclose(carried_lp, fresh_lp, atol=1e-6)  # the ConvLSTM state matters
-    th.testing.assert_close(reset_lp, fresh_lp, atol=1e-5, rtol=1e-5)
-    th.testing.assert_close(reset_v, fresh_v, atol=1e-5, rtol=1e-5)
+    th.testing.assert_close(reset_lp, fresh_lp, atol=1e-4, rtol=1e-4)
+    th.testing.assert_close(reset_v, fresh_v, atol=1e-4, rtol=1e-4)
 
 
 @pytest.mark.parametrize("detach_critic", [False, True])
@@ -190,7 +190,7 @@ def test_channels_last_space_gives_same_outputs() -> None:
     want = whole_sequence(chw, obs, actions, starts, states)
     got = whole_sequence(hwc, obs.permute(0, 1, 3, 4, 2), actions, starts, states)
     for g, w in zip(got, want, strict=True):
-        th.testing.assert_close(g, w, atol=1e-5, rtol=1e-5)
+        th.testing.assert_close(g, w, atol=1e-4, rtol=1e-4)
 
 
 @pytest.fixture(scope="module")

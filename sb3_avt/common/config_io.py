@@ -23,6 +23,8 @@ from typing import Any, TypeVar
 
 import yaml
 
+from sb3_avt.common.machine import cpu_info
+
 T = TypeVar("T")
 
 
@@ -179,12 +181,13 @@ def git_revision() -> str:
 
 
 def save_run_info(run_dir: Path, config: Any, seed: int, argv: Sequence[str] | None = None) -> None:
-    """Keep the resolved config, the command, the git revision and the seed in ``run_dir``."""
+    """Keep the resolved config, the command, the git revision, the processor and the seed in ``run_dir``."""
     run_dir.mkdir(parents=True, exist_ok=True)
     write_atomic(run_dir / "config.yaml", yaml.safe_dump(to_dict(config), sort_keys=False))
     info = {
         "command": " ".join(argv if argv is not None else sys.orig_argv),
         "git_revision": git_revision(),
+        "cpu": cpu_info(),  # timings and seeded runs compare only on the same processor
         "seed": seed,
     }
     write_atomic(run_dir / "run.json", json.dumps(info, indent=2) + "\n")
@@ -204,7 +207,7 @@ def resume_config(
     keys or sections in ``ignored``, which this stage does not use, and keys the saved config lacks
     (added to the config class since the run began) whose value is the class's default. Accepted budget changes are
     written to ``config.yaml``; every resume is appended to ``run.json``'s ``"resumes"`` (command,
-    git revision and the budget changes). Returns the budget changes, ``{key: (old, new)}``.
+    git revision, processor and the budget changes). Returns the budget changes, ``{key: (old, new)}``.
 
     Raises:
         ValueError: in one line, listing every refused change as ``key old -> new``, or when the
@@ -253,6 +256,7 @@ def resume_config(
         {
             "command": " ".join(argv if argv is not None else sys.orig_argv),
             "git_revision": git_revision(),
+            "cpu": cpu_info(),  # a resumed run may continue on another processor
             "budget": {k: list(v) for k, v in budget.items()},
         },
     ]
