@@ -3,9 +3,10 @@
     python -m sb3_avt.demo --out outputs/demo [--distractors 2] [--seed 0] [--steps 500]
     python -m sb3_avt.demo --tracker follower       # the hand-written privileged follower
 
-``--tracker auto`` (the default) plays the distilled student shipped in ``--zoo`` (default
-``zoo/meta``) from its first-person camera alone, and the privileged follower (which reads the
-grounded state) only where the pool holds no student. Writes ``first_person.mp4`` (the tracker's
+``--tracker student`` (the default) plays the distilled student of ``--zoo`` (default ``zoo/meta``:
+the repository's, else the copy installed with the package) from its first-person camera alone; a
+``--zoo`` that holds no pool or no student is an error (exit 2), never a silent switch.
+``--tracker follower`` plays the privileged follower (which reads the grounded state) instead. Writes ``first_person.mp4`` (the tracker's
 camera, upscaled), ``top_down.png`` (the room, the paths and the tracker's view cone) and
 ``metrics.json``, and prints the metrics line.
 """
@@ -32,7 +33,10 @@ def main(argv: list[str] | None = None) -> dict:
         help="camera image side (the follower's; a student reads its own)",
     )
     parser.add_argument(
-        "--tracker", choices=TRACKERS, default="auto", help="auto: the pool's student, else the follower"
+        "--tracker",
+        choices=TRACKERS,
+        default="student",
+        help="student: the pool's distilled student (default); follower: the hand-written privileged follower",
     )
     parser.add_argument("--zoo", default="zoo/meta", help="the pool holding the student (default: zoo/meta)")
     parser.add_argument(

@@ -25,14 +25,16 @@ def test_demo_writes_outputs(tmp_path):
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")], "temp files left behind"
 
 
-def test_auto_falls_back_to_the_follower_without_a_student_and_student_refuses(tmp_path, capsys):
-    empty = Zoo.create(tmp_path / "pool")
-    metrics = main(["--out", str(tmp_path / "a"), "--steps", "5", "--zoo", str(empty.root)])
-    assert metrics["tracker"] == "privileged follower"
+@pytest.mark.parametrize("pool", ["typo", "empty"])
+def test_a_missing_pool_or_student_is_an_error_never_the_follower(tmp_path, capsys, pool):
+    """``--zoo zoo/typo`` (or a pool without a student) exits 2 naming it; nothing is written."""
+    zoo = tmp_path / "zoo" / "typo" if pool == "typo" else Zoo.create(tmp_path / "pool").root
     with pytest.raises(SystemExit) as exit_:
-        main(["--out", str(tmp_path / "b"), "--steps", "5", "--zoo", str(empty.root), "--tracker", "student"])
-    assert exit_.value.code == 2 and "no full-method student" in capsys.readouterr().err
-    assert not (tmp_path / "b").exists()
+        main(["--out", str(tmp_path / "out"), "--steps", "5", "--zoo", str(zoo)])
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert exit_.value.code == 2 and str(zoo) in err
+    assert ("valid: a pool folder" if pool == "typo" else "no full-method student") in err
+    assert not (tmp_path / "out").exists()
 
 
 def test_the_shipped_student_plays_the_demo_from_its_camera(tmp_path):

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -80,6 +81,37 @@ def test_the_installed_wheel_runs_the_demo_and_evaluates_the_teacher_without_a_c
     assert result["results"]["nav-0"]["summary"]["episodes"] == 1
     assert "zoo/meta/tracker/" in result["metadata"]["tracker"]
     assert not (tmp_path / "zoo").exists()  # nothing was written beside the user
+
+
+def readme_snippet(marker: str) -> str:
+    """The README's first ``python`` block after the line holding ``marker``."""
+    text = (REPO / "README.md").read_text()
+    block = re.search(r"```python\n(.*?)```", text[text.index(marker) :], re.DOTALL)
+    assert block is not None, f"no python block after {marker!r} in README.md"
+    return block.group(1)
+
+
+def test_the_readme_safe_loading_snippet_runs_from_an_empty_folder_on_the_wheel(
+    installed: Path, tmp_path: Path
+) -> None:
+    """The README's ``open_pool("zoo/meta")`` + ``predict`` example, verbatim, outside any clone."""
+    code = readme_snippet("Loading a shipped model the SB3 way")
+    assert 'open_pool("zoo/meta")' in code
+    env = {**os.environ, "PYTHONPATH": str(installed), "WANDB_MODE": "disabled"}
+    out = _run([sys.executable, "-c", code + "\nprint('pool', zoo.root, 'done', done)"], tmp_path, env)
+    assert f"pool {installed}" in out  # the installed copy, not a clone's
+    assert out.strip().endswith("done True")  # a whole episode played
+    assert not (tmp_path / "zoo").exists()
+
+
+def test_open_pool_names_the_path_and_what_is_valid(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from sb3_avt.pool import ZooError, open_pool
+    from sb3_avt.pool.shipped import shipped_pool
+
+    monkeypatch.chdir(tmp_path)
+    assert open_pool("zoo/meta").root == shipped_pool("meta")
+    with pytest.raises(ZooError, match=r"^no pool at zoo/typo \(no manifest.json there\); valid: .*zoo/meta"):
+        open_pool("zoo/typo")
 
 
 def test_resolve_pool_prefers_what_exists_and_never_resolves_other_paths(

@@ -24,8 +24,7 @@ from sb3_avt.common.cli import (
 )
 from sb3_avt.evaluation.trackers import DEFAULT_GAINS, TRACKER_NAMES, resolve_tracker
 from sb3_avt.measure.results import AdversarialFile
-from sb3_avt.pool.shipped import resolve_pool
-from sb3_avt.pool.zoo import Zoo
+from sb3_avt.pool.shipped import open_pool
 from sb3_avt.reporting.adversarial_readme import write_report
 
 
@@ -80,7 +79,7 @@ def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[st
     names = args.trackers or ["meta"]
     config = load_config(parser, AdversarialConfig.from_preset, args.preset, overrides, args.print_config)
     try:
-        zoo = Zoo.open(resolve_pool(args.zoo))
+        zoo = open_pool(args.zoo)
         zoo.verify()  # a bad entry fails here, before any episode
         trackers = {}
         for name in names:

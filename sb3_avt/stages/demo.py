@@ -19,30 +19,28 @@ from sb3_avt.envs import parallel_env
 from sb3_avt.envs.topdown import plot_episode
 from sb3_avt.evaluation.trackers import resolve_tracker
 from sb3_avt.measure.metrics import EpisodeAccumulator
-from sb3_avt.pool.shipped import resolve_pool
-from sb3_avt.pool.zoo import Zoo, ZooError
+from sb3_avt.pool.shipped import open_pool
 
-#: The demo's trackers (``auto``: the pool's student if it holds one, else the follower).
-TRACKERS = ("auto", "student", "follower")
+#: The demo's trackers: the pool's distilled student (the default) or the hand-written follower.
+TRACKERS = ("student", "follower")
 
 
 def demo_tracker(kind: str, zoo: str | Path, image_size: int) -> tuple[str, Actor, int]:
     """The demo's tracker: ``(its name, the actor, the image side it reads)``.
 
-    ``auto``: the pool's distilled student if it holds one, else the follower; ``student``: the
-    student or a ``ZooError``; ``follower``: the privileged follower at ``image_size``.
+    ``student``: the distilled student of the pool ``zoo`` (opened with
+    :func:`~sb3_avt.pool.shipped.open_pool`, so ``zoo/meta`` is the installed copy outside a
+    clone); ``follower``: the privileged follower at ``image_size``, only when asked for.
+
+    Raises:
+        ValueError: an unknown ``kind``; a ``ZooError`` (no pool at ``zoo``, no student in it).
     """
     if kind not in TRACKERS:
         raise ValueError(f"unknown demo tracker {kind!r}; valid: {list(TRACKERS)}")
-    if kind != "follower":
-        try:
-            t = resolve_tracker("student", Zoo.open(resolve_pool(zoo)))
-        except ZooError:
-            if kind == "student":
-                raise
-        else:
-            return f"student ({t.description})", t.make(0), t.view.image_size
-    return "privileged follower", PrivilegedFollower(), image_size
+    if kind == "follower":
+        return "privileged follower", PrivilegedFollower(), image_size
+    t = resolve_tracker("student", open_pool(zoo))
+    return f"student ({t.description})", t.make(0), t.view.image_size
 
 
 def run_demo(
@@ -51,7 +49,7 @@ def run_demo(
     seed: int = 0,
     steps: int = 500,
     image_size: int = 120,
-    tracker: str = "auto",
+    tracker: str = "student",
     zoo: str | Path = "zoo/meta",
     augment: bool = False,
 ) -> dict:

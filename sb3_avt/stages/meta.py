@@ -23,8 +23,7 @@ from sb3_avt.evaluation.meta import (
     sb3_tracker,
 )
 from sb3_avt.measure.results import TableFile
-from sb3_avt.pool.shipped import resolve_pool
-from sb3_avt.pool.zoo import Zoo
+from sb3_avt.pool.shipped import open_pool
 from sb3_avt.reporting.meta_readme import merge_curriculum, write_report
 from sb3_avt.reporting.tables import summary_markdown
 from sb3_avt.stages.arguments import add_rules_arguments, rules_of
@@ -67,7 +66,7 @@ def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[st
     result: dict[str, Any] = {}
     needs_meta = "table" in args.parts or ("curriculum" in args.parts and "meta" in args.curriculum_trackers)
     try:
-        zoo = Zoo.open(resolve_pool(args.zoo))
+        zoo = open_pool(args.zoo)
         zoo.verify()  # a bad entry fails here, before any episode
         view = TrackerView()
         if needs_meta:

@@ -28,8 +28,7 @@ from sb3_avt.evaluation.trackers import (
 from sb3_avt.evaluation.videos import add_video_arguments, write_failure_videos
 from sb3_avt.measure.results import save_results
 from sb3_avt.measure.runner import EvaluationResult, Setting, evaluate_settings
-from sb3_avt.pool.shipped import resolve_pool
-from sb3_avt.pool.zoo import Zoo
+from sb3_avt.pool.shipped import open_pool
 from sb3_avt.reporting.tables import print_table
 from sb3_avt.stages.arguments import add_rules_arguments, rules_of
 
@@ -114,7 +113,7 @@ def build_tracker(args: argparse.Namespace) -> tuple[ResolvedTracker, Any]:
     zoo = None
     if args.zoo is not None:
         configure_torch(args.threads)
-        zoo = Zoo.open(resolve_pool(args.zoo))
+        zoo = open_pool(args.zoo)
         zoo.verify()  # a bad entry fails here, before any episode
         name = args.pool_tracker
     elif args.model is not None:

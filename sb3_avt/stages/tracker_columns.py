@@ -32,8 +32,8 @@ from sb3_avt.evaluation.trackers import (
     entry_method,
     tracker_entry,
 )
-from sb3_avt.pool.shipped import resolve_pool
-from sb3_avt.pool.zoo import Zoo, ZooError
+from sb3_avt.pool.shipped import open_pool
+from sb3_avt.pool.zoo import ZooError
 from sb3_avt.reporting.tables import summary_markdown
 from sb3_avt.stages.arguments import add_rules_arguments, rules_of
 
@@ -103,7 +103,7 @@ def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[st
     tracker, evaluate its columns, print the tables; returns the rows."""
     configure_torch(args.threads)
     try:
-        zoo = Zoo.open(resolve_pool(args.zoo))
+        zoo = open_pool(args.zoo)
         zoo.verify()  # a bad entry fails here, before any episode
         entry = tracker_entry(zoo, args.tracker, args.ablation)
         if args.step is not None:
@@ -119,7 +119,7 @@ def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[st
         columns = table_columns(tables)
         if args.columns:
             columns = pick_columns(columns, args.columns)
-        opponents = Zoo.open(resolve_pool(args.opponents)) if args.opponents else zoo
+        opponents = open_pool(args.opponents) if args.opponents else zoo
         if opponents is not zoo:
             opponents.verify()
         check_opponents(opponents, columns)
