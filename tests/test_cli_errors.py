@@ -52,7 +52,6 @@ BAD_VALUES = [
     ("evaluate", ["--episodes", "0"], "argument --episodes: '0' invalid"),
     ("evaluate_meta", ["--threads", "0"], "argument --threads: '0' invalid"),
     ("evaluate_meta", ["--curriculum-points", "0"], "argument --curriculum-points: '0' invalid"),
-    ("evaluate_meta", ["--zoo", "{missing}", "--out", "{tmp}/out"], "{missing}"),
     ("evaluate_tracker", ["--threads", "0"], "argument --threads: '0' invalid"),
     ("evaluate_tracker", ["--max-steps", "0"], "argument --max-steps: '0' invalid; valid: a positive int"),
     (
@@ -66,6 +65,19 @@ BAD_VALUES = [
     ("adversarial_test", ["--set", "interactions=[", "--out", "{tmp}/out"], "is not a YAML value"),
     ("report", ["--method", "nonsense"], "--method 'nonsense': valid: FILE=KEY"),
 ]
+# every stage that reads a pool refuses one that is not there (issue 42: never a silent fallback)
+NO_POOL = "no pool at {missing} (no manifest.json there); valid: a pool folder holding manifest.json"
+BAD_VALUES += [
+    (stage, ["--zoo", "{missing}", "--out", "{tmp}/out"], NO_POOL)
+    for stage in ("demo", "evaluate", "evaluate_meta", "evaluate_tracker", "adversarial_test")
+] + [
+    ("distill", _sets(zoo="{missing}", run_dir="{tmp}/run"), "no pool at {missing}"),
+    (
+        "train_baseline",
+        ["--method", "no_teacher", *_sets(zoo="{missing}", runs_root="{tmp}/run", pools_root="{tmp}/pools")],
+        "no pool at {missing}",
+    ),
+]
 
 
 @pytest.mark.parametrize(
@@ -77,7 +89,7 @@ def test_bad_value_is_one_error_line_and_exit_2(entry, args, names, tmp_path, ca
     module = "sb3_avt.distill.__main__" if entry == "distill" else f"sb3_avt.{entry}"
     main = importlib.import_module(module).main
     with pytest.raises(SystemExit) as exit_info:
-        main(args if entry == "report" else [*args, "--no-progress"])
+        main(args if entry in ("report", "demo") else [*args, "--no-progress"])
     assert exit_info.value.code == 2
     line = _one_error_line(capsys.readouterr().err, f"python -m sb3_avt.{entry}")
     assert names.format(**fill) in line

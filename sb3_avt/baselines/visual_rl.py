@@ -104,6 +104,10 @@ class VisualRLTrainer(StageTrainer):
             "wall_seconds": 0.0,
             "cpu_seconds": 0.0,
         }
+        # the pool first: a missing or bad one fails before the run folder exists, not mid-run
+        pool = Zoo.open(config.zoo) if config.method == "no_teacher" else None
+        if pool is not None:
+            pool.verify()
         super().__init__(
             config,
             config.run_dir,
@@ -121,9 +125,7 @@ class VisualRLTrainer(StageTrainer):
         set_random_seed(config.seed + self.state["game_steps"])
         self.roles: tuple[str, ...] = ("tracker", "target") if config.adversarial else ("tracker",)
         self.normalizers = restore_normalizers({r: self._ppo(r).gamma for r in self.roles}, self.state)
-        self.pool = Zoo.open(config.zoo) if config.method == "no_teacher" else None
-        if self.pool is not None:
-            self.pool.verify()  # a bad entry fails here, not when a game draws it mid-run
+        self.pool = pool
         game = config.env_config()
         self.envs: dict[str, SelfPlayVecEnv] = {}
         self.models: dict[str, BaseAlgorithm] = {}
