@@ -117,11 +117,11 @@ def test_the_stages_a_job_may_run_are_the_console_scripts_stages() -> None:
     from sb3_avt import console
     from sb3_avt.stages.jobs import STAGES
 
-    modules = {module for module, _ in console.STAGES.values()}
-    assert {f"sb3_avt.{stage}" for stage in STAGES} == modules - {
-        "sb3_avt.jobs",  # jobs do not start jobs
-        "sb3_avt.demo",  # a video for a person, not a run
-        "sb3_avt.reporting.curves",  # a picture of finished runs
+    assert set(STAGES) == set(console.STAGES) - {
+        "jobs",  # jobs do not start jobs
+        "demo",  # a video for a person, not a run
+        "curves",  # a picture of finished runs
+        "compare",  # a printed comparison of finished runs
     }
 
 

@@ -1,5 +1,7 @@
 """Training curves of a run folder from its tensorboard events, as a picture for a results folder.
 
+``python -m sb3_avt.curves`` (``sb3-avt curves``) runs :func:`main`, and so does this module:
+
     python -m sb3_avt.reporting.curves runs/distill --out results/student/training.png
     python -m sb3_avt.reporting.curves runs/distill --tags train/kl episode/success --window 20
     python -m sb3_avt.reporting.curves runs/distill --tags train/kl --x train/updates
@@ -174,7 +176,7 @@ def _read(run_dir: Path, tags: list[str], x: str) -> dict[str, dict[str, tuple[n
 
 def main(argv: list[str] | None = None) -> Path:
     """Parse, read the runs' events, write the picture; returns its path."""
-    parser = stage_parser("sb3_avt.reporting.curves", __doc__)
+    parser = stage_parser("sb3_avt.curves", __doc__)
     parser.add_argument(
         "run_dir", type=Path, nargs="+", help="run folders (with tb/); several: one line each"
     )
