@@ -1,4 +1,9 @@
-"""The notebooks run on a tiny pool and a hand-made results folder, and are stored without outputs."""
+"""The notebooks run with their defaults (the shipped pool ``zoo/meta``, the repository's ``results/``)
+and on a hand-made results folder, in ``notebooks/`` as Jupyter runs them, and are stored without
+outputs. Episodes and snapshots are cut to one and two (``SB3_AVT_EPISODES``, ``SB3_AVT_POINTS``).
+
+    jupyter execute notebooks/curriculum.ipynb --output ../outputs/curriculum   # the set-up's runner
+"""
 
 from __future__ import annotations
 
@@ -36,7 +41,10 @@ def results_dir(tmp_path_factory) -> Path:
 def _run(name: str) -> nbformat.NotebookNode:
     nb = nbformat.read(REPO / "notebooks" / name, as_version=4)
     NotebookClient(
-        nb, timeout=TIMEOUT_S, kernel_name="python3", resources={"metadata": {"path": str(REPO)}}
+        nb,
+        timeout=TIMEOUT_S,
+        kernel_name="python3",
+        resources={"metadata": {"path": str(REPO / "notebooks")}},
     ).execute()
     return nb
 
@@ -52,8 +60,9 @@ def _outputs(nb: nbformat.NotebookNode, mime: str) -> list[str]:
 
 
 @pytest.fixture
-def notebook_env(monkeypatch, tiny_pool, results_dir):
-    monkeypatch.setenv("SB3_AVT_ZOO", str(tiny_pool.root))
+def notebook_env(monkeypatch, results_dir):
+    """The notebooks' defaults but one episode a snapshot, two snapshots and the hand-made results."""
+    monkeypatch.delenv("SB3_AVT_ZOO", raising=False)  # the default: the shipped zoo/meta
     monkeypatch.setenv("SB3_AVT_EPISODES", "1")
     monkeypatch.setenv("SB3_AVT_POINTS", "2")
     monkeypatch.setenv("SB3_AVT_RESULTS", str(results_dir))
@@ -61,14 +70,21 @@ def notebook_env(monkeypatch, tiny_pool, results_dir):
         monkeypatch.setenv(var, "1")
 
 
-def test_curriculum_notebook_runs_on_a_tiny_pool(notebook_env):
+def test_curriculum_notebook_runs_on_the_shipped_pool(notebook_env):
+    """Its default pool holds the step-7M teacher that reads its own motion (issue 42: KeyError 'motion')."""
+    from sb3_avt.evaluation.meta import curriculum_steps, meta_tracker_entry
+    from sb3_avt.pool import open_pool
+
+    zoo = open_pool("zoo/meta")
+    assert "motion" in zoo.load_policy(meta_tracker_entry(zoo)).observation_space.spaces
     nb = _run("curriculum.ipynb")
     tables = _outputs(nb, "text/markdown")
     assert any(
         "snapshot step" in t and "SR (meta tracker)" in t and "SR (privileged follower)" in t for t in tables
     )
-    assert any("| 100 |" in t for t in tables)  # the second snapshot of the tiny pool
-    assert len(_outputs(nb, "image/png")) >= 2  # the tiny pool's curriculum and the stored one
+    last = curriculum_steps(zoo, 2)[-1]
+    assert any(f"| {last:,} |" in t for t in tables)  # the pool's last snapshot
+    assert len(_outputs(nb, "image/png")) >= 2  # the pool's curriculum and the stored one
 
 
 def test_results_notebook_shows_our_rows_beside_the_paper(notebook_env):
@@ -78,6 +94,13 @@ def test_results_notebook_shows_our_rows_beside_the_paper(notebook_env):
     assert "| Ours (visual student, DAgger) | 303 | 438 | 0.76 | 181 ± 1 |" in tables
     assert "0.50 |" in tables and "not measured" in tables and "student/nav.json" in tables
     assert _outputs(nb, "image/png"), "no normalised-reward figure"
+
+
+def test_results_notebook_runs_on_the_repository_results(monkeypatch):
+    monkeypatch.delenv("SB3_AVT_RESULTS", raising=False)  # the default: ../results from notebooks/
+    nb = _run("results.ipynb")
+    tables = "\n".join(_outputs(nb, "text/markdown"))
+    assert "| Ours (visual student, DAgger), cpu preset" in tables and "meta/meta_tracker.json" in tables
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)

@@ -383,6 +383,8 @@ def test_the_normalised_reward_legend_leaves_the_panel_clear_when_it_is_long():
     for ax in fig.axes:
         assert box.y1 < ax.get_window_extent().y0
         assert ax.get_legend() is None or ax is fig.axes[1]  # the paper's panel keeps its own
+    looks = [(ln.get_color(), ln.get_linestyle(), ln.get_marker()) for ln in fig.axes[0].get_lines()]
+    assert len(set(looks)) == len(looks) == len(curves)  # no two curves drawn alike (issue 42)
     plt.close(fig)
     few = found.measured[:3]
     fig = plot_normalised_reward(few)

@@ -153,3 +153,14 @@ def test_evaluate_gives_a_tracker_its_motion(tmp_path, meta_model):
         + ["--no-progress", "--out", str(out)]
     )
     assert json.loads(out.read_text())["metadata"]["env_kwargs"]["tracker_motion"] is True
+
+
+def test_each_tracker_of_a_curriculum_reads_what_it_was_trained_with():
+    """The shipped teacher reads its motion, the follower the plain state (issue 42's KeyError)."""
+    from sb3_avt.baselines.follower import PrivilegedFollower
+    from sb3_avt.evaluation.meta import meta_tracker_entry, sb3_tracker, view_of
+    from sb3_avt.pool import open_pool
+
+    zoo = open_pool("zoo/meta")
+    assert view_of(sb3_tracker(zoo, meta_tracker_entry(zoo))).motion
+    assert view_of(PrivilegedFollower()) == TrackerView()

@@ -6,6 +6,9 @@
   distractors enter the view of given trackers and how those trackers' SR changes (the paper's
   "evolution" figure: Freq should rise, and a privileged hand-written follower's SR should fall,
   while the meta tracker holds on); :func:`curriculum_steps` picks the snapshot steps.
+
+Each learned tracker plays the game it was trained on (:func:`view_of`: e.g. the shipped teacher
+reads its own motion) unless a ``view`` is given.
 """
 
 from __future__ import annotations
@@ -42,6 +45,13 @@ def sb3_tracker(zoo: Zoo, entry: Entry, deterministic: bool = False) -> SB3Actor
     return SB3Actor(zoo.load_policy(entry), deterministic=deterministic)
 
 
+def view_of(tracker: Actor) -> TrackerView:
+    """What ``tracker`` reads: a learned tracker's view from its observation space
+    (:meth:`TrackerView.of`); the grounded state alone for a hand-written one (the follower)."""
+    space = getattr(tracker, "observation_space", None)
+    return TrackerView.of(space) if space is not None else TrackerView()
+
+
 def meta_tracker_table(
     tracker: Actor,
     zoo: Zoo,
@@ -53,7 +63,7 @@ def meta_tracker_table(
     seed: int = 0,
     progress: bool = True,
     visibility: str = "rays",
-    view: TrackerView = TrackerView(),
+    view: TrackerView | None = None,
     max_steps: int = MAX_STEPS,
     collision: str = "contact",
 ) -> dict[str, dict[str, Any]]:
@@ -61,10 +71,11 @@ def meta_tracker_table(
     and ``collision`` rules.
 
     ``view`` is what the tracker reads (an image for a visual tracker: the games then render its
-    camera; range readings for a meta tracker trained with them); Meta-x opponents are drawn from
+    camera; range readings for a meta tracker trained with them; default: :func:`view_of`); Meta-x opponents are drawn from
     ``zoo``; episodes last at most ``max_steps`` (the paper's 500).
     """
     rows: dict[str, dict[str, Any]] = {}
+    view = view_of(tracker) if view is None else view
     game = {"visibility": visibility, "max_steps": max_steps, "collision": collision, **view.env_kwargs()}
     for k in nav:
         config = EnvConfig(scene=scene, num_distractors=k, scripted=NAV, **game)
@@ -89,15 +100,19 @@ def curriculum(
     num_distractors: int = 2,
     seed: int = 0,
     progress: bool = True,
-    view: TrackerView = TrackerView(),
+    view: TrackerView | None = None,
 ) -> list[dict[str, Any]]:
-    """One row per (snapshot step, tracker): SR, AR, Freq, mislead and lost against that snapshot team
-    (``view``: what the meta tracker reads, e.g. its range readings; the follower ignores them)."""
+    """One row per (snapshot step, tracker): SR, AR, Freq, mislead and lost against that snapshot team.
+
+    ``view``: what every tracker reads (e.g. the meta tracker's range readings; the follower
+    ignores them); default: each tracker its own (:func:`view_of`), as it was trained.
+    """
     rows = []
     for step in steps:
         team = snapshot_team(zoo, step)
         for name, tracker in trackers.items():
-            config = EnvConfig(num_distractors=num_distractors, **view.env_kwargs())
+            reads = view_of(tracker) if view is None else view
+            config = EnvConfig(num_distractors=num_distractors, **reads.env_kwargs())
             records = evaluate_batched(
                 tracker,
                 config,

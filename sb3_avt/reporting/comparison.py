@@ -259,6 +259,16 @@ def normalised_curves(
 #: Our curves up to which the legend stays inside the panel; the panels' height and a legend line's
 #: (inches); the columns of a legend below the panels.
 LEGEND_INSIDE, PANEL_HEIGHT, LEGEND_LINE, LEGEND_COLUMNS = 8, 4.2, 0.18, 2
+#: after each round of tab20's 20 colours the line style and marker change (the teacher keeps "--")
+CURVE_DASHES, CURVE_MARKERS = ("-", ":", "-.", (0, (5, 1, 1, 1, 1, 1))), "osD^"
+
+
+def curve_style(i: int) -> dict[str, Any]:
+    """The ``i``-th curve's colour, line style and marker: no two of the first 80 curves look alike."""
+    palette = plt.get_cmap("tab20").colors
+    turn = i // len(palette) % len(CURVE_DASHES)
+    return {"color": palette[i % len(palette)], "ls": CURVE_DASHES[turn], "marker": CURVE_MARKERS[turn]}
+
 
 
 def plot_normalised_reward(
@@ -276,24 +286,18 @@ def plot_normalised_reward(
     """
     curves = normalised_curves(measured)
     # Beyond a handful of our curves the legend would cover the panel: it goes below both panels,
-    # one entry a line, and the figure grows to hold it; tab20 keeps up to 20 colours apart.
+    # one entry a line, and the figure grows to hold it; curve_style keeps every curve apart.
     below = len(curves) > LEGEND_INSIDE
     height = PANEL_HEIGHT + (LEGEND_LINE * -(-len(curves) // LEGEND_COLUMNS) + 0.3 if below else 0.0)
     fig, axes = plt.subplots(
         1, 2 if include_paper else 1, figsize=(11 if include_paper else 6, height), sharey=True, squeeze=False
     )
     ax = axes[0, 0]
-    palette = plt.get_cmap("tab20").colors
     for i, (key, points) in enumerate(curves.items()):
-        colour = palette[i % len(palette)] if below else None
         style = (
             {"color": "black", "ls": "--"}
             if key == "teacher"
-            else {
-                "marker": "os^"[i // len(palette) % 3],
-                "lw": 2.5 if key == "ours" else 1.5,
-                "color": colour,
-            }
+            else {**curve_style(i), "lw": 2.5 if key == "ours" else 1.5, "ms": 4}
         )
         ax.plot(*zip(*points, strict=True), label=method(key).name, **style)
     if not curves:
