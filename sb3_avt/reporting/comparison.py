@@ -270,7 +270,6 @@ def curve_style(i: int) -> dict[str, Any]:
     return {"color": palette[i % len(palette)], "ls": CURVE_DASHES[turn], "marker": CURVE_MARKERS[turn]}
 
 
-
 def plot_normalised_reward(
     measured: Iterable[Measured] | Mapping[tuple[str, str, str], Measured], include_paper: bool = True
 ) -> plt.Figure:
