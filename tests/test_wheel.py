@@ -48,6 +48,7 @@ def installed(tmp_path_factory: pytest.TempPathFactory) -> Path:
     (wheel,) = dist.glob("sb3_avt-*.whl")
     names = zipfile.ZipFile(wheel).namelist()
     assert "sb3_avt/zoo/meta/manifest.json" in names
+    assert "sb3_avt/configs/rl_zoo_ppo.yaml" in names  # rl_zoo3's --conf-file sb3_avt.configs.rl_zoo
     assert any(n.startswith("sb3_avt/zoo/meta/tracker/") and n.endswith(".zip") for n in names)
     assert not any(n.startswith("sb3_avt/zoo/") and not n.startswith("sb3_avt/zoo/meta/") for n in names)
     site = tmp_path_factory.mktemp("site")
