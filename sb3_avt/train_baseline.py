@@ -1,6 +1,6 @@
 """End-to-end visual RL baselines (SARL, SARL+, AD-VAT, AD-VAT+) and the "w/o teacher-student" ablation.
 
-    python -m sb3_avt.train_baseline --method sarl --preset quick         # about a minute on a CPU
+    python -m sb3_avt.train_baseline --method sarl --preset quick         # seconds (384 interactions)
     python -m sb3_avt.train_baseline --method advat+ --preset paper       # the SPEC's 2M interactions
     python -m sb3_avt.train_baseline --method no_teacher --preset paper --set zoo=zoo/meta
     python -m sb3_avt.train_baseline --method sarl --preset paper --resume   # after an interruption

@@ -1,6 +1,6 @@
 """Stage 1: train the meta policies (tracker, target, distractors) by alternating self-play.
 
-    python -m sb3_avt.train_meta --preset quick            # minutes
+    python -m sb3_avt.train_meta --preset quick            # a smoke run
     python -m sb3_avt.train_meta --preset paper            # the SPEC's 2M interactions
     python -m sb3_avt.train_meta --preset paper --resume   # after an interruption
     python -m sb3_avt.train_meta --set selfplay.num_games=4 --set zoo=zoo/mine

@@ -1,6 +1,6 @@
 """Stage 2: distil the meta tracker (teacher, grounded state) into the visual tracker (student) by DAgger.
 
-    python -m sb3_avt.distill --preset quick --set zoo=zoo/meta_quick      # minutes, CPU
+    python -m sb3_avt.distill --preset quick --set zoo=zoo/meta_quick      # a smoke run, CPU
     python -m sb3_avt.distill --preset paper                               # the SPEC's 2M steps
     python -m sb3_avt.distill --preset paper --resume                      # after an interruption
     python -m sb3_avt.distill --set sampler.num_samplers=0 --set total_steps=2000
