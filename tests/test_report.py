@@ -207,6 +207,11 @@ def _hand_made_results(root: Path) -> None:
     write_json(root / "broken" / "old.json", {"format_version": 99, "results": {}})
     write_json(root / "adversarial" / "curves.json", {"curves": [1, 2, 3]})
     (root / "adversarial" / "adversarial.png").write_bytes(PNG_MAGIC)
+    (root / "shipped.yaml").write_text(
+        "format_version: 1\nmethods:\n"
+        "  - {role: student, files: [student/nav.json], budget: by hand, readme: student/README.md}\n"
+        "  - {role: teacher, files: [meta/meta_tracker.json], budget: by hand too}\n"
+    )
 
 
 def test_report_writes_the_readme_beside_the_paper_and_skips_unreadable_files(tmp_path, capsys):
@@ -220,19 +225,26 @@ def test_report_writes_the_readme_beside_the_paper_and_skips_unreadable_files(tm
     assert kinds["adversarial/curves.json"] == "other" and kinds["meta/curriculum.json"] == "curriculum"
 
     readme = (tmp_path / "README.md").read_text()
-    # our student's row of Nav-4 beside the paper's 250 / 401 / 0.54, normalised by our teacher (201 / 400)
+    # our student's row of Nav-4 beside the paper's 250 / 401 / 0.54, with its budget
+    assert "| Ours | the paper's | 412 / 500 / 1.00 |" in readme
+    assert (
+        "| **Ours (visual student, DAgger)** (shipped student) | by hand | - | - | - | - | 201 ± 1 / 500 / 1.00 |"
+        in readme
+    )
+    assert (
+        "| **Teacher (meta tracker, grounded state)** (shipped teacher) | by hand too | - | - | - | - | 400 "
+        in readme
+    )
+    # normalised by the shipped teacher (201 / 400), mislead / lost / Freq before it
     assert re.search(
-        r"\| Ours \(visual student, DAgger\) \| 250 \| 401 \| 0\.54 \| 201 ± 1 \| 500 \| 1\.00 .*\| 0\.61 \| 0\.50 \|",
+        r"\| Ours \(visual student, DAgger\) \(student\) \| [0-9.]+ / [0-9.]+ / [0-9.]+ / 0\.50 \|",
         readme,
     )
-    assert "| Teacher (meta tracker, grounded state) | 407 | 500 | 1.00 | 400 |" in readme
-    assert (
-        "not measured" in readme and "Meta-2" in readme and "Urban City" in readme and "Parking Lot" in readme
-    )
-    assert "mislead" in readme and "lost" in readme
+    assert "Meta-2" in readme and "Urban City" in readme and "Parking Lot" in readme
     assert "broken/bad.json" in readme  # listed as skipped
-    assert "| Teacher (meta tracker, grounded state), simple_room, meta-4 | 50.0 |" in readme  # in no table
+    assert "| Teacher (meta tracker, grounded state) [by hand too], simple_room, meta-4 | 50.0 |" in readme
     assert "python -m sb3_avt.evaluate_meta" in readme  # how the JSON is made
+    assert "`meta/meta_tracker.json`" in (tmp_path / "files.md").read_text()  # every file, with its command
     assert "![adversarial](adversarial/adversarial.png)" in readme
     assert (
         "meta/curriculum.png" in readme
@@ -302,7 +314,10 @@ def test_failure_videos_are_listed_and_kept_out_of_the_tables(tmp_path):
     assert found.videos == [("videos/meta", {"nav-0": [{**entry, "reproduced": True}]})]
     assert found.plots == [] and not found.measured
     readme = report_markdown(found, plot=None)
-    assert "| videos/meta | nav-0 | lost | 16 | 146 | [mp4](videos/meta/nav-0_lost_seed16.mp4) |" in readme
+    assert (
+        "| videos/meta | nav-0 | lost seed 16 EL 146 [mp4](videos/meta/nav-0_lost_seed16.mp4) "
+        "[png](videos/meta/nav-0_lost_seed16.png) |" in readme
+    )
 
 
 def test_results_under_the_pixel_rule_are_a_method_of_their_own(tmp_path):
@@ -319,7 +334,7 @@ def test_results_under_the_pixel_rule_are_a_method_of_their_own(tmp_path):
     ]
     # its own, labelled row: it never stands in for the default rule's follower row
     assert (
-        "| Privileged follower (grounded state, ours only) [pixels visibility] | - | - | - | 300 | 500 | 1.00 |"
+        "| [follower](follower/) | Privileged follower (grounded state, ours only) [pixels visibility] | - | - | 1.00 |"
         in (report_markdown(found, plot=None))
     )
 
@@ -350,7 +365,8 @@ def test_the_folders_notes_come_after_the_header(tmp_path):
         main(["--results", str(tmp_path)])
     readme = (tmp_path / "README.md").read_text()
     notes = readme.index("The student rows wait for a GPU.")
-    assert readme.index("## Where the tables stand") < notes < readme.index("## Simple Room")
+    assert readme.index("## The shipped methods beside the paper") < readme.index("## Where the tables stand")
+    assert readme.index("## Where the tables stand") < notes < readme.index("## How each file is made")
     assert "notes.md" not in readme[readme.index("## Files read") :]  # not a results file
 
 
@@ -390,3 +406,114 @@ def test_the_normalised_reward_legend_leaves_the_panel_clear_when_it_is_long():
     fig = plot_normalised_reward(few)
     assert not fig.legends
     plt.close(fig)
+
+
+# issue 42: the report leads with the shipped methods beside the paper; the rest is history
+OLD_README_LINES = 684  # results/README.md before issue 42
+
+
+def _repository_report() -> tuple[str, list]:
+    from sb3_avt.reporting.shipped import load_shipped, shipped_rows
+
+    found = collect_results(REPO / "results")
+    rows = shipped_rows(load_shipped(REPO / "results"), found.measured)
+    return report_markdown(found, shipped=rows), rows
+
+
+def _section(text: str, heading: str) -> str:
+    start = text.index(heading)
+    end = text.find("\n## ", start + len(heading))
+    return text[start : end if end > 0 else None]
+
+
+def test_the_first_section_lists_only_the_shipped_methods_and_the_papers_rows():
+    from sb3_avt.evaluation.paper import PAPER_TABLES
+
+    text, rows = _repository_report()
+    assert text.index("## The shipped methods beside the paper") < text.index("## Where the tables stand")
+    first = _section(text, "## The shipped methods beside the paper")
+    paper = {name for t in PAPER_TABLES.values() for name in t.rows}
+    shipped = {f"**{r.name}** (shipped {r.role})" for r in rows}
+    for table in first.split("### ")[1:4]:  # one per paper table
+        names = [
+            line.split(" | ")[0][2:]
+            for line in table.splitlines()
+            if line.startswith("| ") and "---" not in line
+        ]
+        assert names[0] == "method" and set(names[1:]) <= paper | shipped
+        assert paper & set(names) and shipped & set(names)
+    for later in ("step-7M teacher", "CPU pilot", "wide-looks", "v4", "visibility]", "Random actions"):
+        assert later not in first, later  # history rows stay in the history
+    answer = first.split("\n\n")[2]  # the first screen: the paper's student beside the shipped one
+    assert (
+        "the paper's student, Ours" in answer and "**shipped student**" in answer and "Parking Lot" in answer
+    )
+
+
+def test_every_shipped_method_has_a_budget_label_wherever_its_rows_appear():
+    from sb3_avt.reporting.shipped import ROLES, ShippedMethod
+
+    text, rows = _repository_report()
+    assert {r.role for r in rows} == set(ROLES) and all(r.measured for r in rows)
+    first = _section(text, "## The shipped methods beside the paper")
+    for r in rows:
+        assert r.entry.budget.strip()
+        for line in first.splitlines():
+            if line.startswith(f"| **{r.name}** (shipped"):
+                assert f"| {r.entry.budget} |" in line
+    with pytest.raises(ValueError, match="budget"):
+        ShippedMethod.from_dict({"role": "student", "files": ["a.json"], "budget": " "})
+    with pytest.raises(ValueError, match="valid"):
+        ShippedMethod.from_dict({"role": "champion", "files": ["a.json"], "budget": "x"})
+    with pytest.raises(ValueError, match="lacks"):
+        ShippedMethod.from_dict({"role": "baseline", "files": ["a.json"]})
+
+
+def test_the_report_is_at_most_half_its_old_length():
+    text, _ = _repository_report()
+    assert len(text.splitlines()) <= OLD_README_LINES // 2
+    assert len((REPO / "results" / "README.md").read_text().splitlines()) <= OLD_README_LINES // 2
+
+
+def test_the_history_section_is_last_and_links_every_study_folder():
+    from sb3_avt.reporting.results_readme import HISTORY
+
+    text, _ = _repository_report()
+    history = _section(text, HISTORY)
+    assert text.index(HISTORY) > text.index("## Failure videos")
+    for readme in (REPO / "results").glob("*/README.md"):
+        assert f"]({readme.parent.name}/README.md)" in history, readme.parent.name
+    assert "cpu preset from the step-7M teacher" in history and "CPU pilot" in history
+
+
+def test_the_sr_figure_is_written_and_its_best_baseline_is_computed_from_the_shipped_ones(tmp_path):
+    from sb3_avt.reporting.headline import SR_PLOT, best_baseline, columns
+    from sb3_avt.reporting.shipped import ShippedListWarning, load_shipped, shipped_rows
+
+    _hand_made_results(tmp_path)
+    for name, ar, failures in (("csrt", 100.0, 2), ("kcf", 50.0, 3)):
+        records = [
+            EpisodeRecord(ar, 500, k >= failures, None if k >= failures else "lost", 1.0, 0, 4, k)
+            for k in range(4)
+        ]
+        result = EvaluationResult("nav-4", records, summarise(records), {})
+        save_results([result], tmp_path / "baselines" / f"{name}_nav.json", {"tracker": name})
+    with (tmp_path / "shipped.yaml").open("a") as f:
+        f.write("  - {role: baseline, files: [baselines/kcf_*.json], budget: no training}\n")
+    with pytest.warns(ResultsFileWarning):
+        main(["--results", str(tmp_path), "--quiet"])
+    assert (tmp_path / SR_PLOT).read_bytes()[:8] == PNG_MAGIC
+    readme = (tmp_path / "README.md").read_text()
+    assert f"![SR by setting: shipped student, teacher and best baseline]({SR_PLOT})" in readme
+    nav4 = next(c for c in columns() if c.setting == "nav-4")
+    found = collect_results(tmp_path)
+    rows = shipped_rows(load_shipped(tmp_path), found.measured)
+    assert best_baseline(rows, nav4)[0].name.startswith("KCF")  # the only shipped baseline
+    # adding a shipped baseline is one entry, and the best is the shipped one of highest SR
+    with (tmp_path / "shipped.yaml").open("a") as f:
+        f.write("  - {role: baseline, files: [baselines/csrt_*.json], budget: no training}\n")
+        f.write("  - {role: baseline, files: [baselines/nanotrack_*.json], budget: not yet}\n")
+    with pytest.warns(ShippedListWarning, match="nanotrack"):
+        rows = shipped_rows(load_shipped(tmp_path), found.measured)
+    assert best_baseline(rows, nav4)[0].name.startswith("CSRT")
+    assert best_baseline(rows, columns()[0]) is None  # no shipped baseline in Nav-0

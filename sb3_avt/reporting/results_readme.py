@@ -21,7 +21,7 @@ import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from sb3_avt.common.config_io import write_atomic
 from sb3_avt.evaluation.paper import (
@@ -39,23 +39,27 @@ from sb3_avt.measure.results import (
     read_document,
 )
 from sb3_avt.measure.runner import Setting
-from sb3_avt.reporting.comparison import (
-    Measured,
-    comparison_markdown,
-    measured_index,
-    plot_normalised_reward,
-    unplaced,
+from sb3_avt.reporting.comparison import Measured, measured_index, paper_markdown, plot_normalised_reward
+from sb3_avt.reporting.headline import (
+    SR_PLOT,
+    answer_markdown,
+    failures_markdown,
+    paper_table_markdown,
+    plot_sr_by_setting,
+    shipped_list_markdown,
 )
+from sb3_avt.reporting.history import folder_of, history_rows, history_table, study_folders_markdown
 from sb3_avt.reporting.meta_readme import plot_curriculum
+from sb3_avt.reporting.shipped import SHIPPED, ShippedRow, load_shipped, shipped_rows
 from sb3_avt.reporting.tables import markdown_table, summary_markdown, value_se
-
-if TYPE_CHECKING:
-    pass
 
 README = "README.md"
 #: A hand-written note in the results folder that the report shows after its header.
 NOTES = "notes.md"
 NORMALISED_PLOT = "normalised_reward.png"
+#: Every file the report read, with the commands that made it (the README has one row per folder).
+FILES = "files.md"
+HISTORY = "## History: earlier recipes, continuations and other studies"
 #: The folder of failure videos (``--videos results/videos/...``), read for their indexes only.
 VIDEOS = "videos"
 DEFAULT_SCENE = "simple_room"
@@ -318,7 +322,8 @@ def collect_results(root: str | os.PathLike, methods: Mapping[str, str] | None =
     out.plots = sorted(
         p.relative_to(root).as_posix()
         for p in root.rglob("*.png")
-        if (p.name != NORMALISED_PLOT or p.parent != root) and p.relative_to(root).parts[0] != VIDEOS
+        if (p.name not in (NORMALISED_PLOT, SR_PLOT) or p.parent != root)
+        and p.relative_to(root).parts[0] != VIDEOS
     )
     return out
 
@@ -423,36 +428,21 @@ def _videos_section(found: CollectedResults) -> list[str]:
     text += [
         "Replays of the first lost and mislead episodes of an evaluation (left: the tracker's camera; "
         "right: the room from above, target red, distractors orange, a green ring on every player the "
-        "tracker sees), with the top-down plot of the whole episode. *reproduced*: the replay gave the "
-        "evaluated episode's return, length and outcome.",
+        "tracker sees), with the top-down plot of the whole episode, each as failure, seed and EL; "
+        "*(not reproduced)*: the replay did not give the evaluated episode's return, length and outcome.",
         "",
     ]
-    rows = [
-        [
-            folder,
-            setting,
-            e["record"]["failure"],
-            str(e["record"].get("seed")),
-            str(e["record"].get("length")),
-            f"[mp4]({folder}/{e['video']})",
-            f"[png]({folder}/{e['top_down']})",
-            "yes" if e.get("reproduced") else "no",
-        ]
-        for folder, index in found.videos
-        for setting, entries in index.items()
-        for e in entries
-    ]
-    header = ["folder", "setting", "failure", "seed", "EL", "video", "top-down", "reproduced"]
-    return [*text, markdown_table(header, rows), ""]
-
-
-def _stage_readmes(found: CollectedResults) -> list[str]:
-    readmes = sorted(
-        p.relative_to(found.root).as_posix() for p in found.root.glob("*/**/README.md") if p.is_file()
-    )
-    if not readmes:
-        return []
-    return ["## The stages' own reports", "", *(f"- [{r}]({r})" for r in readmes), ""]
+    rows = []
+    for folder, index in found.videos:
+        for setting, entries in index.items():
+            cells = [
+                f"{e['record']['failure']} seed {e['record'].get('seed')} EL {e['record'].get('length')} "
+                f"[mp4]({folder}/{e['video']}) [png]({folder}/{e['top_down']})"
+                + ("" if e.get("reproduced") else " *(not reproduced)*")
+                for e in entries
+            ]
+            rows.append([folder, setting, "; ".join(cells) or "-"])
+    return [*text, markdown_table(["folder", "setting", "episodes"], rows), ""]
 
 
 def _notes(found: CollectedResults) -> list[str]:
@@ -463,21 +453,124 @@ def _notes(found: CollectedResults) -> list[str]:
     return ["## Where the tables stand (`notes.md`, written by hand)", "", path.read_text().strip(), ""]
 
 
-def report_markdown(found: CollectedResults, plot: str | None = NORMALISED_PLOT) -> str:
-    """The README text of a results folder: the commands, the folder's ``notes.md`` if any, every paper
-    table beside ours, the curriculum, the plots.
+def _headline_section(rows: list[ShippedRow] | None, plot: str | None) -> list[str]:
+    text = ["## The shipped methods beside the paper", ""]
+    if rows is None:
+        return [
+            *text,
+            f"No `{SHIPPED}` in this folder names the shipped methods: every row is in the history section.",
+            "",
+            *(line for t in PAPER_TABLES.values() for line in (f"### {t.title}", "", paper_markdown(t), "")),
+        ]
+    text += [
+        "SR per setting (± standard error). Our runs are at a smaller budget than the paper's and "
+        "are labelled with it wherever they appear; they never stand in for the paper's rows. "
+        f"`{SHIPPED}` names the shipped methods.",
+        "",
+        answer_markdown(rows),
+        "",
+    ]
+    if plot:
+        text += [f"![SR by setting: shipped student, teacher and best baseline]({plot})", ""]
+    for table in PAPER_TABLES.values():
+        text += [f"### {table.title}", "", f"AR / EL / SR; the paper's {table.source}.", ""]
+        text += [paper_table_markdown(table, rows), ""]
+    text += [
+        "### Failures and normalised reward of the shipped methods",
+        "",
+        "mislead (a distractor out-scored the target at the end), lost, Freq (distractors in view per "
+        "step), and AR over the shipped teacher's AR in the same setting (the paper's normalisation).",
+        "",
+        failures_markdown(rows),
+        "",
+        "### The shipped methods and their budgets",
+        "",
+        shipped_list_markdown(rows),
+        "",
+    ]
+    papers = {c.key for t in PAPER_TABLES.values() for c in t.columns}
+    other = {
+        f"{r.name} [{r.entry.budget}], {scene}, {setting}": m.summary
+        for r in rows
+        for (scene, setting), m in r.measured.items()
+        if (scene, setting) not in papers
+    }
+    if other:
+        text += [
+            "Settings of the shipped methods in no paper table:",
+            "",
+            summary_markdown(other, "method, scene, setting"),
+            "",
+        ]
+    return text
+
+
+def _history_section(found: CollectedResults, rows: list[ShippedRow] | None) -> list[str]:
+    text = [
+        HISTORY,
+        "",
+        "Rows of no shipped method (earlier recipes and continuations of the student, the teacher "
+        'under other "in view" rules, earlier teachers, pilots), SR per setting, each named with '
+        "the budget its file records; the detail is in each folder's README.",
+        "",
+    ]
+    rest = history_rows(found.measured, rows)
+    if rest:
+        text += [history_table(rest), ""]
+    text += ["Every study folder, with its README's headline:", "", study_folders_markdown(found.root), ""]
+    linked = {c.plot for c in found.curricula} | {p for p in found.plots if _is_adversarial(p)}
+    other = [p for p in found.plots if p not in linked]
+    if other:
+        text += ["Other plots: " + ", ".join(f"[{p}]({p})" for p in other), ""]
+    return text
+
+
+def _files_section(found: CollectedResults) -> list[str]:
+    by_folder: dict[str, list[ResultsFile]] = {}
+    for f in found.files:
+        by_folder.setdefault(folder_of(f.name), []).append(f)
+    counts = ", ".join(f"`{folder}/` {len(fs)}" for folder, fs in sorted(by_folder.items()))
+    text = [
+        "## Files read",
+        "",
+        f"{len(found.files)} JSON files, by folder: {counts}. Every file with its kind, method, tracker, "
+        f"rows and the commands that made it: [{FILES}]({FILES}).",
+        "",
+    ]
+    if found.skipped:
+        text += ["Skipped (could not be read):", ""]
+        text += [f"- `{f.name}`: {f.note}" for f in found.skipped] + [""]
+    return text
+
+
+def report_markdown(
+    found: CollectedResults,
+    plot: str | None = NORMALISED_PLOT,
+    shipped: list[ShippedRow] | None = None,
+    sr_plot: str | None = SR_PLOT,
+) -> str:
+    """The README text of a results folder: the shipped methods beside the paper's tables first
+    (with their budgets and the SR figure), then the folder's ``notes.md``, how each file is made,
+    the curriculum, adversarial testing, failure videos, and the history of every other row.
 
     Args:
         found: what :func:`collect_results` read.
         plot: the normalised-reward plot's path relative to the folder (``None``: not linked).
+        shipped: :func:`~sb3_avt.reporting.shipped.shipped_rows` of the folder's shipped list
+            (``None``: no list; every row goes to the history).
+        sr_plot: the SR-by-setting figure's path relative to the folder (``None``: not linked).
     """
-    index = found.index()
     text = [
         "# Results beside the paper",
         "",
         "Written by `python -m sb3_avt.report --results "
-        f"{found.root.as_posix()}` from the JSON files listed at the end; do not edit by hand. The report "
-        "only reads those files (it runs in seconds); each stage's own command makes them:",
+        f"{found.root.as_posix()}` from the JSON files under this folder; do not edit by hand. First the "
+        "shipped methods beside the paper, then how the files are made, then the history of every "
+        "other row.",
+        "",
+        *_headline_section(shipped, sr_plot),
+        *_notes(found),
+        "## How each file is made",
         "",
         markdown_table(
             ["what", "command", "writes"],
@@ -487,49 +580,40 @@ def report_markdown(found: CollectedResults, plot: str | None = NORMALISED_PLOT)
             ],
         ),
         "",
-        "Columns: the paper's AR / EL / SR beside ours (± standard error), our failure split "
-        "(mislead: a distractor out-scored the target at the end; lost) and Freq (distractors in view "
-        "per step), and the normalised reward (AR over the teacher's AR in the same setting, as the "
-        "paper normalises it). Rows of ours without results read *not measured*; the paper's rows we "
-        "do not reproduce read *paper only*.",
-        "",
-        *_notes(found),
     ]
-    for table in PAPER_TABLES.values():
-        text += [f"## {table.title}", "", f"The paper's {table.source}.", ""]
-        if table.key == "simple_room" and plot:
-            text += [f"![normalised reward against the number of distractors]({plot})", ""]
-        text += [comparison_markdown(table, index, level=3)]
-    rest = unplaced(index)
-    if rest:
+    if plot:
         text += [
-            "## Other results (no counterpart in the paper's tables)",
-            "",
-            summary_markdown(
-                {f"{method(m.method).name}, {m.scene}, {m.setting}": m.summary for m in rest},
-                label="method, scene, setting",
-            ),
+            "Normalised reward against the number of distractors, every method measured "
+            f"(the paper's figure): ![normalised reward]({plot})",
             "",
         ]
     text += _curriculum_section(found)
     text += _adversarial_section(found)
     text += _videos_section(found)
-    linked = {c.plot for c in found.curricula} | {p for p in found.plots if _is_adversarial(p)}
-    other = [p for p in found.plots if p not in linked]
-    if other:
-        text += ["## Other plots", "", *(f"- [{p}]({p})" for p in other), ""]
-    text += _stage_readmes(found)
-    text += ["## Files read", "", files_markdown(found), ""]
-    if found.skipped:
-        text += ["Skipped (could not be read):", ""]
-        text += [f"- `{f.name}`: {f.note}" for f in found.skipped] + [""]
+    text += _history_section(found, shipped)
+    text += _files_section(found)
     return "\n".join(text)
+
+
+def files_report(found: CollectedResults) -> str:
+    """``files.md``: every JSON file read, with the commands that made it."""
+    return "\n".join(
+        [
+            "# Files read by the report",
+            "",
+            f"Written by `python -m sb3_avt.report --results {found.root.as_posix()}`; do not edit by hand.",
+            "",
+            files_markdown(found),
+            "",
+        ]
+    )
 
 
 def write_report(
     root: str | os.PathLike, methods: Mapping[str, str] | None = None, draw_missing_curriculum: bool = True
 ) -> tuple[str, CollectedResults]:
-    """Write ``README.md`` and ``normalised_reward.png`` into the results folder ``root``.
+    """Write ``README.md``, ``files.md``, ``normalised_reward.png`` and, with a ``shipped.yaml``,
+    ``sr_by_setting.png`` into the results folder ``root``.
 
     Args:
         root: the results folder.
@@ -554,12 +638,21 @@ def write_report(
     fig = plot_normalised_reward(found.measured)
     fig.savefig(root / NORMALISED_PLOT, dpi=110)
     plt.close(fig)
-    text = report_markdown(found)
+    entries = load_shipped(root)
+    rows = None if entries is None else shipped_rows(entries, found.measured)
+    if rows is not None:
+        fig = plot_sr_by_setting(rows)
+        fig.savefig(root / SR_PLOT, dpi=110)
+        plt.close(fig)
+    text = report_markdown(found, shipped=rows, sr_plot=SR_PLOT if rows is not None else None)
     write_atomic(root / README, text)
+    write_atomic(root / FILES, files_report(found))
     return text, found
 
 
 __all__ = [
+    "FILES",
+    "HISTORY",
     "NORMALISED_PLOT",
     "README",
     "STAGE_COMMANDS",
@@ -570,6 +663,7 @@ __all__ = [
     "collect_results",
     "curriculum_markdown",
     "files_markdown",
+    "files_report",
     "read_measured",
     "report_markdown",
     "write_report",
