@@ -7,7 +7,10 @@ draws what ``evaluate_policy`` and the monitor recorded:
 - :mod:`~sb3_avt.reporting.tables`: the one cell format (``value ± se``) and Markdown table
   builder, and the summary tables (Markdown, plain text, rich);
 - :mod:`~sb3_avt.reporting.comparison`: our rows beside the paper's, normalised reward;
-- :mod:`~sb3_avt.reporting.results_readme`: ``results/README.md`` from every results file;
+- :mod:`~sb3_avt.reporting.results_readme`: ``results/README.md`` from every results file, led by
+  :mod:`~sb3_avt.reporting.headline` (the shipped methods beside the paper, named by
+  :mod:`~sb3_avt.reporting.shipped`'s ``results/shipped.yaml``) and ending with
+  :mod:`~sb3_avt.reporting.history` (every other row, every study folder);
 - :mod:`~sb3_avt.reporting.meta_readme`, :mod:`~sb3_avt.reporting.two_stage_readme`,
   :mod:`~sb3_avt.reporting.adversarial_readme`: the stages' own READMEs and plots;
 - :mod:`~sb3_avt.reporting.curves`: tensorboard scalars of runs as a picture.

@@ -28,9 +28,9 @@ from sb3_avt.evaluation.paper import (  # noqa: E402
     method,
     paper_figures,
 )
-from sb3_avt.reporting.comparison import Measured  # noqa: E402
-from sb3_avt.reporting.shipped import ShippedRow  # noqa: E402
-from sb3_avt.reporting.tables import markdown_table, value_se  # noqa: E402
+from sb3_avt.reporting.comparison import Measured, paper_markdown  # noqa: E402
+from sb3_avt.reporting.shipped import SHIPPED, ShippedRow  # noqa: E402
+from sb3_avt.reporting.tables import markdown_table, summary_markdown, value_se  # noqa: E402
 
 SR_PLOT = "sr_by_setting.png"
 PAPER_STUDENT = "Ours"
@@ -219,8 +219,63 @@ def plot_sr_by_setting(rows: Sequence[ShippedRow]) -> plt.Figure:
     return fig
 
 
+def headline_section(rows: Sequence[ShippedRow] | None, plot: str | None) -> list[str]:
+    """The first section: the answer table, the figure, each paper table beside the shipped rows,
+    their failures and budgets (``rows`` ``None``: the paper's tables alone)."""
+    text = ["## The shipped methods beside the paper", ""]
+    if rows is None:
+        return [
+            *text,
+            f"No `{SHIPPED}` in this folder names the shipped methods: every row is in the history section.",
+            "",
+            *(line for t in PAPER_TABLES.values() for line in (f"### {t.title}", "", paper_markdown(t), "")),
+        ]
+    text += [
+        "SR per setting (± standard error). Our runs are at a smaller budget than the paper's and "
+        "are labelled with it wherever they appear; they never stand in for the paper's rows. "
+        f"`{SHIPPED}` names the shipped methods.",
+        "",
+        answer_markdown(rows),
+        "",
+    ]
+    if plot:
+        text += [f"![SR by setting: shipped student, teacher and best baseline]({plot})", ""]
+    for table in PAPER_TABLES.values():
+        text += [f"### {table.title}", "", f"AR / EL / SR; the paper's {table.source}.", ""]
+        text += [paper_table_markdown(table, rows), ""]
+    text += [
+        "### Failures and normalised reward of the shipped methods",
+        "",
+        "mislead (a distractor out-scored the target at the end), lost, Freq (distractors in view per "
+        "step), and AR over the shipped teacher's AR in the same setting (the paper's normalisation).",
+        "",
+        failures_markdown(rows),
+        "",
+        "### The shipped methods and their budgets",
+        "",
+        shipped_list_markdown(rows),
+        "",
+    ]
+    papers = {c.key for t in PAPER_TABLES.values() for c in t.columns}
+    other = {
+        f"{r.name} [{r.entry.budget}], {scene}, {setting}": m.summary
+        for r in rows
+        for (scene, setting), m in r.measured.items()
+        if (scene, setting) not in papers
+    }
+    if other:
+        text += [
+            "Settings of the shipped methods in no paper table:",
+            "",
+            summary_markdown(other, "method, scene, setting"),
+            "",
+        ]
+    return text
+
+
 __all__ = [
     "SR_PLOT",
+    "headline_section",
     "answer_markdown",
     "best_baseline",
     "columns",

@@ -25,7 +25,6 @@ from typing import Any
 
 from sb3_avt.common.config_io import write_atomic
 from sb3_avt.evaluation.paper import (
-    PAPER_TABLES,
     method,
     method_of,
     scene_of,
@@ -39,19 +38,12 @@ from sb3_avt.measure.results import (
     read_document,
 )
 from sb3_avt.measure.runner import Setting
-from sb3_avt.reporting.comparison import Measured, measured_index, paper_markdown, plot_normalised_reward
-from sb3_avt.reporting.headline import (
-    SR_PLOT,
-    answer_markdown,
-    failures_markdown,
-    paper_table_markdown,
-    plot_sr_by_setting,
-    shipped_list_markdown,
-)
+from sb3_avt.reporting.comparison import Measured, measured_index, plot_normalised_reward
+from sb3_avt.reporting.headline import SR_PLOT, headline_section, plot_sr_by_setting
 from sb3_avt.reporting.history import folder_of, history_rows, history_table, study_folders_markdown
 from sb3_avt.reporting.meta_readme import plot_curriculum
-from sb3_avt.reporting.shipped import SHIPPED, ShippedRow, load_shipped, shipped_rows
-from sb3_avt.reporting.tables import markdown_table, summary_markdown, value_se
+from sb3_avt.reporting.shipped import ShippedRow, load_shipped, shipped_rows
+from sb3_avt.reporting.tables import markdown_table, value_se
 
 README = "README.md"
 #: A hand-written note in the results folder that the report shows after its header.
@@ -453,58 +445,6 @@ def _notes(found: CollectedResults) -> list[str]:
     return ["## Where the tables stand (`notes.md`, written by hand)", "", path.read_text().strip(), ""]
 
 
-def _headline_section(rows: list[ShippedRow] | None, plot: str | None) -> list[str]:
-    text = ["## The shipped methods beside the paper", ""]
-    if rows is None:
-        return [
-            *text,
-            f"No `{SHIPPED}` in this folder names the shipped methods: every row is in the history section.",
-            "",
-            *(line for t in PAPER_TABLES.values() for line in (f"### {t.title}", "", paper_markdown(t), "")),
-        ]
-    text += [
-        "SR per setting (± standard error). Our runs are at a smaller budget than the paper's and "
-        "are labelled with it wherever they appear; they never stand in for the paper's rows. "
-        f"`{SHIPPED}` names the shipped methods.",
-        "",
-        answer_markdown(rows),
-        "",
-    ]
-    if plot:
-        text += [f"![SR by setting: shipped student, teacher and best baseline]({plot})", ""]
-    for table in PAPER_TABLES.values():
-        text += [f"### {table.title}", "", f"AR / EL / SR; the paper's {table.source}.", ""]
-        text += [paper_table_markdown(table, rows), ""]
-    text += [
-        "### Failures and normalised reward of the shipped methods",
-        "",
-        "mislead (a distractor out-scored the target at the end), lost, Freq (distractors in view per "
-        "step), and AR over the shipped teacher's AR in the same setting (the paper's normalisation).",
-        "",
-        failures_markdown(rows),
-        "",
-        "### The shipped methods and their budgets",
-        "",
-        shipped_list_markdown(rows),
-        "",
-    ]
-    papers = {c.key for t in PAPER_TABLES.values() for c in t.columns}
-    other = {
-        f"{r.name} [{r.entry.budget}], {scene}, {setting}": m.summary
-        for r in rows
-        for (scene, setting), m in r.measured.items()
-        if (scene, setting) not in papers
-    }
-    if other:
-        text += [
-            "Settings of the shipped methods in no paper table:",
-            "",
-            summary_markdown(other, "method, scene, setting"),
-            "",
-        ]
-    return text
-
-
 def _history_section(found: CollectedResults, rows: list[ShippedRow] | None) -> list[str]:
     text = [
         HISTORY,
@@ -568,7 +508,7 @@ def report_markdown(
         "shipped methods beside the paper, then how the files are made, then the history of every "
         "other row.",
         "",
-        *_headline_section(shipped, sr_plot),
+        *headline_section(shipped, sr_plot),
         *_notes(found),
         "## How each file is made",
         "",
