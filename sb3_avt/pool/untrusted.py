@@ -49,6 +49,7 @@ from gymnasium import spaces
 from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy
 from stable_baselines3.common.policies import BasePolicy
 
+from sb3_avt.pool.files import MAX_FILE_BYTES, read_member, read_regular
 from sb3_avt.pool.zoo import ZooError, _archive, rebuild_policy
 from sb3_avt.pool.zoo_format import TRUSTED_MODULES, _resolve, decode_kwargs, space_from_json
 
@@ -86,15 +87,14 @@ def load_untrusted_policy(
             checked against the file's.
 
     Raises:
-        ZooError: (a ``ValueError``) the file is missing or not an SB3 archive, it describes its
+        ZooError: (a ``ValueError``) the file is missing, not a regular file, larger than
+            :data:`~sb3_avt.pool.files.MAX_FILE_BYTES` or not an SB3 archive, a member would
+            unpack to far more than it packs (an archive bomb), it describes its
             policy only by a pickle, names a class outside the allow-list, its spaces differ from
             the given ones, or ``policy.pth`` holds more than tensors.
     """
     path = Path(path)
-    try:
-        raw = path.read_bytes()
-    except OSError as e:
-        raise ZooError(f"{path}: cannot read it ({e.strerror or e})") from None
+    raw, _ = read_regular(path, MAX_FILE_BYTES)
     with _archive(raw, path) as archive:
         data = _read_data(archive, path)
     policy_cls = _policy_class(data.get("policy_class"), path)
@@ -137,7 +137,7 @@ def _read_data(archive: zipfile.ZipFile, path: Path) -> dict[str, Any]:
     if info.file_size > _MAX_DATA:
         raise ZooError(f"{path}: its data member has {info.file_size} bytes, more than SB3 writes")
     try:
-        data = json.loads(archive.read(info))
+        data = json.loads(read_member(archive, "data", path))
     except (ValueError, RecursionError) as e:  # UnicodeDecodeError and JSONDecodeError are ValueErrors
         raise ZooError(f"{path}: its data member is not JSON: {e}") from None
     if not isinstance(data, dict):

@@ -45,14 +45,10 @@ import contextlib
 import dataclasses
 import hashlib
 import inspect
-import io
 import json
 import os
-import pickle
-import re
 import uuid
 import warnings
-import zipfile
 from collections import OrderedDict
 from collections.abc import Iterator, Mapping
 from datetime import UTC, datetime
@@ -67,6 +63,10 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.save_util import recursive_getattr, recursive_setattr
 
 from sb3_avt.envs.single_agent import ROLES
+from sb3_avt.pool.files import MAX_FILE_BYTES, read_regular
+from sb3_avt.pool.files import load_tensors as _load_tensors
+from sb3_avt.pool.files import open_archive as _archive
+from sb3_avt.pool.files import stored_size as _stored_size
 from sb3_avt.pool.zoo_format import (  # noqa: F401 - re-exported
     DEFAULT_ALGORITHMS,
     FIRST_PARTY,
@@ -102,6 +102,8 @@ FORMAT_VERSION = 1
 STRATEGIES = ("latest", "uniform", "mostly_latest")
 DEFAULT_P_LATEST = 0.5
 _TMP_PREFIX = ".tmp-"
+#: Most bytes of a manifest (an entry takes about 3 kB; the largest shipped manifest has 100 kB).
+MAX_MANIFEST_BYTES = 64 * 2**20
 
 
 @dataclasses.dataclass(frozen=True)
@@ -123,6 +125,12 @@ class Entry:
     created: str
     versions: dict[str, str]
     run: str = ""  # the run id of the run that wrote it ("": unknown, e.g. an older pool)
+    size: int = 0  # bytes of the file (0: unknown, an older pool: at most MAX_FILE_BYTES are read)
+
+    @property
+    def max_bytes(self) -> int:
+        """Most bytes its file may have: its recorded size, or :data:`MAX_FILE_BYTES` if unknown."""
+        return self.size or MAX_FILE_BYTES
 
     @property
     def key(self) -> tuple[str, int]:
@@ -251,6 +259,8 @@ class Zoo:
             if not exist_ok:
                 raise ZooError(f"a pool already exists at {root}")
             return cls(root, cache_size)
+        if root.exists() and not root.is_dir():
+            raise ZooError(f"pool path {root} is a file; valid: a folder (new or holding a pool)")
         _refuse_unlisted_checkpoints(root)
         root.mkdir(parents=True, exist_ok=True)
         header = {
@@ -279,9 +289,10 @@ class Zoo:
         stamp = (st.st_ino, st.st_mtime_ns, st.st_size)
         if stamp == self._stamp:
             return
+        raw, _ = read_regular(self.manifest_path, MAX_MANIFEST_BYTES, root=self.root)
         try:
-            data = json.loads(self.manifest_path.read_text())
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as e:
+            data = json.loads(raw)
+        except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as e:
             raise ZooError(f"manifest {self.manifest_path} is unreadable: {e}") from e
         names = [f.name for f in dataclasses.fields(Entry)]
         entries = check_manifest(data, str(self.manifest_path), FORMAT, FORMAT_VERSION)
@@ -477,7 +488,7 @@ class Zoo:
             try:
                 _save(model, tmp, optimizer)
                 _fsync(tmp)
-                sha = _sha256(tmp.read_bytes())
+                sha, size = _sha256(tmp.read_bytes()), tmp.stat().st_size
                 final = pool_path(self.root, f"{role}/{role}-{step:010d}-{sha[:12]}.zip")
                 os.replace(tmp, final)
                 entry = Entry(
@@ -485,6 +496,7 @@ class Zoo:
                     sha256=sha,
                     created=datetime.now(UTC).isoformat(timespec="seconds"),
                     run=run or "",
+                    size=size,
                     **fields,
                 )
                 kept = [e for e in self._entries if e.key != entry.key]
@@ -495,19 +507,20 @@ class Zoo:
                     final.unlink(missing_ok=True)
                 raise
             if old is not None and old.file != entry.file:
-                self._delete(old)
+                self._delete(old, [*kept, entry])
             self._refresh()
         return entry
 
     def copy_from(self, source: Zoo, entry: Entry) -> Entry:
         """List ``source``'s ``entry`` in this pool too: its file copied byte for byte (checked against
         the source manifest's sha256) and its manifest record kept, run id, metrics and config included.
+        The entry must pass every check of :meth:`verify` first, so a refused entry is never listed.
 
         This is how a checkpoint trained into a scratch copy of a pool (a candidate, e.g. one lever of
         issue 14) is shipped into the pool it belongs in without being re-saved. Refused (``ZooError``)
         when this pool already lists ``(entry.role, entry.step)``: an entry is never replaced this way.
         """
-        data = source._read(entry)  # verifies the sha256
+        data = source._verified(entry)  # every check of verify(), before anything is written here
         folder = pool_path(self.root, entry.role, folder=True)
         folder.mkdir(exist_ok=True)
         with _lock(self.root):
@@ -526,7 +539,9 @@ class Zoo:
             try:
                 _fsync(tmp, data)
                 os.replace(tmp, final)
-                copied = dataclasses.replace(entry, file=final.relative_to(self.root).as_posix())
+                copied = dataclasses.replace(
+                    entry, file=final.relative_to(self.root).as_posix(), size=len(data)
+                )
                 self._write_manifest([*self._entries, copied])
             except BaseException:
                 tmp.unlink(missing_ok=True)
@@ -550,17 +565,22 @@ class Zoo:
                     f"pool {self.root}: {role!r} at step {step} was written by {_run_name(entry.run)}, not by "
                     f"this run ({run}); a run never removes another run's entry"
                 )
-            self._write_manifest([e for e in self._entries if e.key != entry.key])
-            self._delete(entry)
+            kept = [e for e in self._entries if e.key != entry.key]
+            self._write_manifest(kept)
+            self._delete(entry, kept)
             self._refresh()
 
-    def _delete(self, entry: Entry) -> None:
-        """Delete an unlisted entry's file, unless it is outside the pool folder (then warn)."""
+    def _delete(self, entry: Entry, kept: list[Entry]) -> None:
+        """Delete an unlisted entry's file, unless it is outside the pool folder (then warn) or an
+        entry of ``kept`` (the entries still listed) lists the same file."""
         try:
             path = self.path_of(entry)
         except ZooError as e:
             warnings.warn(f"{e}: unlisted, its file left alone", UserWarning, stacklevel=3)
             return
+        real = path.resolve()
+        if any((self.root / e.file).resolve() == real for e in kept):
+            return  # another entry lists it too (a hand-edited manifest): it stays
         path.unlink(missing_ok=True)
 
     def clean(self) -> list[Path]:
@@ -597,17 +617,21 @@ class Zoo:
         problems = []
         for entry in self.entries():
             try:
-                data = self._read(entry)
-                path = self.path_of(entry)
-                _resolve(entry.algorithm, "algorithm", str(path))
-                policy_cls, kwargs = self._policy_spec(entry)
-                obs, act = self._spaces(entry, None, None)
-                self._check_size(entry, data, policy_cls, kwargs, obs, act)
+                self._verified(entry)
             except ZooError as e:
                 problems.append(str(e))
         if problems and raise_errors:
             raise ZooError(f"pool {self.root} has {len(problems)} bad entries: " + "; ".join(problems))
         return problems
+
+    def _verified(self, entry: Entry) -> bytes:
+        """The bytes of ``entry``'s file, after every check of :meth:`verify` passed for it."""
+        data = self._read(entry)
+        _resolve(entry.algorithm, "algorithm", str(self.path_of(entry)))
+        policy_cls, kwargs = self._policy_spec(entry)
+        obs, act = self._spaces(entry, None, None)
+        self._check_size(entry, data, policy_cls, kwargs, obs, act)
+        return data
 
     def _check_size(
         self,
@@ -640,18 +664,17 @@ class Zoo:
             ) from None
 
     def _read(self, entry: Entry) -> bytes:
+        """The bytes of ``entry``'s file: a regular file inside the pool folder, of at most the
+        recorded size (:func:`~sb3_avt.pool.files.read_regular`), whose sha256 is the recorded one."""
         path = self.path_of(entry)
         try:
-            data = path.read_bytes()
-        except FileNotFoundError:
-            raise ZooError(f"checkpoint {path} listed in {self.manifest_path} is missing") from None
-        except OSError as e:  # a folder, or unreadable
-            what = "a folder" if path.is_dir() else f"unreadable ({e.strerror or e})"
+            data, sha = read_regular(path, entry.max_bytes, root=self.root)
+        except ZooError as e:
+            what = str(e).removeprefix(str(path)).split("; valid:")[0].strip()
             raise ZooError(
                 f"checkpoint {path} listed in {self.manifest_path} as {entry.role!r} at step {entry.step} "
-                f"is {what}; valid: an SB3 .zip file"
+                f"{what}; valid: an SB3 .zip file inside the pool folder"
             ) from None
-        sha = _sha256(data)
         if sha != entry.sha256:
             raise ZooError(
                 f"checkpoint {path} is corrupt: its sha256 is {sha}, the manifest records {entry.sha256}"
@@ -861,39 +884,6 @@ def _with_sde(policy_cls: type[BasePolicy], kwargs: Mapping[str, Any], use_sde: 
     if "use_sde" in inspect.signature(policy_cls).parameters and "use_sde" not in kwargs:
         kwargs["use_sde"] = use_sde
     return kwargs
-
-
-def _stored_size(data: bytes, path: Path, name: str) -> int:
-    """Uncompressed bytes of the archive member ``name``."""
-    with _archive(data, path) as archive:
-        try:
-            return archive.getinfo(name).file_size
-        except KeyError:
-            raise ZooError(f"checkpoint {path} has no {name}; is it an SB3 model.save archive?") from None
-
-
-def _archive(data: bytes, path: Path) -> zipfile.ZipFile:
-    try:
-        return zipfile.ZipFile(io.BytesIO(data))
-    except zipfile.BadZipFile as e:
-        raise ZooError(f"checkpoint {path} is not a zip archive: {e}") from e
-
-
-def _load_tensors(archive: zipfile.ZipFile, name: str, path: Path, device: Any) -> Any:
-    try:
-        return th.load(io.BytesIO(archive.read(name)), map_location=device, weights_only=True)
-    except KeyError:
-        raise ZooError(f"checkpoint {path} has no {name}; is it an SB3 model.save archive?") from None
-    except pickle.UnpicklingError as e:  # weights_only met a pickled object: refused, and so stays
-        found = re.search(r"Unsupported global: GLOBAL ([\w.]+)", str(e))
-        what = f"a pickled {found.group(1)}" if found else "pickled objects"
-        raise ZooError(
-            f"checkpoint {path}: {name} holds {what} besides tensors and is not loaded (pickles are never "
-            "run); re-save the model with SB3 from Python you trust"
-        ) from None
-    except Exception as e:  # anything else weights_only refuses, or a damaged file
-        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-        raise ZooError(f"checkpoint {path}: {name} cannot be read as plain tensors: {first}") from None
 
 
 def _run_name(run: str) -> str:

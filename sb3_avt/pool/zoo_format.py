@@ -183,8 +183,12 @@ def decode_kwargs(value: Any, where: str = "policy_kwargs") -> Any:
     if set(value) == {"__class__"}:
         return _resolve(value["__class__"], "policy_kwargs", where)
     if set(value) == {"__tuple__"}:
+        if not isinstance(value["__tuple__"], list):
+            raise ZooError(f"{where}: {_short(value)} is invalid; valid: {{'__tuple__': [a list of values]}}")
         return tuple(decode_kwargs(v, where) for v in value["__tuple__"])
     if set(value) == {"__float__"}:
+        if value["__float__"] not in ("inf", "-inf", "nan"):
+            raise ZooError(f"{where}: {_short(value)} is invalid; valid: {{'__float__': 'inf', '-inf' or 'nan'}}")
         return float(value["__float__"])
     return {k: decode_kwargs(v, where) for k, v in value.items()}
 
@@ -372,7 +376,9 @@ ENTRY_FIELDS: dict[str, tuple[type, ...]] = {
     "versions": (dict,),
 }
 #: Fields an entry may lack (pools written before they existed), with their types.
-OPTIONAL_ENTRY_FIELDS: dict[str, tuple[type, ...]] = {"run": (str,)}
+OPTIONAL_ENTRY_FIELDS: dict[str, tuple[type, ...]] = {"run": (str,), "size": (int,)}
+#: Most entries of a manifest (the largest shipped pool has 41).
+MAX_ENTRIES = 100_000
 _SHA256 = re.compile(r"[0-9a-f]{64}")
 
 
@@ -403,6 +409,8 @@ def check_manifest(data: Any, where: str, fmt: str, version: int) -> list[dict[s
     entries = data.get("entries", [])
     if not isinstance(entries, list):
         raise ZooError(f"{where}: 'entries' must be a list of entries, got {_short(entries)}")
+    if len(entries) > MAX_ENTRIES:
+        raise ZooError(f"{where} lists {len(entries):,} entries; valid: at most {MAX_ENTRIES:,}")
     seen: dict[tuple[Any, Any], int] = {}
     for i, entry in enumerate(entries):
         check_entry(entry, f"{where}: entry {i}")
@@ -429,8 +437,9 @@ def check_entry(entry: Any, where: str) -> None:
             raise ZooError(f"{name}: {key} = {_short(value)} is invalid; valid: {valid}")
     if entry["role"] not in ROLES:
         raise ZooError(f"{name}: role {entry['role']!r} is invalid; valid: {list(ROLES)}")
-    if entry["step"] < 0:
-        raise ZooError(f"{name}: step {entry['step']} is invalid; valid: an int >= 0")
+    for key in ("step", "size"):
+        if entry.get(key, 0) < 0:
+            raise ZooError(f"{name}: {key} {entry[key]} is invalid; valid: an int >= 0")
     if not entry["file"]:
         raise ZooError(f"{name}: file is empty; valid: a path inside the pool folder")
     if not _SHA256.fullmatch(entry["sha256"]):
@@ -474,4 +483,9 @@ def check_policy_size(needed: int | None, stored: int, path: Any, name: str, des
         raise ZooError(
             f"checkpoint {path}: {described_in} describes a {name} of {needed / 2**20:,.1f} MiB of parameters, "
             f"but its policy.pth holds {stored / 2**20:,.1f} MiB; valid: the description it was saved with"
+        )
+    if needed is not None and stored > SIZE_RATIO * needed + SIZE_SLACK_BYTES:  # never unpack far more
+        raise ZooError(
+            f"checkpoint {path}: its policy.pth unpacks to {stored / 2**20:,.1f} MiB, but {described_in} "
+            f"describes a {name} of {needed / 2**20:,.1f} MiB of parameters; valid: the file saved with it"
         )
