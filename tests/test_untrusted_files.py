@@ -199,6 +199,7 @@ def test_policy_pth_with_a_pickle_is_refused_in_one_line(saved, tmp_path: Path) 
     _rewrite(hostile, zoo_file, {})
     manifest = json.loads((zoo.root / MANIFEST).read_text())
     manifest["entries"][0]["sha256"] = hashlib.sha256(zoo_file.read_bytes()).hexdigest()
+    manifest["entries"][0]["size"] = zoo_file.stat().st_size
     (zoo.root / MANIFEST).write_text(json.dumps(manifest))
     zoo = Zoo.open(zoo.root)
     with pytest.raises(ZooError, match="policy.pth holds a pickled io.open") as info:

@@ -66,7 +66,10 @@ _KINDS = (
 
 
 def read_regular(
-    path: str | os.PathLike, limit: int, root: str | os.PathLike | None = None
+    path: str | os.PathLike,
+    limit: int,
+    root: str | os.PathLike | None = None,
+    valid: str = "a regular file",
 ) -> tuple[bytes, str]:
     """The bytes of the regular file ``path`` and their sha256, read with a bound.
 
@@ -74,6 +77,7 @@ def read_regular(
         path: the file; symlinks are followed, but with ``root`` the file they lead to must be inside it.
         limit: most bytes the file may have; a larger file is refused before it is read.
         root: the folder the file must resolve inside (a pool's folder), or ``None``.
+        valid: what the file should be, for messages.
 
     Raises:
         ZooError: in one line starting with ``path``: missing, outside ``root``, not a regular file
@@ -86,7 +90,7 @@ def read_regular(
         if real_root not in real.parents:
             raise ZooError(
                 f"{path} leads outside the folder {root}, through a symlink to {real}; "
-                "valid: a regular file inside it"
+                f"valid: {valid}"
             )
     flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOFOLLOW", 0)  # a FIFO never blocks
     try:
@@ -94,24 +98,25 @@ def read_regular(
     except FileNotFoundError:
         raise ZooError(f"{path} is missing") from None
     except OSError as e:
-        raise ZooError(f"{path} is unreadable ({e.strerror or e}); valid: a regular file") from None
-    with os.fdopen(fd, "rb", buffering=0) as f:
+        raise ZooError(f"{path} is unreadable ({e.strerror or e}); valid: {valid}") from None
+    try:
         st = os.fstat(fd)  # of what was opened: a swap after the checks above cannot pass it
         for test, kind in _KINDS:
             if test(st.st_mode):
-                raise ZooError(f"{path} is {kind}; valid: a regular file")
+                raise ZooError(f"{path} is {kind}; valid: {valid}")
         if st.st_size > limit:
             raise ZooError(f"{path} has {st.st_size:,} bytes; valid: at most {limit:,}")
         digest, chunks, size = hashlib.sha256(), [], 0
-        try:
-            while chunk := f.read(min(_CHUNK, limit + 1 - size)):
-                size += len(chunk)
-                if size > limit:  # it grew while being read
-                    raise ZooError(f"{path} has more than {limit:,} bytes; valid: at most {limit:,}")
-                digest.update(chunk)
-                chunks.append(chunk)
-        except OSError as e:
-            raise ZooError(f"{path} is unreadable ({e.strerror or e}); valid: a regular file") from None
+        while chunk := os.read(fd, min(_CHUNK, limit + 1 - size)):
+            size += len(chunk)
+            if size > limit:  # it grew while being read
+                raise ZooError(f"{path} has more than {limit:,} bytes; valid: at most {limit:,}")
+            digest.update(chunk)
+            chunks.append(chunk)
+    except OSError as e:
+        raise ZooError(f"{path} is unreadable ({e.strerror or e}); valid: {valid}") from None
+    finally:
+        os.close(fd)
     return b"".join(chunks), digest.hexdigest()
 
 

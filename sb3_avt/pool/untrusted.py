@@ -136,8 +136,9 @@ def _read_data(archive: zipfile.ZipFile, path: Path) -> dict[str, Any]:
         raise ZooError(f"{path} has no data member; is it an SB3 model.save archive?") from None
     if info.file_size > _MAX_DATA:
         raise ZooError(f"{path}: its data member has {info.file_size} bytes, more than SB3 writes")
+    raw = read_member(archive, "data", path)
     try:
-        data = json.loads(read_member(archive, "data", path))
+        data = json.loads(raw)
     except (ValueError, RecursionError) as e:  # UnicodeDecodeError and JSONDecodeError are ValueErrors
         raise ZooError(f"{path}: its data member is not JSON: {e}") from None
     if not isinstance(data, dict):

@@ -668,12 +668,11 @@ class Zoo:
         recorded size (:func:`~sb3_avt.pool.files.read_regular`), whose sha256 is the recorded one."""
         path = self.path_of(entry)
         try:
-            data, sha = read_regular(path, entry.max_bytes, root=self.root)
+            data, sha = read_regular(path, entry.max_bytes, self.root, "an SB3 .zip file inside the pool folder")
         except ZooError as e:
-            what = str(e).removeprefix(str(path)).split("; valid:")[0].strip()
             raise ZooError(
                 f"checkpoint {path} listed in {self.manifest_path} as {entry.role!r} at step {entry.step} "
-                f"{what}; valid: an SB3 .zip file inside the pool folder"
+                + str(e).removeprefix(str(path)).strip()
             ) from None
         if sha != entry.sha256:
             raise ZooError(
