@@ -3,7 +3,8 @@
     python scripts/copy_entry.py runs/lever_navgames4_2m/pool zoo/meta --role tracker --step 4000000
 
 The entry keeps its file, sha256, run id, metrics and config; a step the destination already lists
-is refused. Used to ship a fine-tuned meta tracker trained into a copy of ``zoo/meta`` (issue 14).
+is refused. Both are checked first (the destination's entries and this one, as ``Zoo.verify`` does);
+on refusal nothing is written. Used to ship a fine-tuned meta tracker trained into a copy of ``zoo/meta`` (issue 14).
 """
 
 from __future__ import annotations
@@ -26,9 +27,9 @@ def main(argv: list[str] | None = None) -> None:
     try:
         source, dest = Zoo.open(args.source), Zoo.open(args.dest)
         entry = source.get(args.role, args.step)
-        copied = dest.copy_from(source, entry)
-        dest.verify()
-    except ValueError as e:  # ZooError: no pool, no such entry, already listed, corrupt
+        dest.verify()  # a sound destination, before anything is added to it
+        copied = dest.copy_from(source, entry)  # checks the entry as verify() does, then writes
+    except ValueError as e:  # ZooError: no pool, no such entry, already listed, corrupt, refused class
         parser.error(str(e))
     print(
         f"{dest.root}/{copied.file}: {copied.role} at step {copied.step}, run {copied.run or '?'}",

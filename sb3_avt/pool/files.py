@@ -89,8 +89,7 @@ def read_regular(
         real_root = Path(root).resolve()
         if real_root not in real.parents:
             raise ZooError(
-                f"{path} leads outside the folder {root}, through a symlink to {real}; "
-                f"valid: {valid}"
+                f"{path} leads outside the folder {root}, through a symlink to {real}; valid: {valid}"
             )
     flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOFOLLOW", 0)  # a FIFO never blocks
     try:

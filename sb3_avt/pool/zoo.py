@@ -668,7 +668,9 @@ class Zoo:
         recorded size (:func:`~sb3_avt.pool.files.read_regular`), whose sha256 is the recorded one."""
         path = self.path_of(entry)
         try:
-            data, sha = read_regular(path, entry.max_bytes, self.root, "an SB3 .zip file inside the pool folder")
+            data, sha = read_regular(
+                path, entry.max_bytes, self.root, "an SB3 .zip file inside the pool folder"
+            )
         except ZooError as e:
             raise ZooError(
                 f"checkpoint {path} listed in {self.manifest_path} as {entry.role!r} at step {entry.step} "

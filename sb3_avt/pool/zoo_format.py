@@ -188,7 +188,9 @@ def decode_kwargs(value: Any, where: str = "policy_kwargs") -> Any:
         return tuple(decode_kwargs(v, where) for v in value["__tuple__"])
     if set(value) == {"__float__"}:
         if value["__float__"] not in ("inf", "-inf", "nan"):
-            raise ZooError(f"{where}: {_short(value)} is invalid; valid: {{'__float__': 'inf', '-inf' or 'nan'}}")
+            raise ZooError(
+                f"{where}: {_short(value)} is invalid; valid: {{'__float__': 'inf', '-inf' or 'nan'}}"
+            )
         return float(value["__float__"])
     return {k: decode_kwargs(v, where) for k, v in value.items()}
 

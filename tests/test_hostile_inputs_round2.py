@@ -1,0 +1,314 @@
+"""Hostile inputs of issue 41: pool files that are not regular files inside the pool, archive
+bombs, oversized manifests, the pool scripts on bad pools, and inputs that used to end in a traceback.
+
+Every test builds its own small pool under ``tmp_path``; nothing takes more than a few seconds.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import json
+import os
+import zipfile
+from pathlib import Path
+from types import ModuleType
+
+import pytest
+
+from sb3_avt.evaluate import main as evaluate_main
+from sb3_avt.pool import files, zoo_format
+from sb3_avt.pool import zoo as zoo_module
+from sb3_avt.pool.untrusted import load_untrusted_policy
+from sb3_avt.pool.zoo import MANIFEST, Zoo, ZooError
+
+SCRIPTS = Path(__file__).parents[1] / "scripts"
+
+
+def _script(name: str) -> ModuleType:
+    spec = importlib.util.spec_from_file_location(name, SCRIPTS / f"{name}.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _edit(zoo: Zoo, step: int, **fields: object) -> Zoo:
+    """Change the fields of the target entry at ``step`` in the manifest, as a tampered pool would."""
+    manifest = json.loads(zoo.manifest_path.read_text())
+    for e in manifest["entries"]:
+        if e["step"] == step:
+            e.update(fields)
+    zoo.manifest_path.write_text(json.dumps(manifest))
+    return Zoo.open(zoo.root)
+
+
+def _relisted(zoo: Zoo, step: int) -> Zoo:
+    """Record the hash and size of the target file at ``step`` as it now is (a thorough tamperer)."""
+    path = zoo.root / zoo.get("target", step).file
+    return _edit(zoo, step, sha256=hashlib.sha256(path.read_bytes()).hexdigest(), size=path.stat().st_size)
+
+
+def _bomb(src: Path, dst: Path, member: str = "policy.pth", size: int = 64 * 2**20) -> Path:
+    """A copy of the SB3 zip ``src`` whose ``member`` unpacks to ``size`` zero bytes (packed: ~64 kB)."""
+    with zipfile.ZipFile(src) as z:
+        contents = {name: z.read(name) for name in z.namelist()}
+    contents[member] = bytes(size)
+    with zipfile.ZipFile(dst, "w", compression=zipfile.ZIP_DEFLATED) as z:
+        for name, data in contents.items():
+            z.writestr(name, data)
+    return dst
+
+
+def _err_line(capsys: pytest.CaptureFixture) -> str:
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    return err.strip().splitlines()[-1]
+
+
+@pytest.fixture()
+def pool(tmp_path: Path, meta_model) -> Zoo:
+    """A pool with target snapshots at steps 0 and 100."""
+    zoo = Zoo.create(tmp_path / "pool")
+    for step in (0, 100):
+        zoo.add("target", meta_model("target", step), step, optimizer=False)
+    return zoo
+
+
+def _loaders(zoo: Zoo) -> list:
+    entry = zoo.get("target", 0)
+    return [zoo.verify, lambda: zoo.load_policy(entry), lambda: zoo.load(entry)]
+
+
+# ----------------------------------------------------------------------------- item 1: entry files
+@pytest.mark.parametrize("target", ["real_zip_outside", "etc_passwd", "dev_zero"])
+def test_an_entry_file_that_is_a_symlink_out_of_the_pool_is_refused(
+    pool: Zoo, tmp_path: Path, target: str
+) -> None:
+    path = pool.root / pool.get("target", 0).file
+    if target == "real_zip_outside":  # the same bytes, so only where it lies is wrong
+        outside = tmp_path / "outside.zip"
+        outside.write_bytes(path.read_bytes())
+    else:
+        outside = Path("/etc/passwd" if target == "etc_passwd" else "/dev/zero")
+        if not outside.exists():
+            pytest.skip(f"{outside} is absent here")
+    path.unlink()
+    path.symlink_to(outside)
+    for load in _loaders(pool):
+        with pytest.raises(ZooError, match="leads outside the folder .* through a symlink") as e:
+            load()
+        assert "\n" not in str(e.value)
+
+
+def test_a_symlink_inside_the_pool_still_loads(pool: Zoo) -> None:
+    path = pool.root / pool.get("target", 0).file
+    moved = pool.root / "target" / "moved.zip"
+    path.rename(moved)
+    path.symlink_to(moved.name)
+    pool.verify()
+    pool.load_policy(pool.get("target", 0))
+
+
+def test_an_entry_file_that_is_a_fifo_is_refused_without_hanging(pool: Zoo) -> None:
+    path = pool.root / pool.get("target", 0).file
+    path.unlink()
+    os.mkfifo(path)
+    for load in _loaders(pool):
+        with pytest.raises(ZooError, match="at step 0 is a FIFO; valid: an SB3 .zip file"):
+            load()
+
+
+def test_an_entry_file_larger_than_recorded_is_refused_before_it_is_read(
+    pool: Zoo, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    entry = pool.get("target", 0)
+    path = pool.root / entry.file
+    recorded = path.stat().st_size
+    assert entry.size == recorded
+    with open(path, "ab") as f:
+        f.write(bytes(8 * 2**20))
+    read = _count_reads(monkeypatch)
+    with pytest.raises(
+        ZooError, match=f"at step 0 has {recorded + 8 * 2**20:,} bytes; valid: at most {recorded:,}"
+    ):
+        pool.load_policy(entry)
+    assert sum(read) < 2**16  # the manifest only
+
+
+def _count_reads(monkeypatch: pytest.MonkeyPatch) -> list[int]:
+    """Bytes of each ``os.read`` from now on (every pool and model file is read with it)."""
+    read: list[int] = []
+    real = os.read
+
+    def counting(fd: int, n: int) -> bytes:
+        chunk = real(fd, n)
+        read.append(len(chunk))
+        return chunk
+
+    monkeypatch.setattr(files.os, "read", counting)
+    return read
+
+
+def test_no_loader_reads_more_than_the_manifest_declares(pool: Zoo, monkeypatch: pytest.MonkeyPatch) -> None:
+    declared = os.path.getsize(pool.manifest_path) + sum(e.size for e in pool.entries())
+    for load in _loaders(pool):
+        read = _count_reads(monkeypatch)
+        Zoo.open(pool.root)  # the manifest
+        load()
+        assert sum(read) <= 2 * os.path.getsize(pool.manifest_path) + declared  # at most its files, once each
+    # an entry of an older pool records no size: it is read up to the bound MAX_FILE_BYTES
+    pool = _edit(pool, 0, size=0)
+    monkeypatch.setattr(zoo_module, "MAX_FILE_BYTES", 1000)
+    with pytest.raises(ZooError, match="valid: at most 1,000"):
+        pool.load_policy(pool.get("target", 0))
+
+
+def test_a_manifest_over_its_limits_is_refused_before_it_is_parsed(
+    pool: Zoo, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(zoo_format, "MAX_ENTRIES", 1)
+    with pytest.raises(ZooError, match="lists 2 entries; valid: at most 1"):
+        Zoo.open(pool.root)
+    monkeypatch.undo()
+    with open(pool.manifest_path, "r+b") as f:  # a sparse 65 MiB manifest: refused by its size alone
+        f.truncate(zoo_module.MAX_MANIFEST_BYTES + 1)
+    read = _count_reads(monkeypatch)
+    with pytest.raises(
+        ZooError, match=f"manifest.json has {zoo_module.MAX_MANIFEST_BYTES + 1:,} bytes; valid"
+    ):
+        Zoo.open(pool.root)
+    assert sum(read) == 0
+
+
+# ----------------------------------------------------------------------------- item 2: archive bombs
+def test_an_archive_bomb_as_model_is_refused_naming_the_member(
+    tmp_path: Path, meta_model, capsys: pytest.CaptureFixture
+) -> None:
+    path = tmp_path / "tracker.zip"
+    meta_model("tracker", 3).save(path)
+    bomb = _bomb(path, tmp_path / "bomb.zip")
+    assert bomb.stat().st_size < 2**20
+    with pytest.raises(
+        ZooError, match=r"its member 'policy.pth' unpacks to 67,108,864 bytes from [\d,]+; valid"
+    ):
+        load_untrusted_policy(bomb)
+    with pytest.raises(SystemExit) as e:
+        evaluate_main(["--model", str(bomb), "--settings", "nav-0", "--episodes", "1", "--no-progress"])
+    assert e.value.code == 2
+    line = _err_line(capsys)
+    assert "'policy.pth' unpacks to 67,108,864 bytes" in line and "pickled" not in line
+
+
+def test_an_archive_bomb_in_a_pool_is_refused_naming_the_member(pool: Zoo, tmp_path: Path) -> None:
+    path = pool.root / pool.get("target", 0).file
+    _bomb(path, tmp_path / "bomb.zip", member="policy.pth")
+    path.write_bytes((tmp_path / "bomb.zip").read_bytes())
+    pool = _relisted(pool, 0)
+    for load in _loaders(pool):
+        with pytest.raises(ZooError, match="its member 'policy.pth' unpacks to 67,108,864 bytes"):
+            load()
+
+
+def test_a_corrupt_compressed_data_member_is_one_line(tmp_path: Path, meta_model) -> None:
+    path = tmp_path / "tracker.zip"
+    meta_model("tracker", 3).save(path)
+    packed = tmp_path / "packed.zip"
+    with zipfile.ZipFile(path) as src, zipfile.ZipFile(packed, "w", compression=zipfile.ZIP_DEFLATED) as dst:
+        for name in src.namelist():
+            dst.writestr(name, src.read(name))
+    raw = bytearray(packed.read_bytes())
+    with zipfile.ZipFile(packed) as z:
+        info = z.getinfo("data")
+    start = info.header_offset + 30 + len(info.filename.encode()) + len(info.extra)
+    for i in range(start + 10, start + 60):  # inside the deflate stream
+        raw[i] ^= 0x5A
+    packed.write_bytes(bytes(raw))
+    with pytest.raises(ZooError, match=r"its member 'data' is damaged|its data member is not JSON") as e:
+        load_untrusted_policy(packed)
+    assert "\n" not in str(e.value)
+
+
+@pytest.mark.parametrize(
+    ("value", "message"),
+    [({"__tuple__": 5}, "__tuple__"), ({"__float__": "1e999x"}, "__float__")],
+)
+def test_malformed_tagged_values_in_policy_kwargs_are_one_line(
+    pool: Zoo, tmp_path: Path, meta_model, value: dict, message: str
+) -> None:
+    pool = _edit(pool, 0, policy_kwargs={**pool.get("target", 0).policy_kwargs, "net_arch": value})
+    with pytest.raises(ZooError, match=f"{message}.* is invalid; valid"):
+        pool.verify()
+    path = tmp_path / "tracker.zip"
+    meta_model("tracker", 3).save(path)
+    with zipfile.ZipFile(path) as z:
+        contents = {name: z.read(name) for name in z.namelist()}
+    data = json.loads(contents["data"])
+    data["policy_kwargs"] = {"net_arch": value}
+    contents["data"] = json.dumps(data).encode()
+    with zipfile.ZipFile(path, "w") as z:
+        for name, raw in contents.items():
+            z.writestr(name, raw)
+    with pytest.raises(ZooError, match=f"{message}.* is invalid; valid"):
+        load_untrusted_policy(path)
+
+
+# ----------------------------------------------------------------------------- item 1: pool scripts
+def test_copy_entry_refuses_before_writing(pool: Zoo, tmp_path: Path, meta_model, capsys) -> None:
+    script = _script("copy_entry")
+    dest = Zoo.create(tmp_path / "dest")
+    dest.add("target", meta_model("target", 9), 5, optimizer=False)
+    before = dest.manifest_path.read_bytes()
+    source = _edit(pool, 100, policy="somewhere_else.Policy")  # a class this process does not allow
+    (tmp_path / "outside.zip").write_bytes((pool.root / pool.get("target", 0).file).read_bytes())
+    link = pool.root / pool.get("target", 0).file
+    link.unlink()
+    link.symlink_to(tmp_path / "outside.zip")  # the same bytes, outside the source pool
+    for step, why in ((100, "'somewhere_else.Policy' is not allow-listed"), (0, "leads outside the folder")):
+        with pytest.raises(SystemExit) as e:
+            script.main([str(source.root), str(dest.root), "--role", "target", "--step", str(step)])
+        assert e.value.code == 2 and why in _err_line(capsys)
+        assert dest.manifest_path.read_bytes() == before
+        assert sorted(p.name for p in (dest.root / "target").iterdir()) == [
+            Path(dest.get("target", 5).file).name
+        ]
+
+
+def test_prune_zoo_keeps_a_file_a_kept_entry_lists(pool: Zoo, capsys) -> None:
+    kept = pool.get("target", 0)
+    pool = _edit(
+        pool, 100, file=kept.file, sha256=kept.sha256, size=kept.size, step=7
+    )  # one file, two entries
+    _script("prune_zoo").main([str(pool.root), "--every", "100", "--tracker-every", "100"])
+    zoo = Zoo.open(pool.root)
+    assert [e.step for e in zoo.entries()] == [0]
+    zoo.verify()  # its file is still there
+    assert "removed 1 entries" in capsys.readouterr().out
+
+
+def test_prune_zoo_refuses_a_corrupt_pool_and_removes_nothing(pool: Zoo, capsys) -> None:
+    (pool.root / pool.get("target", 100).file).write_bytes(b"not a zip")
+    before = pool.manifest_path.read_bytes()
+    files_before = sorted((pool.root / "target").iterdir())
+    with pytest.raises(SystemExit) as e:
+        _script("prune_zoo").main([str(pool.root), "--every", "1000", "--tracker-every", "1000"])
+    assert e.value.code == 2
+    assert "bad entries" in (line := _err_line(capsys)) and line.endswith("nothing removed")
+    assert (
+        pool.manifest_path.read_bytes() == before and sorted((pool.root / "target").iterdir()) == files_before
+    )
+
+
+@pytest.mark.parametrize("every", ["0", "-5", "x"])
+def test_prune_zoo_every_must_be_positive(pool: Zoo, capsys, every: str) -> None:
+    with pytest.raises(SystemExit) as e:
+        _script("prune_zoo").main([str(pool.root), "--every", every, "--tracker-every", "1"])
+    assert e.value.code == 2 and f"{every!r} invalid; valid: a positive int" in _err_line(capsys)
+
+
+def test_a_pool_path_that_is_a_file_is_one_line(tmp_path: Path) -> None:
+    path = tmp_path / "pool"
+    path.write_text("a file")
+    with pytest.raises(ZooError, match="is a file; valid: a folder"):
+        Zoo.create(path)
+    assert MANIFEST not in os.listdir(tmp_path)
