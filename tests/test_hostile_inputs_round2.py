@@ -33,11 +33,11 @@ def _script(name: str) -> ModuleType:
     return module
 
 
-def _edit(zoo: Zoo, step: int, **fields: object) -> Zoo:
-    """Change the fields of the target entry at ``step`` in the manifest, as a tampered pool would."""
+def _edit(zoo: Zoo, at: int, **fields: object) -> Zoo:
+    """Change the fields of the target entry at step ``at`` in the manifest, as a tampered pool would."""
     manifest = json.loads(zoo.manifest_path.read_text())
     for e in manifest["entries"]:
-        if e["step"] == step:
+        if e["step"] == at:
             e.update(fields)
     zoo.manifest_path.write_text(json.dumps(manifest))
     return Zoo.open(zoo.root)
