@@ -22,7 +22,12 @@ from typing import Any, NoReturn, TypeVar
 
 import yaml
 
+from sb3_avt.common.validate import require_writable
+
 T = TypeVar("T")
+
+#: Largest ``--seed``: numpy and gymnasium seeds are 32-bit unsigned ints.
+MAX_SEED = 2**32 - 1
 
 #: Exit status of a run stopped by Ctrl-C (128 + SIGINT, what a shell reports).
 INTERRUPTED = 130
@@ -74,9 +79,11 @@ def add_evaluation_arguments(
     parser.add_argument(
         "--episodes", type=positive_int, default=episodes, help=f"episodes per setting (default: {episodes})"
     )
-    parser.add_argument("--seed", type=int, default=0, help="episode i uses env seed seed + i (default: 0)")
+    parser.add_argument(
+        "--seed", type=int_in(0, MAX_SEED), default=0, help="episode i uses env seed seed + i (default: 0)"
+    )
     default = "" if out is None else f" (default: {out.as_posix()})"
-    parser.add_argument("--out", type=Path, default=out, help=out_help + default)
+    parser.add_argument("--out", type=output_folder, default=out, help=out_help + default)
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
@@ -127,6 +134,16 @@ def int_in(low: int, high: int | None = None) -> Callable[[str], int]:
         return value
 
     return parse
+
+
+def output_folder(text: str) -> Path:
+    """An argparse ``type``: a folder that exists and is writable, or can be made (checked before
+    any evaluation runs, so its results are never lost to a bad ``--out``)."""
+    try:
+        require_writable(text, "--out")
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+    return Path(text)
 
 
 def _one_line(error: BaseException) -> str:

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
 from typing import Any
 
-__all__ = ["is_positive_int", "require_positive_ints"]
+__all__ = ["is_positive_int", "require_apart", "require_folder", "require_positive_ints", "require_writable"]
 
 
 def is_positive_int(value: Any) -> bool:
@@ -20,3 +22,37 @@ def require_positive_ints(obj: Any, *names: str, where: str = "") -> None:
         if not is_positive_int(value):
             label = f"{where}.{name}" if where else name
             raise ValueError(f"{label}={value!r} invalid; valid: a positive int")
+
+
+def require_folder(path: str | os.PathLike, name: str) -> None:
+    """``ValueError`` when ``path`` (the option ``name``) exists and is not a folder."""
+    if Path(path).exists() and not Path(path).is_dir():
+        raise ValueError(f"{name}={str(path)!r} is a file; valid: a folder (new or existing)")
+
+
+def require_writable(path: str | os.PathLike, name: str) -> None:
+    """``ValueError`` unless the folder ``path`` (the option ``name``) exists and is writable, or can
+    be made: its nearest existing parent is a writable folder."""
+    require_folder(path, name)
+    here = Path(path).absolute()
+    while not here.exists():
+        here = here.parent
+    if not here.is_dir() or not os.access(here, os.W_OK | os.X_OK):
+        what = "not a folder" if not here.is_dir() else "not writable"
+        raise ValueError(
+            f"{name}={str(path)!r} cannot be written: {here} is {what}; valid: a writable folder"
+        )
+
+
+def require_apart(pool: str | os.PathLike, run_dir: str | os.PathLike, names: tuple[str, str]) -> None:
+    """``ValueError`` when the pool folder ``pool`` and the run folder ``run_dir`` (the options
+    ``names``) are one folder or one holds the other (symlinks followed): a run deletes old
+    checkpoints in its run folder, and would delete the pool's files with them."""
+    for name, value in zip(names, (pool, run_dir), strict=True):
+        require_folder(value, name)
+    a, b = Path(pool).resolve(), Path(run_dir).resolve()
+    if a == b or a in b.parents or b in a.parents:
+        raise ValueError(
+            f"{names[0]}={str(pool)!r} and {names[1]}={str(run_dir)!r} overlap (one is inside the other); "
+            "valid: two separate folders"
+        )

@@ -6,7 +6,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from sb3_avt.common.config_io import apply_overrides, build, load_preset
-from sb3_avt.common.validate import require_positive_ints
+from sb3_avt.common.validate import require_apart, require_folder, require_positive_ints
 from sb3_avt.distill.beta import BetaSchedule, make_beta
 from sb3_avt.envs.config import EnvConfig
 from sb3_avt.measure.runner import Setting
@@ -238,6 +238,9 @@ class DistillConfig:
     curriculum: tuple[CurriculumPhase, ...] = ()
 
     def __post_init__(self) -> None:
+        require_folder(self.zoo, "zoo")
+        written = ("out_zoo", self.out_zoo) if self.out_zoo is not None else ("zoo", self.zoo)
+        require_apart(written[1], self.run_dir, (written[0], "run_dir"))
         game = self.game
         if game.image_size not in VALID_IMAGE_SIZES:
             raise ValueError(

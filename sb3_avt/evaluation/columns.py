@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from sb3_avt.common.actors import Actor
+from sb3_avt.common.file_lock import locked
 from sb3_avt.envs.constants import MAX_STEPS
 from sb3_avt.envs.observations import TrackerView
 from sb3_avt.evaluation.meta import meta_tracker_table
@@ -170,8 +171,9 @@ def evaluate_columns(
     Returns:
         ``{scene: {"Nav-0": summary, ...}}`` of the settings evaluated in this call.
 
-    Two processes must not write the same scene's file at once (each rewrites it whole); with
-    ``tasks`` one process writes them all.
+    Each file is re-read and rewritten under a lock (:func:`~sb3_avt.common.file_lock.locked`), so
+    two runs into one ``out`` keep every row either measured (of one tracker and rules; a run of
+    another tracker or rules replaces the file, as before); with ``tasks`` one process writes them all.
     """
     check_opponents(opponents, columns)
     options: dict[str, Any] = {
@@ -200,14 +202,15 @@ def evaluate_columns(
     done: dict[str, dict[str, Any]] = {}
     for (scene, _), rows, seconds in measured:  # written here, one file at a time, as they finish
         path = results_path(out, str(header["method"]), scene)
-        kept, commands, timing = _kept(path, header)
-        kept.update(rows)
-        timing.update({key: {k: round(v, 1) for k, v in seconds.items()} for key in rows})
-        command = str(header.get("command", ""))
-        commands = [*commands, command] if command and command not in commands else commands
-        TableFile.of({**header, "scene": scene, "commands": commands, "timing": timing, "rows": kept}).write(
-            path
-        )
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with locked(path):  # another run writing this file waits: neither loses the other's rows
+            kept, commands, timing = _kept(path, header)
+            kept.update(rows)
+            timing.update({key: {k: round(v, 1) for k, v in seconds.items()} for key in rows})
+            command = str(header.get("command", ""))
+            commands = [*commands, command] if command and command not in commands else commands
+            table = {**header, "scene": scene, "commands": commands, "timing": timing, "rows": kept}
+            TableFile.of(table).write(path)
         done.setdefault(scene, {}).update(rows)
         if on_row is not None:
             for key, summary in rows.items():

@@ -33,6 +33,8 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -192,12 +194,44 @@ class TableFile(Document):
             isinstance(s, Mapping) and "AR" in s for s in rows.values()
         ):
             raise ValueError(f"{where}: 'rows' is not a mapping of settings to summaries (AR, EL, SR, ...)")
+        _check_method(values.get("method", ""), where)
+        for setting, summary in rows.items():
+            _check_summary(summary, f"{where}: rows[{setting!r}]")
         return {**values, "rows": {str(k): dict(s) for k, s in rows.items()}}
 
     @property
     def all_commands(self) -> list[str]:
         """``extra["command"]`` (if any) first, then :attr:`commands`, each once."""
         return _commands(self.extra.get("command"), self.commands)
+
+
+#: Characters a method name may not hold: they would break or restyle the report's Markdown tables.
+_TABLE_SYNTAX = re.compile(r"[`<>\x00-\x1f\x7f]")
+#: Joins a method's key and its budget label (``evaluation.paper.BUDGET_SEP``); once at most.
+_BUDGET_SEP = "|"
+
+
+def _check_method(name: Any, where: str) -> None:
+    """``ValueError`` for a method name that is not a string, or holds table syntax."""
+    if not isinstance(name, str):
+        raise ValueError(f"{where}: method {name!r} invalid; valid: a string")
+    if _TABLE_SYNTAX.search(name) or name.count(_BUDGET_SEP) > 1:
+        raise ValueError(
+            f"{where}: method {name[:80]!r} invalid; valid: a name without backticks, '<', '>', control "
+            f"characters or a second {_BUDGET_SEP!r} (one joins the method's key and its budget)"
+        )
+
+
+def _check_summary(summary: Mapping[str, Any], where: str) -> None:
+    """``ValueError`` for a summary value that is not a finite number (or null), or a negative
+    standard error (``*_se``)."""
+    for key, value in summary.items():
+        if value is None:
+            continue
+        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+            raise ValueError(f"{where}[{key!r}] = {value!r} invalid; valid: a finite number")
+        if str(key).endswith("_se") and value < 0:
+            raise ValueError(f"{where}[{key!r}] = {value!r} invalid; valid: a standard error >= 0")
 
 
 @dataclass

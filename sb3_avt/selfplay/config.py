@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from sb3_avt.common.config_io import apply_overrides, build, load_preset
+from sb3_avt.common.validate import require_apart
 from sb3_avt.envs.config import EnvConfig
 from sb3_avt.envs.constants import COLLISION_PENALTY
 from sb3_avt.envs.single_agent import ROLES
@@ -178,6 +179,7 @@ class MetaConfig:
     wandb: str = "offline"
 
     def __post_init__(self) -> None:
+        require_apart(self.zoo, self.run_dir, ("zoo", "run_dir"))
         self.game.env_config()  # validates scene and distractor range
         try:
             self.finetune_env_config()  # and the fine-tuning's replacements
