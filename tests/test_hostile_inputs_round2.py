@@ -10,6 +10,7 @@ import hashlib
 import importlib.util
 import json
 import os
+import time
 import zipfile
 from pathlib import Path
 from types import ModuleType
@@ -312,3 +313,117 @@ def test_a_pool_path_that_is_a_file_is_one_line(tmp_path: Path) -> None:
     with pytest.raises(ZooError, match="is a file; valid: a folder"):
         Zoo.create(path)
     assert MANIFEST not in os.listdir(tmp_path)
+
+
+# ----------------------------------------------------------------------------- items 3 and 4: runs
+@pytest.mark.parametrize("where", ["zoo_in_run_dir", "run_dir_in_zoo", "same"])
+def test_train_meta_refuses_a_pool_and_run_folder_that_overlap(tmp_path: Path, capsys, where: str) -> None:
+    from sb3_avt.train_meta import main as train_meta_main
+
+    run_dir, zoo = {
+        "zoo_in_run_dir": (tmp_path / "run", tmp_path / "run" / "checkpoint"),
+        "run_dir_in_zoo": (tmp_path / "zoo" / "run", tmp_path / "zoo"),
+        "same": (tmp_path / "both", tmp_path / "both"),
+    }[where]
+    with pytest.raises(SystemExit) as e:
+        train_meta_main(["--set", f"zoo={zoo}", "--set", f"run_dir={run_dir}", "--no-progress"])
+    assert (
+        e.value.code == 2
+        and "overlap (one is inside the other); valid: two separate folders" in _err_line(capsys)
+    )
+    assert not run_dir.exists() and not zoo.exists()
+
+
+@pytest.mark.parametrize("name", ["zoo", "run_dir"])
+def test_train_meta_refuses_a_zoo_or_run_dir_that_is_a_file(tmp_path: Path, capsys, name: str) -> None:
+    from sb3_avt.train_meta import main as train_meta_main
+
+    folders = {"zoo": tmp_path / "zoo", "run_dir": tmp_path / "run"}
+    folders[name].write_text("a file")
+    with pytest.raises(SystemExit) as e:
+        train_meta_main([*(f"--set={k}={v}" for k, v in folders.items()), "--no-progress"])
+    assert e.value.code == 2 and f"{name}='{folders[name]}' is a file; valid: a folder" in _err_line(capsys)
+    assert folders[name].read_text() == "a file"
+
+
+@pytest.mark.parametrize(
+    ("option", "message"),
+    [
+        (["--seed", "-1"], "'-1' invalid; valid: an int in 0..4294967295"),
+        (["--seed", str(2**32)], "invalid; valid: an int in 0..4294967295"),
+        (["--out", "{file}/out"], "cannot be written: {file} is not a folder"),
+        (["--out", "{file}"], "is a file; valid: a folder"),
+    ],
+)
+def test_evaluate_refuses_a_bad_seed_or_out_before_any_episode(
+    tmp_path: Path, capsys, option: list[str], message: str
+) -> None:
+    file = tmp_path / "a_file"
+    file.write_text("x")
+    option = [o.format(file=file) for o in option]
+    with pytest.raises(SystemExit) as e:
+        evaluate_main(["--settings", "nav-0", "--episodes", "1", "--no-progress", *option])
+    assert e.value.code == 2 and message.format(file=file) in _err_line(capsys)
+    assert file.read_text() == "x"
+
+
+def test_two_writers_of_one_results_file_lose_no_row(tmp_path: Path) -> None:
+    """The second run's read-modify-write waits for the first one's lock, and keeps its rows."""
+    import multiprocessing
+
+    from sb3_avt.common.file_lock import locked
+    from sb3_avt.measure.results import TableFile
+
+    path = tmp_path / "ours_simple_room.json"
+    ctx = multiprocessing.get_context("fork")
+    ready, go = ctx.Event(), ctx.Event()
+    writer = ctx.Process(target=_write_row_late, args=(path, ready, go))
+    writer.start()  # before the lock is taken: a forked child shares the lock's open file otherwise
+    assert ready.wait(10)
+    with locked(path):
+        go.set()  # the writer now reads under the lock, so waits for this one
+        time.sleep(0.5)
+        TableFile.of({"method": "ours", "rows": {"Nav-0": {"AR": 1.0}}}).write(path)
+    writer.join(20)
+    assert writer.exitcode == 0
+    assert set(TableFile.read(path).rows) == {"Nav-0", "Nav-1"}
+
+
+def _write_row_late(path: Path, ready, go) -> None:
+    from sb3_avt.common.file_lock import locked
+    from sb3_avt.measure.results import TableFile
+
+    ready.set()
+    go.wait(10)
+    with locked(path):
+        rows = TableFile.read(path).rows if path.is_file() else {}
+        TableFile.of({"method": "ours", "rows": {**rows, "Nav-1": {"AR": 2.0}}}).write(path)
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        ({"rows": {"Nav-0": {"AR": float("nan")}}}, "'AR'] = nan invalid; valid: a finite number"),
+        ({"rows": {"Nav-0": {"AR": float("inf")}}}, "'AR'] = inf invalid; valid: a finite number"),
+        (
+            {"rows": {"Nav-0": {"AR": 1.0, "AR_se": -0.5}}},
+            "'AR_se'] = -0.5 invalid; valid: a standard error >= 0",
+        ),
+        ({"rows": {"Nav-0": {"AR": "high"}}}, "'AR'] = 'high' invalid; valid: a finite number"),
+        ({"method": "ours | x | y"}, "valid: a name without backticks"),
+        ({"method": "ours\n| injected |"}, "valid: a name without backticks"),
+        ({"method": "<b>ours</b>"}, "valid: a name without backticks"),
+    ],
+)
+def test_results_files_with_bad_numbers_or_table_syntax_are_refused(
+    tmp_path: Path, edit: dict, message: str
+) -> None:
+    from sb3_avt.measure.results import TableFile, read_document
+
+    table = {**TableFile.of({"method": "ours", "rows": {"Nav-0": {"AR": 1.0}}}).to_dict(), **edit}
+    path = tmp_path / "ours_simple_room.json"
+    path.write_text(json.dumps(table))  # json writes NaN and Infinity, as a hand-edited file may hold
+    with pytest.raises(ValueError, match=message.replace("[", r"\[").replace("|", r"\|")) as e:
+        read_document(path)
+    assert "\n" not in str(e.value)
+    TableFile.of({"method": "sarl|cpu budget (77 min)", "rows": {"Nav-0": {"AR": 1.0, "AR_se": 0.0}}})
