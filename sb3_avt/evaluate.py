@@ -6,7 +6,8 @@
     python -m sb3_avt.evaluate --zoo zoo/meta --settings nav-4 --videos results/videos/meta
     python -m sb3_avt.evaluate --zoo zoo/meta --pool-tracker student --settings nav-4 --videos results/videos/student
 
-Trackers: ``follower`` (the privileged hand-written controller, grounded state), ``random``, a
+Trackers: ``follower`` (the privileged hand-written controller, grounded state), ``planner`` (the
+follower planning A* paths around the episode's walls and obstacles: it reads the map), ``random``, a
 pool's tracker with ``--zoo`` (``--pool-tracker meta``, ``student`` or ``latest``; it reads what
 its observation space says, the camera at its own image size for a visual one), or an SB3
 checkpoint given with ``--model`` (PPO or RecurrentPPO; actions are sampled, as the SPEC's

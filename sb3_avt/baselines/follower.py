@@ -168,22 +168,43 @@ class PrivilegedFollower:
         return self._act("tracker", observation)
 
     def _act(self, agent: str, obs: Mapping[str, Any]) -> int:
+        scores, _, _ = self.scores(agent, obs)
+        action = int(np.argmin(scores))
+        self.commit(agent, action)
+        return action
+
+    def scores(
+        self, agent: str, obs: Mapping[str, Any], own_motion: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Read one observation of ``agent`` and score the 7 actions (lower is better; ``inf``: not
+        allowed now), with the lookahead paths ``(7, H, 2)`` and headings ``(7, H)`` of the tracker
+        in its own frame that they were scored on. Call :meth:`commit` with the action taken (a
+        planner adds its own terms to the scores before choosing, :mod:`sb3_avt.baselines.planner`).
+
+        ``own_motion``: the tracker's true ``(v, w)`` of its last move (``v`` 0 when a contact kept
+        it in place), for a caller that knows it; the follower then needs no dead reckoning and
+        never finds itself blocked by mistake."""
         cfg = self.config
         positions, headings = _read(obs)
         memory = self._memory.get(agent)
         if memory is None:
             memory = self._memory[agent] = _Memory(positions=positions, speeds=np.ones(len(positions)))
         else:
+            if own_motion is not None:
+                memory.velocity = np.asarray(own_motion, dtype=np.float64)
             self._update_speeds(memory, positions)
+        memory.positions = positions
         path, yaw = _tracker_rollouts(memory.velocity, cfg.horizon)
         scores = self._score(path, yaw, positions, headings, memory.speeds)
         if memory.blocked > 0:
             memory.blocked -= 1
             scores[memory.blocked_actions] = np.inf
-        action = int(np.argmin(scores))
+        return scores, path, yaw
+
+    def commit(self, agent: str, action: int) -> None:
+        """Record that ``agent`` took ``action`` after :meth:`scores` (its own motion estimate)."""
+        memory = self._memory[agent]
         memory.velocity = SMOOTHING_ALPHA * memory.velocity + (1.0 - SMOOTHING_ALPHA) * ACTION_TABLE[action]
-        memory.positions = positions
-        return action
 
     def _update_speeds(self, memory: _Memory, positions: np.ndarray) -> None:
         """Measure the players' speeds, undoing the tracker's own (assumed) motion since last step."""

@@ -86,6 +86,18 @@ VISIBLE_PIXEL_FRACTION = 20 / 120**2
 RANGE_MAX = 5.0
 RANGE_HEIGHT = 0.5
 MAX_RANGE_READINGS = 32
+#: The egocentric occupancy grid of the tracker's grounded state (``EnvConfig.occupancy_grid``,
+#: issue 39): ``N x N`` cells over a square of ``OCCUPANCY_SIDE`` m centred on the tracker, in its
+#: frame; each reads the fraction of its ``OCCUPANCY_SUBSAMPLES**2`` sample points that a wall or an
+#: obstacle covers (:func:`sb3_avt.envs.occupancy.egocentric_grid`).
+OCCUPANCY_SIDE = 6.0
+OCCUPANCY_SUBSAMPLES = 3
+MIN_OCCUPANCY_CELLS = 3
+MAX_OCCUPANCY_CELLS = 32
+#: The target memory of the tracker's grounded state (``EnvConfig.target_memory``, issue 39): where
+#: it last saw the target, in its current frame ``(rho / 2.5, cos theta, sin theta)``, and the steps
+#: since then over ``LOST_STEPS`` (0: seen now; 1: the episode ends when it stays unseen).
+TARGET_MEMORY_FEATURES = 4
 #: Random obstacles (``EnvConfig.random_obstacles``, issue 12: the unseen scenes have buildings and
 #: cars, the training room nothing): box sizes, half extents and heights in metres, drawn once per
 #: world from a fixed generator for a bank of ``2 * count`` boxes, of which each episode places

@@ -9,7 +9,7 @@ tables its results fill (a key of :data:`sb3_avt.evaluation.paper.METHODS`).
 
 :func:`resolve_tracker` is the one way every stage that runs a tracker (``evaluate``,
 ``adversarial_test``, ``demo``) turns a tracker's name into a :class:`ResolvedTracker`: a pool's
-``meta`` / ``student`` / ``latest`` tracker, the privileged ``follower``, ``random``, a two-stage
+``meta`` / ``student`` / ``latest`` tracker, the privileged ``follower`` or ``planner``, ``random``, a two-stage
 baseline (``csrt``, ``kcf``, ``mil``), or the path of an SB3 ``.zip`` (read from plain data and
 tensors only, never unpickled).
 """
@@ -25,6 +25,7 @@ import numpy as np
 
 from sb3_avt.baselines.box_controller import load_gains
 from sb3_avt.baselines.follower import PrivilegedFollower
+from sb3_avt.baselines.planner import PrivilegedPlanner
 from sb3_avt.baselines.two_stage import PASSIVE_TRACKERS, TwoStageTrackers
 from sb3_avt.common.actors import Actor, RandomActor, SB3Actor
 from sb3_avt.envs.constants import NUM_ACTIONS
@@ -112,13 +113,14 @@ def describe(zoo: Zoo, entry: Entry) -> dict[str, Any]:
 
 #: The tracker names :func:`resolve_tracker` knows (besides the path of an SB3 ``.zip``); the first
 #: three read a pool.
-TRACKER_NAMES = ("meta", "student", "latest", "follower", "random", *PASSIVE_TRACKERS)
+TRACKER_NAMES = ("meta", "student", "latest", "follower", "planner", "random", *PASSIVE_TRACKERS)
 #: Their labels in tables and plots.
 LABELS = {
     "meta": "meta tracker",
     "student": "student",
     "latest": "latest tracker",
     "follower": "privileged follower",
+    "planner": "privileged planner",
     "random": "random",
     **{name: f"{name.upper()} + box controller" for name in PASSIVE_TRACKERS},
 }
@@ -171,7 +173,7 @@ def resolve_tracker(
 
     Args:
         name: ``meta``, ``student`` (``ablations`` picks an ablation's), ``latest`` (of ``zoo``),
-            ``follower``, ``random``, ``csrt`` / ``kcf`` / ``mil`` (the two-stage baselines with the
+            ``follower``, ``planner`` (the follower planning around the map), ``random``, ``csrt`` / ``kcf`` / ``mil`` (the two-stage baselines with the
             tuned ``gains``; each game gets its own passive tracker, initialised on the target's true
             box in the first frame), or a ``.zip`` (PPO or RecurrentPPO; ``algo`` may insist on one).
         zoo: the pool of ``meta``, ``student`` and ``latest``.
@@ -211,6 +213,8 @@ def _resolve(
         )
     if name == "follower":
         return ResolvedTracker(LABELS[name], "privileged follower", lambda seed: PrivilegedFollower())
+    if name == "planner":  # the follower with A* around the episode's walls and obstacles (issue 39)
+        return ResolvedTracker(LABELS[name], "privileged planner", lambda seed: PrivilegedPlanner())
     if name == "random":
         return ResolvedTracker(
             LABELS[name], "uniform random", lambda seed: RandomActor(np.random.default_rng(seed), NUM_ACTIONS)

@@ -33,7 +33,7 @@ from sb3_avt.pool.zoo import Zoo
 from sb3_avt.reporting.tables import print_table
 from sb3_avt.stages.arguments import add_rules_arguments, rules_of
 
-TRACKERS = ("follower", "random")
+TRACKERS = ("follower", "planner", "random")
 DEFAULT_SETTINGS = ("nav-0", "nav-1", "nav-2", "nav-3", "nav-4")
 
 
@@ -154,8 +154,9 @@ def run(
         resolved.method,
     )
     observation = args.observation or needed
-    if args.tracker == "follower" and args.model is None and args.zoo is None and observation == "image":
-        parser.error("the follower reads the grounded state: use --observation state or both")
+    privileged = args.tracker in ("follower", "planner")
+    if privileged and args.model is None and args.zoo is None and observation == "image":
+        parser.error(f"the {args.tracker} reads the grounded state: use --observation state or both")
     env_kwargs = {
         "scene": args.scene,
         "observation": observation,
