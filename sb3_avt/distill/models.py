@@ -20,7 +20,7 @@ from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy
 
 from sb3_avt.distill.config import DistillConfig
 from sb3_avt.envs.constants import NUM_ACTIONS
-from sb3_avt.envs.observations import both_space, motion_of, range_readings_of, state_space
+from sb3_avt.envs.observations import TrackerView, both_space, state_space
 from sb3_avt.policies.visual import VisualTrackerPolicy
 from sb3_avt.pool.zoo import Entry, Zoo, ZooError
 
@@ -144,7 +144,7 @@ def load_teacher(zoo: Zoo, entry: Entry, device: th.device | str = "cpu") -> Rec
         policy = zoo.load_policy(
             entry,
             device=device,
-            expect_observation_space=state_space(range_readings_of(space), motion_of(space)),
+            expect_observation_space=TrackerView.of(space).state_space(),
             expect_action_space=ACTION_SPACE,
         )
     except ZooError as e:

@@ -33,7 +33,7 @@ from sb3_avt.distill.beta import BetaSchedule, ConstantBeta
 from sb3_avt.distill.buffer import Episode, compress_frame
 from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.models import load_teacher
-from sb3_avt.envs.observations import motion_of, range_readings_of
+from sb3_avt.envs.observations import TrackerView
 from sb3_avt.policies.visual import VisualTrackerPolicy
 from sb3_avt.pool.zoo import Entry, Zoo
 from sb3_avt.selfplay.opponents import PoolOpponents
@@ -261,9 +261,7 @@ def make_sampler(
     teacher_policy = load_teacher(zoo, teacher, device)
     space = teacher_policy.observation_space  # the games give what it reads
     env = SelfPlayVecEnv(
-        replace(
-            config.game.env_config(), range_readings=range_readings_of(space), tracker_motion=motion_of(space)
-        ),
+        replace(config.game.env_config(), **TrackerView.of(space).all_readings()),
         "tracker",
         PoolOpponents(zoo, config.sampler.strategy),
         num_games=config.sampler.games_per_sampler,

@@ -10,10 +10,13 @@ from sb3_avt.envs.constants import (
     COLLISION_PENALTY,
     COLLISION_RULES,
     MAX_DISTRACTORS,
+    MAX_OCCUPANCY_CELLS,
     MAX_RANDOM_OBSTACLES,
     MAX_RANGE_READINGS,
     MAX_STEPS,
     MIN_IMAGE_SIZE,
+    MIN_OCCUPANCY_CELLS,
+    OCCUPANCY_SIDE,
     VISIBILITY_RULES,
 )
 from sb3_avt.envs.scenes import get_scene
@@ -77,7 +80,17 @@ class EnvConfig:
             place and wall texture added to the scene every episode (the room's own wall looks, or
             with ``augment`` the looks it draws from); they block, hide and collide like the scene's
             own obstacles, and spawns and the navigator's goals avoid them
-            (:meth:`sb3_avt.envs.world.World.place_random_obstacles`).
+            (:meth:`sb3_avt.envs.world.World.place_random_obstacles`). An inclusive ``(low, high)``
+            range within ``0..8`` draws the count per episode (issue 39); a fixed count draws none,
+            so every seed's episodes stay as they were.
+        occupancy_grid: ``0`` (the default, the grounded state every pool here was trained with) or
+            ``N`` in ``3..32``: the tracker's grounded state also holds ``occupancy``, an ``N x N``
+            grid of how much of each cell walls and obstacles cover, over a square of
+            ``OCCUPANCY_SIDE`` (6) m centred on the tracker in its own frame (issue 39; see
+            :func:`sb3_avt.envs.occupancy.egocentric_grid`); target and distractors never get it.
+        target_memory: ``False`` (the default) or ``True``: the tracker's grounded state also holds
+            ``target_memory``, where it last saw the target (in its current frame) and how long ago
+            (issue 39: the poses say where the target is, not whether the tracker can see it).
     """
 
     scene: str = "simple_room"
@@ -94,7 +107,9 @@ class EnvConfig:
     player_contact_penalty: float = COLLISION_PENALTY
     range_readings: int = 0
     tracker_motion: bool = False
-    random_obstacles: int = 0
+    random_obstacles: int | tuple[int, int] = 0
+    occupancy_grid: int = 0
+    target_memory: bool = False
 
     def __post_init__(self) -> None:
         if isinstance(self.scripted, str | bytes):  # tuple("target") would be its letters
@@ -105,6 +120,8 @@ class EnvConfig:
         object.__setattr__(self, "scripted", tuple(self.scripted))
         if isinstance(self.num_distractors, list):
             object.__setattr__(self, "num_distractors", tuple(self.num_distractors))
+        if isinstance(self.random_obstacles, list):
+            object.__setattr__(self, "random_obstacles", tuple(self.random_obstacles))
         self.validate()
 
     def validate(self) -> None:
@@ -155,9 +172,25 @@ class EnvConfig:
                 "tracker_motion=True needs the grounded state; valid with observation 'state' or 'both', "
                 "not 'image'"
             )
-        k = self.random_obstacles
-        if isinstance(k, bool) or not isinstance(k, int) or not 0 <= k <= MAX_RANDOM_OBSTACLES:
-            raise ValueError(f"random_obstacles={k!r} invalid; valid: an int in 0..{MAX_RANDOM_OBSTACLES}")
+        self.obstacle_range  # noqa: B018 - validates random_obstacles
+        g = self.occupancy_grid
+        if (
+            isinstance(g, bool)
+            or not isinstance(g, int)
+            or not (g == 0 or MIN_OCCUPANCY_CELLS <= g <= MAX_OCCUPANCY_CELLS)
+        ):
+            raise ValueError(
+                f"occupancy_grid={g!r} invalid; valid: 0 (none) or an int in "
+                f"{MIN_OCCUPANCY_CELLS}..{MAX_OCCUPANCY_CELLS} (cells a side over {OCCUPANCY_SIDE} m)"
+            )
+        if not isinstance(self.target_memory, bool):
+            raise ValueError(f"target_memory={self.target_memory!r} invalid; valid: True or False")
+        for name, on in (("occupancy_grid", g), ("target_memory", self.target_memory)):
+            if on and self.observation == "image":
+                raise ValueError(
+                    f"{name}={on!r} needs the grounded state; valid with observation 'state' or 'both', "
+                    "not 'image'"
+                )
         if not isinstance(self.augment, bool):
             raise ValueError(f"augment={self.augment!r} invalid; valid: True or False")
         if self.augment_looks not in AUGMENT_LOOKS:
@@ -172,6 +205,29 @@ class EnvConfig:
         section cannot drop one of its fields on the way to the env."""
         values = {f.name: getattr(section, f.name) for f in dataclasses.fields(section)}
         return cls(**values, **fixed)
+
+    @property
+    def obstacle_range(self) -> tuple[int, int]:
+        """Inclusive ``(low, high)`` of the per-episode count of random obstacles.
+
+        Raises:
+            ValueError: a count or range outside ``0..MAX_RANDOM_OBSTACLES``.
+        """
+        k = self.random_obstacles
+        valid = f"valid: an int or a (low, high) range within 0..{MAX_RANDOM_OBSTACLES}"
+        if isinstance(k, int) and not isinstance(k, bool):
+            low = high = k
+        elif (
+            isinstance(k, tuple)
+            and len(k) == 2
+            and all(isinstance(v, int) and not isinstance(v, bool) for v in k)
+        ):
+            low, high = k
+        else:
+            raise ValueError(f"random_obstacles={k!r} invalid; {valid}")
+        if not 0 <= low <= high <= MAX_RANDOM_OBSTACLES:
+            raise ValueError(f"random_obstacles={k!r} invalid; {valid}")
+        return low, high
 
     @property
     def distractor_range(self) -> tuple[int, int]:

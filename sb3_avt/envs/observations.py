@@ -13,6 +13,13 @@ Grounded state of agent ``i`` (a ``gymnasium.spaces.Dict``, fixed shape so SB3 c
 - ``motion`` (the tracker's only, with ``EnvConfig.tracker_motion``): ``(3,)`` float32, the tracker's
   own smoothed velocity after its last action, ``(v / 2 m/s, w / 45 deg/s)``, and ``1`` if its last
   move was blocked by a contact (else ``0``); what it would feel of its own body (issue 14).
+- ``occupancy`` (the tracker's only, with ``EnvConfig.occupancy_grid`` ``N > 0``): ``(N, N)`` float32
+  in ``0..1``, how much of each cell of a ``OCCUPANCY_SIDE`` (6) m square centred on the tracker, in
+  its frame, walls and obstacles cover (row index ahead, from behind it to in front; column index
+  leftward, from its right to its left; :func:`sb3_avt.envs.occupancy.egocentric_grid`; issue 39).
+- ``target_memory`` (the tracker's only, with ``EnvConfig.target_memory``): ``(4,)`` float32, where
+  the tracker last saw the target, in its current frame ``(rho / 2.5, cos theta, sin theta)``, and
+  the steps since then over ``LOST_STEPS`` (0 while it sees it, 1 when the episode ends lost).
 - ``tracker_action``: ``(7,)`` float32 one-hot of the tracker's action, 0 for the tracker itself.
   The env fills in the tracker's last executed action; a caller that lets the tracker act first
   (self-play, SPEC section 4) overwrites it with :func:`with_tracker_action`.
@@ -31,6 +38,7 @@ from gymnasium import spaces
 
 from sb3_avt.envs.config import OBSERVATIONS
 from sb3_avt.envs.constants import (
+    LOST_STEPS,
     MAX_AGENTS,
     MAX_RHO_OBS,
     MOTION_BOUND,
@@ -39,6 +47,7 @@ from sb3_avt.envs.constants import (
     NUM_ACTIONS,
     POSE_FEATURES,
     RHO_OBS_SCALE,
+    TARGET_MEMORY_FEATURES,
 )
 from sb3_avt.envs.dynamics import wrap_angle
 
@@ -54,9 +63,12 @@ def pose_bounds() -> tuple[float, float]:
     return -MAX_RHO_OBS, MAX_RHO_OBS
 
 
-def state_space(range_readings: int = 0, motion: bool = False) -> spaces.Dict:
-    """The grounded-state observation space: every role's, and with ``range_readings > 0`` the
-    tracker's, which then also holds ``ranges`` (and with ``motion``, ``motion``)."""
+def state_space(
+    range_readings: int = 0, motion: bool = False, occupancy_grid: int = 0, target_memory: bool = False
+) -> spaces.Dict:
+    """The grounded-state observation space: every role's, and with any reading the tracker's, which
+    then also holds ``ranges`` (``range_readings > 0``), ``motion``, ``occupancy``
+    (``occupancy_grid > 0`` cells a side) and ``target_memory``; only the keys asked for."""
     low, high = pose_bounds()
     keys = {
         "poses": spaces.Box(low, high, shape=(MAX_AGENTS, POSE_FEATURES), dtype=np.float32),
@@ -67,7 +79,41 @@ def state_space(range_readings: int = 0, motion: bool = False) -> spaces.Dict:
         keys["ranges"] = spaces.Box(0.0, 1.0, shape=(range_readings,), dtype=np.float32)
     if motion:
         keys["motion"] = spaces.Box(-MOTION_BOUND, MOTION_BOUND, shape=(MOTION_FEATURES,), dtype=np.float32)
+    if occupancy_grid:
+        keys["occupancy"] = spaces.Box(0.0, 1.0, shape=(occupancy_grid, occupancy_grid), dtype=np.float32)
+    if target_memory:
+        keys["target_memory"] = spaces.Box(low, high, shape=(TARGET_MEMORY_FEATURES,), dtype=np.float32)
     return spaces.Dict(keys)
+
+
+def occupancy_grid_of(space: spaces.Space) -> int:
+    """The cells a side of the ``occupancy`` grid an observation space holds (``0``: none)."""
+    if isinstance(space, spaces.Dict) and "occupancy" in space.spaces:
+        return int(space["occupancy"].shape[0])
+    return 0
+
+
+def target_memory_of(space: spaces.Space) -> bool:
+    """Whether an observation space holds the tracker's ``target_memory``."""
+    return isinstance(space, spaces.Dict) and "target_memory" in space.spaces
+
+
+def memory_readings(pose: np.ndarray, last_seen: np.ndarray, unseen_steps: int) -> np.ndarray:
+    """The ``target_memory`` key: ``last_seen`` (world ``x, y``) in the frame of a tracker at
+    ``pose`` (``x, y, yaw``) as ``(rho / 2.5, cos theta, sin theta)``, and ``unseen_steps`` over
+    ``LOST_STEPS`` (clipped to 1)."""
+    dx, dy = float(last_seen[0] - pose[0]), float(last_seen[1] - pose[1])
+    rho = float(np.hypot(dx, dy))
+    theta = float(wrap_angle(np.arctan2(dy, dx) - pose[2])) if rho > 0.0 else 0.0
+    return np.array(
+        [
+            min(rho * RHO_OBS_SCALE, MAX_RHO_OBS),
+            np.cos(theta),
+            np.sin(theta),
+            min(unseen_steps / LOST_STEPS, 1.0),
+        ],
+        dtype=np.float32,
+    )
 
 
 def range_readings_of(space: spaces.Space) -> int:
@@ -89,6 +135,10 @@ def motion_readings(velocity: np.ndarray, blocked: bool) -> np.ndarray:
     )
 
 
+#: The ``EnvConfig`` arguments that add keys to the tracker's grounded state.
+STATE_READINGS = ("range_readings", "tracker_motion", "occupancy_grid", "target_memory")
+
+
 @dataclass(frozen=True)
 class TrackerView:
     """What a tracker reads of a game, as the env's arguments: ``observation`` (one of
@@ -98,19 +148,23 @@ class TrackerView:
     place.
 
     Raises:
-        ValueError: an unknown observation, or a negative number of range readings.
+        ValueError: an unknown observation, or a negative number of range readings or cells.
     """
 
     observation: str = "state"
     image_size: int = 120
     range_readings: int = 0
     motion: bool = False
+    occupancy_grid: int = 0
+    target_memory: bool = False
 
     def __post_init__(self) -> None:
         if self.observation not in OBSERVATIONS:
             raise ValueError(f"unknown observation {self.observation!r}; valid: {list(OBSERVATIONS)}")
         if self.range_readings < 0:
             raise ValueError(f"range_readings={self.range_readings!r} invalid; valid: an int >= 0")
+        if self.occupancy_grid < 0:
+            raise ValueError(f"occupancy_grid={self.occupancy_grid!r} invalid; valid: an int >= 0")
 
     @classmethod
     def of(cls, space: spaces.Space) -> TrackerView:
@@ -121,10 +175,15 @@ class TrackerView:
             ValueError: a space that is neither the grounded state, an image, nor both.
         """
         if isinstance(space, spaces.Dict):
-            ranges, motion = range_readings_of(space), motion_of(space)
+            extra = (
+                range_readings_of(space),
+                motion_of(space),
+                occupancy_grid_of(space),
+                target_memory_of(space),
+            )
             if "image" not in space.spaces:
-                return cls("state", 120, ranges, motion)
-            return cls("both", _image_side(space["image"]), ranges, motion)
+                return cls("state", 120, *extra)
+            return cls("both", _image_side(space["image"]), *extra)
         if isinstance(space, spaces.Box) and len(space.shape) == 3:
             return cls("image", _image_side(space))
         raise ValueError(
@@ -141,13 +200,32 @@ class TrackerView:
         }
         if self.motion:
             kwargs["tracker_motion"] = True
+        if self.occupancy_grid:
+            kwargs["occupancy_grid"] = self.occupancy_grid
+        if self.target_memory:
+            kwargs["target_memory"] = True
         return kwargs
 
     def readings(self) -> dict[str, Any]:
         """The extra readings of the tracker's state as ``EnvConfig`` arguments, only those it has
-        (``range_readings``, ``tracker_motion``), for results files that record them when present."""
+        (``range_readings``, ``tracker_motion``, ``occupancy_grid``, ``target_memory``), for results
+        files that record them when present."""
         kwargs = self.env_kwargs()
-        return {k: kwargs[k] for k in ("range_readings", "tracker_motion") if kwargs.get(k)}
+        return {k: kwargs[k] for k in STATE_READINGS if kwargs.get(k)}
+
+    def all_readings(self) -> dict[str, Any]:
+        """Every extra reading as ``EnvConfig`` arguments, those it lacks off: for replacing a
+        game's with what this tracker reads (``dataclasses.replace(env_config, **view.all_readings())``)."""
+        return {
+            "range_readings": self.range_readings,
+            "tracker_motion": self.motion,
+            "occupancy_grid": self.occupancy_grid,
+            "target_memory": self.target_memory,
+        }
+
+    def state_space(self) -> spaces.Dict:
+        """The grounded-state space of a tracker with this view's readings."""
+        return state_space(self.range_readings, self.motion, self.occupancy_grid, self.target_memory)
 
 
 def _image_side(space: spaces.Space) -> int:
@@ -163,9 +241,16 @@ def image_space(size: int) -> spaces.Box:
     return spaces.Box(0, 255, shape=(size, size, 3), dtype=np.uint8)
 
 
-def both_space(size: int, range_readings: int = 0, motion: bool = False) -> spaces.Dict:
+def both_space(
+    size: int,
+    range_readings: int = 0,
+    motion: bool = False,
+    occupancy_grid: int = 0,
+    target_memory: bool = False,
+) -> spaces.Dict:
     """Grounded state plus the image, for the teacher-student stage."""
-    return spaces.Dict({**state_space(range_readings, motion).spaces, "image": image_space(size)})
+    state = state_space(range_readings, motion, occupancy_grid, target_memory)
+    return spaces.Dict({**state.spaces, "image": image_space(size)})
 
 
 def pairwise_poses(poses: np.ndarray) -> np.ndarray:

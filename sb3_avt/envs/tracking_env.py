@@ -15,7 +15,10 @@ Actions
 
 Observations
     Target and distractors: the grounded state (``observations.py``). Tracker: the grounded state,
-    its 120x120 first-person RGB image, or both (``observation=``).
+    its 120x120 first-person RGB image, or both (``observation=``); its grounded state may also hold
+    range readings (``ranges``), its own ``motion``, an egocentric ``occupancy`` grid of walls and
+    obstacles and a ``target_memory`` (where and how long ago it last saw the target), each only
+    when its ``EnvConfig`` argument asks for it.
 
 Rewards (SPEC section 2)
     With ``d(1,j) = |rho_j - 2.5| / 2.5 + |theta_j| / 45deg`` in the tracker's polar frame:
@@ -39,7 +42,8 @@ Arguments
     After ``close()``, ``reset`` and ``step`` raise :class:`EnvClosedError`.
 
 Version history
-    v0: first release.
+    v0: first release. Later additions (issues 12, 14, 39) are options whose defaults keep v0's spaces
+    and episodes.
 """
 
 from __future__ import annotations
@@ -78,10 +82,12 @@ from sb3_avt.envs.observations import (
     both_space,
     image_space,
     make_state,
+    memory_readings,
     motion_readings,
     pose_rows,
     state_space,
 )
+from sb3_avt.envs.occupancy import egocentric_grid, egocentric_points
 from sb3_avt.envs.scenes import get_scene
 from sb3_avt.envs.world import World
 
@@ -138,17 +144,18 @@ class TrackingParallelEnv(ParallelEnv):
         self.possible_agents = [n for n, learned in zip(names, self._learned, strict=True) if learned]
         self.agents: list[str] = []
         self._index = {n: k for k, n in enumerate(names)}
-        ranges, motion = config.range_readings, config.tracker_motion
+        readings = (config.range_readings, config.tracker_motion, config.occupancy_grid, config.target_memory)
         self._tracker_space = {
-            "state": state_space(ranges, motion),
+            "state": state_space(*readings),
             "image": image_space(config.image_size),
-            "both": both_space(config.image_size, ranges, motion),
+            "both": both_space(config.image_size, *readings),
         }[config.observation]
         self._state_space = state_space()
         self._action_space = spaces.Discrete(NUM_ACTIONS)
         self.world = World(
-            self.scene, self._num_players, config.image_size, config.renderer, config.random_obstacles
+            self.scene, self._num_players, config.image_size, config.renderer, config.obstacle_range[1]
         )
+        self._grid_points = egocentric_points(config.occupancy_grid) if config.occupancy_grid else None
         self.np_random, _ = seeding.np_random(None)
         self._needs_image = config.observation in ("image", "both")
         self.num_distractors = 0
@@ -217,10 +224,12 @@ class TrackingParallelEnv(ParallelEnv):
         self.num_distractors = n
         self._active = 2 + n
         self.agents = [a for a in self._names[: self._active] if a in self.possible_agents]
-        if self.config.random_obstacles:  # no draws otherwise: the episodes of every seed as before
+        low, high = self.config.obstacle_range
+        if high:  # no draws otherwise: the episodes of every seed as before
             c = self.config
             wide = c.augment and c.augment_looks == "wide" and self._base_scene.augmentable
-            boxes = self.world.place_random_obstacles(rng, wide)
+            count = high if low == high else int(rng.integers(low, high + 1))  # a fixed count: no draw
+            boxes = self.world.place_random_obstacles(rng, wide, count)
             self.scene = replace(self._base_scene, obstacles=self._base_scene.obstacles + boxes)
         self.poses = self._spawn(rng)
         self._scales = draw_speed_scales(rng, self._active)
@@ -239,6 +248,7 @@ class TrackingParallelEnv(ParallelEnv):
         self._tracker_action: int | None = None
         self._collided = np.zeros(self._active, dtype=bool)
         self._measure()
+        self._last_seen = self.poses[1, :2].copy()  # the spawn puts the target in view
         return self._observations(), self._infos()
 
     def _spawn(self, rng: np.random.Generator) -> np.ndarray:
@@ -302,6 +312,8 @@ class TrackingParallelEnv(ParallelEnv):
         self._step += 1
         self._measure()
         self._lost = 0 if self._visible[1] else self._lost + 1
+        if self._visible[1]:
+            self._last_seen = self.poses[1, :2].copy()
 
         penalised = collided if self.config.collision == "contact" else with_player
         penalty = np.where(with_player, self.config.player_contact_penalty, COLLISION_PENALTY)
@@ -341,6 +353,10 @@ class TrackingParallelEnv(ParallelEnv):
             obs[TRACKER]["ranges"] = self.world.ranges(self.poses[0], self.config.range_readings)
         if self.config.tracker_motion and TRACKER in obs:
             obs[TRACKER]["motion"] = motion_readings(self._velocity[0], bool(self._collided[0]))
+        if self._grid_points is not None and TRACKER in obs:
+            obs[TRACKER]["occupancy"] = egocentric_grid(self.scene, self.poses[0], self._grid_points)
+        if self.config.target_memory and TRACKER in obs:
+            obs[TRACKER]["target_memory"] = memory_readings(self.poses[0], self._last_seen, self._lost)
         if self._needs_image:
             image = self.tracker_view()
             obs[TRACKER] = image if self.config.observation == "image" else {**obs[TRACKER], "image": image}

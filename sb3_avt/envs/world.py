@@ -202,15 +202,23 @@ class World:
             for k, (hx, hy, h) in enumerate(sizes)
         ]
 
-    def place_random_obstacles(self, rng: np.random.Generator, wide: bool = False) -> tuple[Box, ...]:
-        """Put ``random_obstacles`` boxes of the bank at random places of the scene this episode.
+    def place_random_obstacles(
+        self, rng: np.random.Generator, wide: bool = False, count: int | None = None
+    ) -> tuple[Box, ...]:
+        """Put ``count`` (``None``: ``random_obstacles``, at most that) boxes of the bank at random
+        places of the scene this episode.
 
         Each keeps ``RANDOM_OBSTACLE_WALL_GAP`` from the walls and may touch or overlap the others;
         its texture is one of the scene's wall textures, or with ``wide`` of the ``wide_wall`` family.
         Returns them as :class:`~sb3_avt.envs.scenes.Box` rows, for the scene whose free space the
         episode's spawns and the navigator's goals are drawn from."""
         c, s = self.client, self.scene
-        picked = set(rng.choice(len(self._bank), size=self.random_obstacles, replace=False).tolist())
+        count = self.random_obstacles if count is None else count
+        if not 0 <= count <= self.random_obstacles:
+            raise ValueError(
+                f"count={count!r} invalid; valid: 0..{self.random_obstacles} (this world's bank)"
+            )
+        picked = set(rng.choice(len(self._bank), size=count, replace=False).tolist())
         textures = self._wide_textures()[2] if wide else self.tex_wall
         boxes = []
         for k, body in enumerate(self._bank):

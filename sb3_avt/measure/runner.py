@@ -42,6 +42,8 @@ ENV_KWARGS = (
     "range_readings",
     "tracker_motion",
     "random_obstacles",
+    "occupancy_grid",
+    "target_memory",
     "max_steps",
     "renderer",
     "visibility",

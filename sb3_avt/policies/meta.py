@@ -7,6 +7,8 @@ and ``tracker_action`` ``(7,)``. The network of the paper is
     poses[:n] -> Bi-GRU(64) -> 128-d  [+ tracker action one-hot (7) for target and distractors]
               [+ range readings (R) for a tracker given them, issue 14]
               [+ its own motion (3) for a tracker given it, issue 14]
+              [+ its egocentric occupancy grid (N x N, flattened) for a tracker given it, issue 39]
+              [+ its target memory (4) for a tracker given it, issue 39]
               -> LSTM(128) -> actor Linear(7), critic Linear(1)
 
 :class:`PoseSequenceExtractor` is the part before the LSTM, as an SB3 features extractor; the LSTM
@@ -17,6 +19,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
@@ -52,6 +55,9 @@ class PoseSequenceExtractor(BaseFeaturesExtractor):
             policy from one without them.
         use_motion: append the ``motion`` readings (a tracker whose env gives them:
             ``EnvConfig.tracker_motion``), after the range readings, for the same reason.
+        use_occupancy: append the ``occupancy`` grid, flattened row by row (``EnvConfig.occupancy_grid``),
+            after the motion.
+        use_memory: append the ``target_memory`` (``EnvConfig.target_memory``), last.
     """
 
     def __init__(
@@ -61,6 +67,8 @@ class PoseSequenceExtractor(BaseFeaturesExtractor):
         use_tracker_action: bool = False,
         use_ranges: bool = False,
         use_motion: bool = False,
+        use_occupancy: bool = False,
+        use_memory: bool = False,
     ) -> None:
         if not isinstance(observation_space, spaces.Dict):
             raise TypeError(
@@ -71,6 +79,8 @@ class PoseSequenceExtractor(BaseFeaturesExtractor):
             + (["tracker_action"] if use_tracker_action else [])
             + (["ranges"] if use_ranges else [])
             + (["motion"] if use_motion else [])
+            + (["occupancy"] if use_occupancy else [])
+            + (["target_memory"] if use_memory else [])
         )
         missing = [k for k in needed if k not in observation_space.spaces]
         if missing:
@@ -88,13 +98,16 @@ class PoseSequenceExtractor(BaseFeaturesExtractor):
         action_dim = int(observation_space["tracker_action"].shape[0]) if use_tracker_action else 0
         range_dim = int(observation_space["ranges"].shape[0]) if use_ranges else 0
         motion_dim = int(observation_space["motion"].shape[0]) if use_motion else 0
-        super().__init__(
-            observation_space, features_dim=2 * hidden_size + action_dim + range_dim + motion_dim
-        )
+        occupancy_dim = int(np.prod(observation_space["occupancy"].shape)) if use_occupancy else 0
+        memory_dim = int(observation_space["target_memory"].shape[0]) if use_memory else 0
+        extra = action_dim + range_dim + motion_dim + occupancy_dim + memory_dim
+        super().__init__(observation_space, features_dim=2 * hidden_size + extra)
         self.max_agents, self.pose_features = int(poses_shape[0]), int(poses_shape[1])
         self.use_tracker_action = use_tracker_action
         self.use_ranges = use_ranges
         self.use_motion = use_motion
+        self.use_occupancy = use_occupancy
+        self.use_memory = use_memory
         self.gru = nn.GRU(self.pose_features, hidden_size, batch_first=True, bidirectional=True)
 
     def forward(self, observations: dict[str, th.Tensor]) -> th.Tensor:
@@ -119,10 +132,20 @@ class PoseSequenceExtractor(BaseFeaturesExtractor):
             features = th.cat([features, observations["ranges"]], dim=1)
         if self.use_motion:
             features = th.cat([features, observations["motion"]], dim=1)
+        if self.use_occupancy:
+            features = th.cat([features, observations["occupancy"].flatten(start_dim=1)], dim=1)
+        if self.use_memory:
+            features = th.cat([features, observations["target_memory"]], dim=1)
         return features
 
 
-def meta_policy_kwargs(role: str, range_readings: int = 0, motion: bool = False) -> dict[str, Any]:
+def meta_policy_kwargs(
+    role: str,
+    range_readings: int = 0,
+    motion: bool = False,
+    occupancy_grid: int = 0,
+    target_memory: bool = False,
+) -> dict[str, Any]:
     """``policy_kwargs`` of a meta policy for sb3_contrib ``RecurrentPPO``'s ``MultiInputLstmPolicy``.
 
     The same dict fits :class:`~sb3_avt.policies.fast_recurrent.FastMultiInputLstmPolicy`.
@@ -138,20 +161,27 @@ def meta_policy_kwargs(role: str, range_readings: int = 0, motion: bool = False)
         range_readings: the tracker's env gives it this many range readings (``ranges``), which its
             extractor then reads; ``0`` (the default) for the paper's network.
         motion: the tracker's env gives it its ``motion`` readings, which its extractor then reads.
+        occupancy_grid: the cells a side of the tracker's ``occupancy`` grid (``0``: none).
+        target_memory: the tracker's env gives it its ``target_memory``.
 
     Returns:
         A fresh dict, safe to modify.
     """
     if role not in META_ROLES:
         raise ValueError(f"unknown role {role!r}; valid: {list(META_ROLES)}")
-    for name, value in (("range_readings", range_readings), ("motion", motion)):
+    extras = (
+        ("range_readings", range_readings, "use_ranges"),
+        ("motion", motion, "use_motion"),
+        ("occupancy_grid", occupancy_grid, "use_occupancy"),
+        ("target_memory", target_memory, "use_memory"),
+    )
+    for name, value, _ in extras:
         if value and role != "tracker":
             raise ValueError(f"{name}={value} given for role {role!r}; only the tracker reads them")
     extractor: dict[str, Any] = {"hidden_size": 64, "use_tracker_action": META_ROLES[role]}
-    if range_readings:  # absent otherwise, so that every pool's stored kwargs stay as they were
-        extractor["use_ranges"] = True
-    if motion:
-        extractor["use_motion"] = True
+    for _, value, flag in extras:
+        if value:  # absent otherwise, so that every pool's stored kwargs stay as they were
+            extractor[flag] = True
     return {
         "features_extractor_class": PoseSequenceExtractor,
         "features_extractor_kwargs": extractor,
@@ -171,11 +201,12 @@ _LSTM_INPUTS = ("lstm_actor.weight_ih_l0", "lstm_critic.weight_ih_l0")
 
 
 #: The optional inputs of a tracker's extractor, in the order its features append them.
-_EXTRA_INPUTS = ("use_ranges", "use_motion")
+EXTRA_INPUTS = ("use_ranges", "use_motion", "use_occupancy", "use_memory")
 
 
-def _extra_inputs(extractor: nn.Module) -> list[str]:
-    return [flag for flag in _EXTRA_INPUTS if getattr(extractor, flag, False)]
+def extra_inputs(extractor: nn.Module) -> list[str]:
+    """The flags of :data:`EXTRA_INPUTS` that ``extractor`` has set (its optional inputs)."""
+    return [flag for flag in EXTRA_INPUTS if getattr(extractor, flag, False)]
 
 
 def widen_inputs(source: nn.Module, target: nn.Module) -> None:
@@ -190,7 +221,7 @@ def widen_inputs(source: nn.Module, target: nn.Module) -> None:
             ``source``'s, or their other shapes differ.
     """
     src_ex, dst_ex = source.features_extractor, target.features_extractor
-    have, want = _extra_inputs(src_ex), _extra_inputs(dst_ex)
+    have, want = extra_inputs(src_ex), extra_inputs(dst_ex)
     if len(want) <= len(have) or want[: len(have)] != have:
         raise ValueError(
             f"widen_inputs needs a target whose inputs extend the source's; source reads {have}, target {want}"

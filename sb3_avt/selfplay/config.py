@@ -25,10 +25,25 @@ class GameConfig:
     player_contact_penalty: float = COLLISION_PENALTY  # a step touching another player (EnvConfig)
     range_readings: int = 0  # range readings of walls and obstacles in the tracker's state (EnvConfig)
     tracker_motion: bool = False  # the tracker's own velocity and blocked flag in its state (EnvConfig)
-    random_obstacles: int = 0  # boxes of random size and place added to the room every episode (EnvConfig)
+    # boxes of random size and place added to the room every episode, or a (low, high) range of
+    # counts drawn per episode (EnvConfig)
+    random_obstacles: int | tuple[int, int] = 0
+    occupancy_grid: int = 0  # cells a side of the tracker's egocentric occupancy grid (0: none; EnvConfig)
+    target_memory: bool = False  # where and how long ago the tracker last saw the target (EnvConfig)
 
     def env_config(self, scripted: tuple[str, ...] = ()) -> EnvConfig:
         return EnvConfig.of(self, observation="state", scripted=scripted)
+
+    def tracker_readings(self, role: str) -> dict[str, Any]:
+        """The extra readings of ``role``'s state as :func:`~sb3_avt.policies.meta.meta_policy_kwargs`
+        arguments: the tracker's, from this game; none for target and distractors."""
+        mine = role == "tracker"
+        return {
+            "range_readings": self.range_readings if mine else 0,
+            "motion": self.tracker_motion and mine,
+            "occupancy_grid": self.occupancy_grid if mine else 0,
+            "target_memory": self.target_memory and mine,
+        }
 
 
 @dataclass(frozen=True)

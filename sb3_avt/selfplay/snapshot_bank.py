@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 import torch as th
 
-from sb3_avt.policies.meta import PoseSequenceExtractor
+from sb3_avt.policies.meta import PoseSequenceExtractor, extra_inputs
 
 _GRU_KEYS = ("weight_ih_l0", "weight_hh_l0", "bias_ih_l0", "bias_hh_l0")
 
@@ -36,8 +36,8 @@ def bankable(policy: Any) -> bool:
     lstm = getattr(policy, "lstm_actor", None)
     if not isinstance(extractor, PoseSequenceExtractor) or lstm is None:
         return False
-    if extractor.use_ranges or getattr(extractor, "use_motion", False):
-        return False  # a tracker reading range readings or its motion (issue 14) runs through SB3Actor
+    if extra_inputs(extractor):
+        return False  # a tracker reading more than the poses (issues 14, 39) runs through SB3Actor
     pi_net = getattr(getattr(policy, "mlp_extractor", None), "policy_net", None)
     return (
         getattr(policy, "pi_features_extractor", extractor) is extractor

@@ -30,7 +30,7 @@ from sb3_avt.common.run_state import (
     save_run_checkpoint,
 )
 from sb3_avt.common.trainer import StageTrainer
-from sb3_avt.envs.observations import motion_of, range_readings_of
+from sb3_avt.envs.observations import STATE_READINGS, TrackerView
 from sb3_avt.envs.single_agent import ROLES
 from sb3_avt.policies.meta import meta_policy_kwargs
 from sb3_avt.pool.zoo import Entry, Zoo, ZooError
@@ -149,11 +149,7 @@ class AlternatingSelfPlay(StageTrainer):
             ent_coef=ppo.ent_coef,
             vf_coef=ppo.vf_coef,
             max_grad_norm=ppo.max_grad_norm,
-            policy_kwargs=meta_policy_kwargs(
-                role,
-                self.config.game.range_readings if role == "tracker" else 0,
-                self.config.game.tracker_motion and role == "tracker",
-            ),
+            policy_kwargs=meta_policy_kwargs(role, **self.config.game.tracker_readings(role)),
             tensorboard_log=str(self.run_dir / "tb"),
             seed=self.config.seed + ROLES.index(role),
             device="cpu",
@@ -299,15 +295,14 @@ class TrackerFinetuner(StageTrainer):
         # what the tracker reads against what the fine-tuning's games give, before any game starts
         space = source.spaces(entry)[0]
         world = config.finetune_env_config()
-        wanted = (world.range_readings, world.tracker_motion)
-        has = (range_readings_of(space), motion_of(space))
+        wanted = {k: getattr(world, k) for k in STATE_READINGS}
+        has = dict(zip(STATE_READINGS, TrackerView.of(space).all_readings().values(), strict=True))
         widen = wanted != has
-        if widen and (resume or not all(not h or h == w for w, h in zip(wanted, has, strict=True))):
+        if widen and (resume or not all(not has[k] or has[k] == wanted[k] for k in STATE_READINGS)):
             raise ValueError(
-                f"the fine-tuning's games give range_readings={wanted[0]} and tracker_motion={wanted[1]} "
-                f"(game.*, finetune.tracker_motion), but the tracker at "
-                f"step {entry.step} of {source.root} reads {has[0]} range readings and motion={has[1]}; "
-                "valid: the tracker's own, or more inputs than a tracker has (it starts without them)"
+                f"the fine-tuning's games give {wanted} (game.*, finetune.tracker_motion), but the "
+                f"tracker at step {entry.step} of {source.root} reads {has}; valid: the tracker's own, "
+                "or more inputs than a tracker has (it starts without them)"
             )
         if not resume:
             self.state.update({"interactions": 0, "start_step": entry.step})

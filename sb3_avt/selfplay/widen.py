@@ -16,8 +16,8 @@ from typing import Any
 
 from stable_baselines3.common.base_class import BaseAlgorithm
 
-from sb3_avt.envs.observations import motion_of, range_readings_of
-from sb3_avt.policies.meta import widen_inputs
+from sb3_avt.envs.observations import TrackerView
+from sb3_avt.policies.meta import EXTRA_INPUTS, widen_inputs
 from sb3_avt.pool.zoo import Entry, Zoo
 from sb3_avt.pool.zoo_format import decode_kwargs
 
@@ -31,10 +31,10 @@ def widened_model(pool: Zoo, entry: Entry, env: Any, overrides: dict[str, Any]) 
     policy_kwargs = dict(source.policy_kwargs)
     extractor = dict(policy_kwargs.get("features_extractor_kwargs", {}))
     space = env.observation_space
-    if range_readings_of(space):
-        extractor["use_ranges"] = True
-    if motion_of(space):
-        extractor["use_motion"] = True
+    view = TrackerView.of(space)
+    for flag, on in zip(EXTRA_INPUTS, view.all_readings().values(), strict=True):
+        if on:
+            extractor[flag] = True
     policy_kwargs["features_extractor_kwargs"] = extractor
     model = type(source)(source.policy_class, env, policy_kwargs=policy_kwargs, device="cpu", **kwargs)
     widen_inputs(source.policy, model.policy)
