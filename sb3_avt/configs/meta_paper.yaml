@@ -10,11 +10,15 @@ game:
   scene: simple_room
   num_distractors: [0, 4]
   max_steps: 500
+  augment: false  # textures and light drawn per episode (issue 12)
+  augment_looks: scene  # with augment: the room's own textures (scene) or the wide families (wide)
   collision: contact  # contact: any contact is penalised; players: only other players (issue 14)
   player_contact_penalty: -1.0  # what a step touching another player costs (-1: the SPEC; a training switch, issue 14)
   range_readings: 0  # range readings of walls and obstacles in the tracker's state (0: none; issue 14)
   tracker_motion: false  # the tracker's own velocity and blocked flag in its state (issue 14)
-  random_obstacles: 0  # boxes of random size and place added to the room every episode (issue 12)
+  random_obstacles: 0  # boxes of random size and place added to the room every episode, or [low, high] drawn per episode (issues 12, 39)
+  occupancy_grid: 0  # cells a side of the tracker's egocentric 6 m occupancy grid of walls and obstacles (0: none; issue 39)
+  target_memory: false  # where and how long ago the tracker last saw the target (issue 39)
 selfplay:
   total_interactions: 2000000
   phase_interactions: 100000

@@ -21,6 +21,7 @@ class GameConfig:
     num_distractors: tuple[int, int] = (0, 4)
     max_steps: int = 500
     augment: bool = False
+    augment_looks: str = "scene"  # what augment draws from: the room's textures (scene) or wide (EnvConfig)
     collision: str = "contact"  # which contacts are penalised: contact (any) or players (EnvConfig)
     player_contact_penalty: float = COLLISION_PENALTY  # a step touching another player (EnvConfig)
     range_readings: int = 0  # range readings of walls and obstacles in the tracker's state (EnvConfig)
