@@ -303,10 +303,10 @@ class TrackerFinetuner(StageTrainer):
                 f"the fine-tuning's games give occupancy_grid={wanted['occupancy_grid']}, target_memory="
                 f"{wanted['target_memory']}, range_readings={wanted['range_readings']} and tracker_motion="
                 f"{wanted['tracker_motion']} (game.*, finetune.tracker_motion), but the tracker at step "
-                f"{entry.step} of {source.root} reads occupancy_grid={has['occupancy_grid']}, target_memory="
-                f"{has['target_memory']}, {has['range_readings']} range readings and motion="
-                f"{has['tracker_motion']}; valid: the tracker's own, or more inputs than a tracker has "
-                "(it starts without them)"
+                f"{entry.step} of {source.root} reads {has['range_readings']} range readings and motion="
+                f"{has['tracker_motion']}; valid: the tracker's own (its occupancy_grid="
+                f"{has['occupancy_grid']}, target_memory={has['target_memory']}), or more inputs than a "
+                "tracker has (it starts without them)"
             )
         if not resume:
             self.state.update({"interactions": 0, "start_step": entry.step})
