@@ -229,7 +229,7 @@ def test_empty_pool_and_bad_tracker_names(tmp_path: Path, zoo: Zoo) -> None:
     with pytest.raises(ZooError, match="has no tracker"):
         resolve_tracker("meta", empty)
     with pytest.raises(
-        ValueError, match="unknown tracker 'teacher'; valid: meta, student, latest, follower, random, csrt"
+        ValueError, match="unknown tracker 'teacher'; valid: meta, student, latest, follower, planner, random, csrt"
     ):
         resolve_tracker("teacher", zoo)
     with pytest.raises(ValueError, match="no such file"):
