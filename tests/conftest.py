@@ -20,9 +20,10 @@ def pytest_configure(config: pytest.Config) -> None:
     cv2.setNumThreads(1)
 
 
-def _meta_model(role: str, seed: int, range_readings: int = 0, motion: bool = False):
+def _meta_model(role: str, seed: int, range_readings: int = 0, motion: bool = False, actions: int = 7):
     """An untrained meta policy of ``role`` (built without an env: only its spaces matter); a
-    tracker may read ``range_readings`` and its ``motion`` (issue 14)."""
+    tracker may read ``range_readings`` and its ``motion`` (issue 14); ``actions``: the size of its
+    action space (the game's is 7; another makes an entry that verifies but cannot play)."""
     from gymnasium import spaces
     from sb3_contrib import RecurrentPPO
 
@@ -39,7 +40,7 @@ def _meta_model(role: str, seed: int, range_readings: int = 0, motion: bool = Fa
         _init_setup_model=False,
     )
     model.observation_space = state_space(range_readings, motion)
-    model.action_space, model.n_envs = spaces.Discrete(7), 1
+    model.action_space, model.n_envs = spaces.Discrete(actions), 1
     model._setup_model()
     return model
 

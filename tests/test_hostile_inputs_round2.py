@@ -427,3 +427,45 @@ def test_results_files_with_bad_numbers_or_table_syntax_are_refused(
         read_document(path)
     assert "\n" not in str(e.value)
     TableFile.of({"method": "sarl|cpu budget (77 min)", "rows": {"Nav-0": {"AR": 1.0, "AR_se": 0.0}}})
+
+
+# ----------------------------------------------------------------------------- round 2, second part
+def _game_pool(root: Path, meta_model, bad_role: str) -> Zoo:
+    """A pool a stage can start from (target, distractor, a self-play and a meta tracker), where the
+    ``bad_role`` entry at step 100 has the action space Discrete(5): it verifies, but cannot play."""
+    zoo = Zoo.create(root)
+    for role in ("target", "distractor", "tracker"):
+        zoo.add(role, meta_model(role, 1), 0, optimizer=False)
+        zoo.add(role, meta_model(role, 2, actions=5 if role == bad_role else 7), 100, optimizer=False)
+    zoo.add("tracker", meta_model("tracker", 3), 150, metrics={"meta_tracker": True}, optimizer=False)
+    assert zoo.verify() == []
+    return zoo
+
+
+def _sets(**values: object) -> list[str]:
+    return [x for k, v in values.items() for x in ("--set", f"{k}={v}")]
+
+
+@pytest.mark.parametrize("stage", ["finetune_tracker", "distill", "evaluate"])
+@pytest.mark.parametrize("bad_role", ["tracker", "target"])
+def test_an_entry_that_verifies_but_cannot_be_built_is_refused_at_the_start(
+    tmp_path: Path, meta_model, capsys, stage: str, bad_role: str
+) -> None:
+    from sb3_avt.distill.__main__ import main as distill_main
+    from sb3_avt.finetune_tracker import main as finetune_main
+
+    zoo = _game_pool(tmp_path / "pool", meta_model, bad_role)
+    run_dir = tmp_path / "run"
+    argv = {
+        "finetune_tracker": ["--no-progress", *_sets(zoo=zoo.root, run_dir=run_dir, wandb="disabled")],
+        "distill": ["--no-progress", *_sets(zoo=zoo.root, run_dir=run_dir, wandb="disabled")],
+        "evaluate": ["--zoo", str(zoo.root), "--pool-tracker", "latest", "--settings", "nav-0", "--no-progress"],
+    }[stage]
+    main = {"finetune_tracker": finetune_main, "distill": distill_main, "evaluate": evaluate_main}[stage]
+    with pytest.raises(SystemExit) as e:
+        main([*argv, "--episodes", "1"] if stage == "evaluate" else argv)
+    line = _err_line(capsys)
+    assert e.value.code == 2
+    assert f"{bad_role}-0000000100-" in line and f"lists it as {bad_role!r} at step 100" in line
+    assert "has action space Discrete(5), but Discrete(7) is the game's (valid)" in line
+    assert not run_dir.exists()

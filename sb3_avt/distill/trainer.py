@@ -58,6 +58,7 @@ from sb3_avt.distill.models import (
 )
 from sb3_avt.distill.sampler import DaggerSampler, make_sampler
 from sb3_avt.distill.workers import SamplerProcesses
+from sb3_avt.envs.observations import game_spaces
 from sb3_avt.policies.visual import VisualTrackerPolicy
 from sb3_avt.pool.zoo import Entry, Zoo
 
@@ -126,7 +127,7 @@ class DaggerTrainer(StageTrainer):
         configure_torch(config.threads)  # the teacher is loaded before the run opens
         # Inputs first: nothing is sampled, written or spawned before they pass.
         self.pool = Zoo.open(config.zoo)
-        self.pool.verify()  # a bad entry fails here, not when a game draws it mid-run
+        self.pool.verify(expect=game_spaces())  # a bad entry fails here, not when a game draws it mid-run
         self.teacher = teacher_entry(self.pool, config.teacher_step)
         load_teacher(self.pool, self.teacher)
         check_pool(self.pool, config)

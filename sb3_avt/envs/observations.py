@@ -54,6 +54,14 @@ def pose_bounds() -> tuple[float, float]:
     return -MAX_RHO_OBS, MAX_RHO_OBS
 
 
+def game_spaces() -> dict[str, tuple[spaces.Space | None, spaces.Space]]:
+    """Per role, the observation space (``None``: it varies, e.g. a tracker's) and the action space
+    every snapshot that plays the game must have: what a stage checks a pool against
+    (:meth:`~sb3_avt.pool.zoo.Zoo.verify`) before a game draws a snapshot that cannot act in it."""
+    act = spaces.Discrete(NUM_ACTIONS)
+    return {"tracker": (None, act), "target": (state_space(), act), "distractor": (state_space(), act)}
+
+
 def state_space(range_readings: int = 0, motion: bool = False) -> spaces.Dict:
     """The grounded-state observation space: every role's, and with ``range_readings > 0`` the
     tracker's, which then also holds ``ranges`` (and with ``motion``, ``motion``)."""

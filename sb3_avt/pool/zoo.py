@@ -603,13 +603,22 @@ class Zoo:
                 pool_path(self.root, p.relative_to(self.root)).unlink(missing_ok=True)
         return orphans
 
-    def verify(self, raise_errors: bool = True) -> list[str]:
+    def verify(
+        self,
+        raise_errors: bool = True,
+        expect: Mapping[str, tuple[spaces.Space | None, spaces.Space | None]] | None = None,
+    ) -> list[str]:
         """Check the whole pool before it is used; returns the problems found, one line per bad entry.
 
         Every listed file must be inside the pool folder, exist, be a file and match its hash; its
         classes must be allow-listed, its description must rebuild (counted on torch's meta device,
         nothing allocated) a policy of about the size its ``policy.pth`` holds. Training and
         evaluation call this first, so one bad entry deep in a pool cannot stop a run midway.
+
+        Args:
+            raise_errors: raise on a problem, instead of only returning them.
+            expect: per role, the observation and action spaces (``None``: any) an entry of that
+                role must have to be built for the game (e.g. :func:`~sb3_avt.envs.observations.game_spaces`).
 
         Raises:
             ZooError: in one line listing every problem, when there are some and ``raise_errors``.
@@ -618,6 +627,8 @@ class Zoo:
         for entry in self.entries():
             try:
                 self._verified(entry)
+                if expect is not None and entry.role in expect:
+                    self._spaces(entry, *expect[entry.role], what="the game's (valid)")
             except ZooError as e:
                 problems.append(str(e))
         if problems and raise_errors:
@@ -705,7 +716,10 @@ class Zoo:
             raise ZooError(f"checkpoint {where}: bad space description in the manifest: {e}") from e
         for side, saved, expected in (("observation", obs, expect_obs), ("action", act, expect_act)):
             if expected is not None and not space_compatible(saved, expected):
-                raise ZooError(f"checkpoint {where} has {side} space {saved}, but {expected} is {what}")
+                raise ZooError(
+                    f"checkpoint {where} has {side} space {saved}, but {expected} is {what}; "
+                    f"the manifest lists it as {entry.role!r} at step {entry.step}"
+                )
         return obs, act
 
     def _policy_spec(self, entry: Entry) -> tuple[type[BasePolicy], dict[str, Any]]:

@@ -30,7 +30,7 @@ from sb3_avt.common.run_state import (
     save_run_checkpoint,
 )
 from sb3_avt.common.trainer import StageTrainer
-from sb3_avt.envs.observations import motion_of, range_readings_of
+from sb3_avt.envs.observations import game_spaces, motion_of, range_readings_of
 from sb3_avt.envs.single_agent import ROLES
 from sb3_avt.policies.meta import meta_policy_kwargs
 from sb3_avt.pool.zoo import Entry, Zoo, ZooError
@@ -76,7 +76,8 @@ class AlternatingSelfPlay(StageTrainer):
             ignored=("wandb", "finetune", "selfplay.backend", "selfplay.ray_address"),
         )
         self.pool = Zoo.create(config.zoo)
-        self.pool.verify()  # a bad entry fails here, not when the tracker draws it mid-run
+        # a bad entry fails here, not when the tracker draws it mid-run
+        self.pool.verify(expect=game_spaces())
         if not resume:
             self.pool.claim(
                 self.run_id,
@@ -285,7 +286,7 @@ class TrackerFinetuner(StageTrainer):
             ),
         )
         self.pool = Zoo.open(config.zoo)
-        self.pool.verify()
+        self.pool.verify(expect=game_spaces())
         if not self.pool.entries("target") or not self.pool.entries("tracker"):
             raise ZooError(f"pool {config.zoo} has no tracker or no target snapshot: run train_meta first")
         self.checkpoints = Zoo.create(self.run_dir / "checkpoint")

@@ -22,6 +22,7 @@ from sb3_avt.common.cli import (
     load_config,
     stage_parser,
 )
+from sb3_avt.envs.observations import game_spaces
 from sb3_avt.evaluation.trackers import DEFAULT_GAINS, TRACKER_NAMES, resolve_tracker
 from sb3_avt.measure.results import AdversarialFile
 from sb3_avt.pool.shipped import open_pool
@@ -80,7 +81,7 @@ def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[st
     config = load_config(parser, AdversarialConfig.from_preset, args.preset, overrides, args.print_config)
     try:
         zoo = open_pool(args.zoo)
-        zoo.verify()  # a bad entry fails here, before any episode
+        zoo.verify(expect=game_spaces())  # a bad entry fails here, before any episode
         trackers = {}
         for name in names:
             tracker = resolve_tracker(name, zoo, gains=args.gains)

@@ -14,7 +14,7 @@ from typing import Any
 from sb3_avt.baselines.follower import PrivilegedFollower
 from sb3_avt.common.cli import add_evaluation_arguments, command_line, positive_int, stage_parser
 from sb3_avt.common.torch_setup import configure_torch
-from sb3_avt.envs.observations import TrackerView
+from sb3_avt.envs.observations import TrackerView, game_spaces
 from sb3_avt.evaluation.meta import (
     curriculum,
     curriculum_steps,
@@ -67,7 +67,7 @@ def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[st
     needs_meta = "table" in args.parts or ("curriculum" in args.parts and "meta" in args.curriculum_trackers)
     try:
         zoo = open_pool(args.zoo)
-        zoo.verify()  # a bad entry fails here, before any episode
+        zoo.verify(expect=game_spaces())  # a bad entry fails here, before any episode
         view = TrackerView()
         if needs_meta:
             entry = meta_tracker_entry(zoo)

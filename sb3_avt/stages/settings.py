@@ -17,6 +17,7 @@ from sb3_avt.common.config_io import git_revision
 from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.envs.config import AUGMENT_LOOKS, MAX_IMAGE_SIZE, OBSERVATIONS, RENDERERS, EnvConfig
 from sb3_avt.envs.constants import MAX_RANDOM_OBSTACLES, MIN_IMAGE_SIZE
+from sb3_avt.envs.observations import game_spaces
 from sb3_avt.envs.scenes import SCENES
 from sb3_avt.evaluation.trackers import (
     ALGORITHMS,
@@ -114,7 +115,7 @@ def build_tracker(args: argparse.Namespace) -> tuple[ResolvedTracker, Any]:
     if args.zoo is not None:
         configure_torch(args.threads)
         zoo = open_pool(args.zoo)
-        zoo.verify()  # a bad entry fails here, before any episode
+        zoo.verify(expect=game_spaces())  # a bad entry fails here, before any episode
         name = args.pool_tracker
     elif args.model is not None:
         configure_torch(args.threads)

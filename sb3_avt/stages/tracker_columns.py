@@ -21,7 +21,7 @@ from sb3_avt.common.cli import (
 )
 from sb3_avt.common.config_io import git_revision
 from sb3_avt.common.torch_setup import configure_torch
-from sb3_avt.envs.observations import TrackerView
+from sb3_avt.envs.observations import TrackerView, game_spaces
 from sb3_avt.evaluation.columns import check_opponents, evaluate_columns, results_path, table_columns
 from sb3_avt.evaluation.paper import PAPER_TABLES, budget_key, method
 from sb3_avt.evaluation.ray_tasks import RayColumnTasks
@@ -104,7 +104,7 @@ def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[st
     configure_torch(args.threads)
     try:
         zoo = open_pool(args.zoo)
-        zoo.verify()  # a bad entry fails here, before any episode
+        zoo.verify(expect=game_spaces())  # a bad entry fails here, before any episode
         entry = tracker_entry(zoo, args.tracker, args.ablation)
         if args.step is not None:
             entry = zoo.get("tracker", args.step)
@@ -121,7 +121,7 @@ def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[st
             columns = pick_columns(columns, args.columns)
         opponents = open_pool(args.opponents) if args.opponents else zoo
         if opponents is not zoo:
-            opponents.verify()
+            opponents.verify(expect=game_spaces())
         check_opponents(opponents, columns)
         policy = zoo.load_policy(entry)
         view = TrackerView.of(policy.observation_space)
