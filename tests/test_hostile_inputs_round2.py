@@ -459,7 +459,15 @@ def test_an_entry_that_verifies_but_cannot_be_built_is_refused_at_the_start(
     argv = {
         "finetune_tracker": ["--no-progress", *_sets(zoo=zoo.root, run_dir=run_dir, wandb="disabled")],
         "distill": ["--no-progress", *_sets(zoo=zoo.root, run_dir=run_dir, wandb="disabled")],
-        "evaluate": ["--zoo", str(zoo.root), "--pool-tracker", "latest", "--settings", "nav-0", "--no-progress"],
+        "evaluate": [
+            "--zoo",
+            str(zoo.root),
+            "--pool-tracker",
+            "latest",
+            "--settings",
+            "nav-0",
+            "--no-progress",
+        ],
     }[stage]
     main = {"finetune_tracker": finetune_main, "distill": distill_main, "evaluate": evaluate_main}[stage]
     with pytest.raises(SystemExit) as e:
