@@ -477,3 +477,60 @@ def test_an_entry_that_verifies_but_cannot_be_built_is_refused_at_the_start(
     assert f"{bad_role}-0000000100-" in line and f"lists it as {bad_role!r} at step 100" in line
     assert "has action space Discrete(5), but Discrete(7) is the game's (valid)" in line
     assert not run_dir.exists()
+
+
+def test_a_fresh_run_into_a_pool_claimed_a_moment_ago_refuses(tmp_path: Path, capsys, tiny_meta) -> None:
+    """Two fresh runs into one new pool: the first's claim is in the manifest before it writes a
+    snapshot, so the second, which finds no entry yet, is refused by the claim, before any work."""
+    from sb3_avt.selfplay.trainer import AlternatingSelfPlay
+    from sb3_avt.train_meta import main as train_meta_main
+
+    zoo = Zoo.create(tmp_path / "zoo")
+    zoo.claim("first-1a2b3c4d")  # the first run, between its claim and its first snapshot
+    assert zoo.owner == "first-1a2b3c4d" and len(zoo) == 0
+    with pytest.raises(SystemExit) as e:
+        train_meta_main(
+            ["--no-progress", *_sets(zoo=zoo.root, run_dir=tmp_path / "second", wandb="disabled")]
+        )
+    line = _err_line(capsys)
+    assert e.value.code == 2 and f"pool {zoo.root} is claimed by run first-1a2b3c4d" in line
+    assert "pool_mode=append" in line and not (tmp_path / "second").exists()
+    assert Zoo.open(zoo.root).owner == "first-1a2b3c4d" and len(zoo) == 0
+    # A run refused after its claim (here: a bad entry found later) leaves the pool free again.
+    zoo.release("first-1a2b3c4d")
+    config = tiny_meta(tmp_path, total=100)
+    trainer = AlternatingSelfPlay(config, progress=False)
+    trainer.close()
+    assert Zoo.open(config.zoo).owner == trainer.run_id
+    # A resumed run checks the claim too: a pool another run claimed is never written by two owners.
+    data = json.loads((Path(config.zoo) / MANIFEST).read_text())
+    (Path(config.zoo) / MANIFEST).write_text(json.dumps({**data, "owner": "other-99999999"}))
+    with pytest.raises(
+        ValueError, match=r"is claimed by run other-99999999 .* writes into a pool of its own"
+    ):
+        AlternatingSelfPlay(config, resume=True, progress=False)
+
+
+def test_two_runs_claiming_one_pool_at_once_get_one_owner(tmp_path: Path) -> None:
+    import multiprocessing
+
+    zoo = Zoo.create(tmp_path / "zoo")
+    ctx = multiprocessing.get_context("fork")
+    go = ctx.Event()
+    runs = [ctx.Process(target=_claim_when, args=(zoo.root, f"run{k}-00000000", go)) for k in range(4)]
+    for p in runs:
+        p.start()
+    go.set()
+    for p in runs:
+        p.join(20)
+    assert sorted(p.exitcode for p in runs) == [0, 3, 3, 3]
+    assert Zoo.open(zoo.root).owner.startswith("run")
+
+
+def _claim_when(root: Path, run: str, go) -> None:
+    go.wait(10)
+    try:
+        Zoo.open(root).claim(run)
+    except ValueError:
+        os._exit(3)
+    os._exit(0)

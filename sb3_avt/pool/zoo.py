@@ -327,23 +327,57 @@ class Zoo:
             counts[e.run] = counts.get(e.run, 0) + 1
         return counts
 
-    def claim(self, run: str, share: bool = False, how: str = "") -> None:
-        """Check that a fresh run ``run`` may write into this pool.
+    @property
+    def owner(self) -> str:
+        """The run id of the run that claimed this pool as its own (:meth:`claim`; ``""``: none)."""
+        self._refresh()
+        return str(self._header.get("owner", ""))
 
-        Without ``share`` the pool must hold no entry of another run (a run's snapshots are its
-        opponents: two runs in one pool would train against each other's). ``how`` is appended
+    def claim(self, run: str, share: bool = False, how: str = "", resume: bool = False) -> None:
+        """Check that the run ``run`` may write into this pool, and (without ``share``) claim it as
+        the run's own, in one step under the pool's lock: of two fresh runs started at the same moment
+        into one new pool, the second is refused.
+
+        Without ``share`` the pool must be claimed by no other run, and a fresh run's pool must hold
+        no entry of another run (a run's snapshots are its opponents: two runs in one pool would train
+        against each other's); a resumed run (``resume``) checks only the claim. ``how`` is appended
         to the message (e.g. how to choose another pool or to share this one).
 
         Raises:
-            ValueError: in one line, naming the other runs and their entry counts.
+            ValueError: in one line, naming the other runs (and their entry counts) or the owner.
         """
-        others = {r: n for r, n in self.runs().items() if r != run}
-        if others and not share:
-            listed = ", ".join(f"{_run_name(r)}: {n}" for r, n in sorted(others.items()))
-            raise ValueError(
-                f"pool {self.root} holds entries of other runs ({listed}); a fresh run writes into a "
-                f"pool of its own{': ' + how if how else ''}"
-            )
+        how = f": {how}" if how else ""
+        with _lock(self.root):
+            self._stamp = None
+            others = {r: n for r, n in self.runs().items() if r != run}
+            if share:
+                return
+            if others and not resume:
+                listed = ", ".join(f"{_run_name(r)}: {n}" for r, n in sorted(others.items()))
+                raise ValueError(
+                    f"pool {self.root} holds entries of other runs ({listed}); a fresh run writes into a "
+                    f"pool of its own{how}"
+                )
+            owner = self._header.get("owner", "")
+            if owner and owner != run:
+                raise ValueError(
+                    f"pool {self.root} is claimed by run {owner} (started into it before this run); "
+                    f"run {run or '(without an id)'} writes into a pool of its own{how}"
+                )
+            if run and not owner:
+                self._header["owner"] = run
+                self._write_manifest(self._entries)
+                self._stamp = None
+
+    def release(self, run: str) -> None:
+        """Undo ``run``'s :meth:`claim` while the pool holds none of its entries (a run refused after
+        it claimed the pool, before it wrote anything), so the next run can have the pool."""
+        with _lock(self.root):
+            self._stamp = None
+            if self.owner == run and run not in self.runs():
+                del self._header["owner"]
+                self._write_manifest(self._entries)
+                self._stamp = None
 
     def free_step(self, roles: str | tuple[str, ...] | list[str], step: int, run: str) -> int:
         """The smallest step ``>= step`` at which ``run`` can add every role of ``roles`` without

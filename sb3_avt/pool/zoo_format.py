@@ -406,8 +406,9 @@ def check_manifest(data: Any, where: str, fmt: str, version: int) -> list[dict[s
             f"{where} is not a {fmt} manifest of version <= {version} "
             f"(format={data.get('format')!r}, version={got!r}; valid: format {fmt!r}, an int version 0..{version})"
         )
-    if not isinstance(data.get("name", ""), str):
-        raise ZooError(f"{where}: 'name' must be a string, got {_short(data['name'])}")
+    for key in ("name", "owner"):
+        if not isinstance(data.get(key, ""), str):
+            raise ZooError(f"{where}: {key!r} must be a string, got {_short(data[key])}")
     entries = data.get("entries", [])
     if not isinstance(entries, list):
         raise ZooError(f"{where}: 'entries' must be a list of entries, got {_short(entries)}")

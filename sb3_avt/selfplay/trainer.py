@@ -78,12 +78,22 @@ class AlternatingSelfPlay(StageTrainer):
         self.pool = Zoo.create(config.zoo)
         # a bad entry fails here, not when the tracker draws it mid-run
         self.pool.verify(expect=game_spaces())
-        if not resume:
-            self.pool.claim(
-                self.run_id,
-                share=config.pool_mode == "append",
-                how=f"--set zoo=zoo/<new name>, or --set pool_mode=append to share {config.zoo} with them",
-            )
+        # claimed (without pool_mode=append) in one step: two runs never both write into it as its owner
+        self.pool.claim(
+            self.run_id,
+            share=config.pool_mode == "append",
+            how=f"--set zoo=zoo/<new name>, or --set pool_mode=append to share {config.zoo} with them",
+            resume=resume,
+        )
+        try:
+            self._start(config, resume)
+        except BaseException:
+            if not resume:
+                self.pool.release(self.run_id)  # refused before it wrote: the pool is free again
+            raise
+
+    def _start(self, config: MetaConfig, resume: bool) -> None:
+        """The games, the three models and (a fresh run) the run's info and step-0 snapshots."""
         self.checkpoints = Zoo.create(self.run_dir / "checkpoint")
         set_random_seed(config.seed + self.state["interactions"])
         self.normalizers = restore_normalizers({r: config.ppo(r).gamma for r in ROLES}, self.state)
