@@ -16,7 +16,7 @@ import sys
 from pathlib import Path
 
 from sb3_avt.common.cli import add_backend_arguments, stage_parser
-from sb3_avt.stages.jobs import JobRunner, JobsConfig, summary
+from sb3_avt.stages.jobs import JobRunner, JobsConfig, default_logs, summary
 
 
 def main(argv: list[str] | None = None) -> list:
@@ -33,7 +33,7 @@ def main(argv: list[str] | None = None) -> list:
         config = JobsConfig.load(args.file).without(args.skip)
         runner = JobRunner(
             config,
-            args.logs or Path("runs/jobs") / args.file.stem,
+            args.logs or default_logs(args.file),
             args.backend,
             args.ray_address,
             args.resume,

@@ -534,3 +534,71 @@ def _claim_when(root: Path, run: str, go) -> None:
     except ValueError:
         os._exit(3)
     os._exit(0)
+
+
+def test_a_jobs_file_whose_stem_cannot_name_a_folder_writes_nothing(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys
+) -> None:
+    from sb3_avt.jobs import main as jobs_main
+
+    monkeypatch.chdir(tmp_path)
+    path = tmp_path / "...yaml"
+    path.write_text(json.dumps({"jobs": [{"name": "a", "stage": "evaluate", "args": ["--help"]}]}))
+    with pytest.raises(SystemExit) as e:
+        jobs_main([str(path)])
+    assert e.value.code == 2 and "its name '..' cannot name a logs folder" in _err_line(capsys)
+    assert sorted(os.listdir(tmp_path)) == ["...yaml"]  # no runs/, no jobs.json, no log
+
+
+def test_commands_in_job_logs_and_run_json_are_shell_quoted(tmp_path: Path) -> None:
+    import dataclasses
+    import shlex
+
+    from sb3_avt.common.config_io import resume_config, save_run_info
+    from sb3_avt.stages.jobs import Job, run_job
+
+    job = Job("quoted", "evaluate", ("--settings", "nav 0; touch x", "--no-progress"))
+    result = run_job(job, str(tmp_path), str(tmp_path / "quoted.log"))
+    first = (tmp_path / "quoted.log").read_text().splitlines()[0]
+    assert result.returncode == 2 and shlex.split(first.removeprefix("$ ")) == job.command()
+    assert not (tmp_path / "x").exists()
+
+    @dataclasses.dataclass
+    class Config:
+        steps: int = 1
+
+    argv = ["python", "-m", "sb3_avt.train_meta", "--set", "run_dir=a b", "--set", "x=$(y)"]
+    save_run_info(tmp_path / "run", Config(), 0, argv)
+    resume_config(tmp_path / "run", Config(), argv=[*argv, "--resume"])
+    info = json.loads((tmp_path / "run" / "run.json").read_text())
+    assert shlex.split(info["command"]) == argv
+    assert shlex.split(info["resumes"][0]["command"]) == [*argv, "--resume"]
+
+
+@pytest.mark.parametrize(
+    "saved",
+    [
+        {"jobs": "same", "results": [{"name": "a"}]},  # a result without its status
+        {"jobs": "same", "results": [{"name": "a", "status": "ok", "colour": 1}]},
+        {"jobs": "same"},
+        ["not", "an", "object"],
+        "{not json",
+    ],
+)
+def test_a_jobs_json_with_a_missing_or_bad_key_is_one_line(tmp_path: Path, capsys, saved: object) -> None:
+    from sb3_avt.common.config_io import to_dict
+    from sb3_avt.jobs import main as jobs_main
+    from sb3_avt.stages.jobs import JobsConfig
+
+    path = tmp_path / "jobs.yaml"
+    path.write_text(json.dumps({"jobs": [{"name": "a", "stage": "evaluate", "args": ["--help"]}]}))
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    if isinstance(saved, dict) and saved.get("jobs") == "same":
+        saved = {**saved, "jobs": to_dict(JobsConfig.load(path))["jobs"]}
+    text = saved if isinstance(saved, str) else json.dumps(saved)
+    (logs / "jobs.json").write_text(text)
+    with pytest.raises(SystemExit) as e:
+        jobs_main([str(path), "--logs", str(logs), "--resume"])
+    assert e.value.code == 2 and f"{logs / 'jobs.json'}" in _err_line(capsys)
+    assert sorted(os.listdir(logs)) == ["jobs.json"] and (logs / "jobs.json").read_text() == text

@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import shlex
 import subprocess
 import sys
 import tempfile
@@ -185,7 +186,7 @@ def save_run_info(run_dir: Path, config: Any, seed: int, argv: Sequence[str] | N
     run_dir.mkdir(parents=True, exist_ok=True)
     write_atomic(run_dir / "config.yaml", yaml.safe_dump(to_dict(config), sort_keys=False))
     info = {
-        "command": " ".join(argv if argv is not None else sys.orig_argv),
+        "command": shlex.join(argv if argv is not None else sys.orig_argv),
         "git_revision": git_revision(),
         "cpu": cpu_info(),  # timings and seeded runs compare only on the same processor
         "seed": seed,
@@ -254,7 +255,7 @@ def resume_config(
     info["resumes"] = [
         *resumes,
         {
-            "command": " ".join(argv if argv is not None else sys.orig_argv),
+            "command": shlex.join(argv if argv is not None else sys.orig_argv),
             "git_revision": git_revision(),
             "cpu": cpu_info(),  # a resumed run may continue on another processor
             "budget": {k: list(v) for k, v in budget.items()},

@@ -33,6 +33,7 @@ import json
 import os
 import re
 import resource
+import shlex
 import subprocess
 import sys
 import time
@@ -181,7 +182,7 @@ def run_job(job: Job, cwd: str, log: str, attempt: int = 1) -> JobResult:
     Path(log).parent.mkdir(parents=True, exist_ok=True)
     command = job.command(attempt)
     with open(log, "x") as out:  # never over another attempt's log
-        out.write(f"$ {' '.join(command)}\n")
+        out.write(f"$ {shlex.join(command)}\n")
         out.flush()
         code = subprocess.call(
             command, cwd=cwd, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL
@@ -190,6 +191,45 @@ def run_job(job: Job, cwd: str, log: str, attempt: int = 1) -> JobResult:
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     status = "ok" if code == 0 else "failed"
     return JobResult(job.name, status, code, time.perf_counter() - began, cpu, log, command, attempt)
+
+
+def default_logs(file: str | Path) -> Path:
+    """``runs/jobs/<file's stem>``, the logs folder of a jobs file run without ``--logs``.
+
+    Raises:
+        ValueError: the stem cannot name a folder inside ``runs/jobs`` (e.g. ``...yaml``'s ``..``).
+    """
+    stem = Path(file).stem
+    if not _NAME.match(stem):
+        raise ValueError(
+            f"jobs file {file}: its name {stem!r} cannot name a logs folder in runs/jobs; valid: a file "
+            "name starting with a letter or digit (letters, digits, '_', '.', '-'), or --logs FOLDER"
+        )
+    return Path("runs/jobs") / stem
+
+
+def _recorded(path: Path, config: JobsConfig) -> list[JobResult]:
+    """The results an existing ``jobs.json`` records for the jobs of ``config``.
+
+    Raises:
+        ValueError: in one line: the file is unreadable, not of this runner, or of other jobs.
+    """
+    try:
+        saved = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, ValueError) as e:
+        raise ValueError(f"{path} is unreadable ({e}); valid: a jobs.json this runner wrote") from None
+    if not isinstance(saved, dict) or not isinstance(saved.get("results"), list):
+        raise ValueError(
+            f"{path}: valid: a JSON object with a list 'results' (a jobs.json this runner wrote)"
+        )
+    if saved.get("jobs") != to_dict(config)["jobs"]:
+        raise ValueError(f"{path} records other jobs than this file; valid: the same jobs file")
+    try:
+        return [build(JobResult, r, where=f"{path}: results[{k}]") for k, r in enumerate(saved["results"])]
+    except (TypeError, ValueError) as e:
+        raise ValueError(
+            f"{path}: {' '.join(str(e).split())}; valid: a jobs.json this runner wrote"
+        ) from None
 
 
 def _ray_job(job: dict, cwd: str, log: str, attempt: int, *upstream: dict) -> dict:
@@ -233,11 +273,7 @@ class JobRunner:
         if path.exists():
             if not resume:
                 raise ValueError(f"{path} exists (another run's); valid: --resume, or another --logs folder")
-            saved = json.loads(path.read_text())
-            if saved.get("jobs") != to_dict(config)["jobs"]:
-                raise ValueError(f"{path} records other jobs than this file; valid: the same jobs file")
-            for r in saved["results"]:
-                result = JobResult(**r)
+            for result in _recorded(path, config):
                 self.attempts[result.name] = result.attempt
                 if result.status == "ok":
                     self.done[result.name] = result
@@ -337,6 +373,7 @@ __all__ = [
     "JobResult",
     "JobRunner",
     "JobsConfig",
+    "default_logs",
     "run_job",
     "summary",
 ]
