@@ -602,3 +602,38 @@ def test_a_jobs_json_with_a_missing_or_bad_key_is_one_line(tmp_path: Path, capsy
         jobs_main([str(path), "--logs", str(logs), "--resume"])
     assert e.value.code == 2 and f"{logs / 'jobs.json'}" in _err_line(capsys)
     assert sorted(os.listdir(logs)) == ["jobs.json"] and (logs / "jobs.json").read_text() == text
+
+
+def test_the_next_writer_removes_what_a_killed_write_left_and_never_a_listed_file(
+    pool: Zoo, meta_model
+) -> None:
+    root, first = pool.root, pool.get("target", 0)
+    listed_tmp = root / "target" / ".tmp-listed.zip"  # a listed file of a temporary's name (hand-made)
+    (root / pool.get("target", 100).file).rename(listed_tmp)
+    pool = _edit(pool, 100, file="target/.tmp-listed.zip")
+    data = (root / first.file).read_bytes()
+    orphan = root / "target" / f"target-0000000200-{hashlib.sha256(data).hexdigest()[:12]}.zip"
+    left = {
+        root / ".tmp-dead.json": b"{",  # a manifest write killed before its os.replace
+        root / "target" / ".tmp-dead.zip": b"partial",  # a checkpoint killed while saved
+        orphan: data,  # moved into place, killed before it was listed
+        root / "target" / "target-0000000300-000000000000.zip": data,  # its name's hash is not its own
+        root / "target" / "notes.txt": b"mine",
+        root / ".tmp-live.json": b"{",  # newer than the writer's lock: a live writer's
+    }
+    for path, content in left.items():
+        path.write_bytes(content)
+        later = time.time() + (3600 if path.name == ".tmp-live.json" else -3600)
+        os.utime(path, (later, later))
+    with pytest.warns(
+        UserWarning, match=r"found 2 temporary files and 1 unlisted checkpoints .* 2 files no entry"
+    ):
+        assert pool.verify() == []  # verify reports, removes nothing
+    assert all(p.exists() for p in left)
+    with pytest.warns(UserWarning, match=r"removed 2 temporary files and 1 unlisted checkpoints"):
+        pool.add("target", meta_model("target", 4), 400, optimizer=False)
+    gone = {root / ".tmp-dead.json", root / "target" / ".tmp-dead.zip", orphan}
+    assert not any(p.exists() for p in gone) and all(p.exists() for p in set(left) - gone)
+    assert listed_tmp.is_file() and (root / first.file).is_file()
+    assert [e.step for e in pool.entries()] == [0, 100, 400]
+    assert Zoo.open(root).verify(raise_errors=False) == []

@@ -274,8 +274,8 @@ def test_manifest_entries_outside_the_pool_are_never_deleted(pool, meta_model, w
     assert zoo.path_of(entry).parent == zoo.root / "target"
     zoo.load_policy(entry)  # the replacement is a proper entry
     assert victim.read_bytes() == b"not the pool's"
-    cleaned = zoo.clean()  # the files the edited entries listed before, now unlisted
-    assert cleaned and all(p.parent == zoo.root / "target" for p in cleaned)
+    # the files the edited entries listed before, now unlisted: the pool's own, so add() removed them
+    assert zoo.clean() == [] and [p.name for p in (zoo.root / "target").iterdir()] == [Path(entry.file).name]
     assert victim.read_bytes() == b"not the pool's"
 
 

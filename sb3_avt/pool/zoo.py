@@ -47,6 +47,7 @@ import hashlib
 import inspect
 import json
 import os
+import time
 import uuid
 import warnings
 from collections import OrderedDict
@@ -67,6 +68,8 @@ from sb3_avt.pool.files import MAX_FILE_BYTES, read_regular
 from sb3_avt.pool.files import load_tensors as _load_tensors
 from sb3_avt.pool.files import open_archive as _archive
 from sb3_avt.pool.files import stored_size as _stored_size
+from sb3_avt.pool.leftovers import TMP_PREFIX as _TMP_PREFIX
+from sb3_avt.pool.leftovers import Leftovers, find_leftovers
 from sb3_avt.pool.zoo_format import (  # noqa: F401 - re-exported
     DEFAULT_ALGORITHMS,
     FIRST_PARTY,
@@ -101,7 +104,6 @@ FORMAT = "sb3_avt.zoo"
 FORMAT_VERSION = 1
 STRATEGIES = ("latest", "uniform", "mostly_latest")
 DEFAULT_P_LATEST = 0.5
-_TMP_PREFIX = ".tmp-"
 #: Most bytes of a manifest (an entry takes about 3 kB; the largest shipped manifest has 100 kB).
 MAX_MANIFEST_BYTES = 64 * 2**20
 
@@ -246,6 +248,7 @@ class Zoo:
             raise ValueError(f"cache_size must be >= 0, got {cache_size}")
         self.cache_size = cache_size
         self._cache: OrderedDict[tuple[str, str, str], BasePolicy] = OrderedDict()
+        self._reported: set[Path] = set()  # unknown files a warning named already
         self._stamp: tuple[int, int, int] | None = None
         self._entries: list[Entry] = []
         self._header: dict[str, Any] = {}
@@ -506,7 +509,7 @@ class Zoo:
         folder.mkdir(exist_ok=True)
         with _lock(self.root):
             self._stamp = None
-            self._refresh()
+            self._sweep()
             old = next((e for e in self._entries if e.key == (role, step)), None)
             if old is not None and if_exists == "skip":
                 return old
@@ -559,7 +562,7 @@ class Zoo:
         folder.mkdir(exist_ok=True)
         with _lock(self.root):
             self._stamp = None
-            self._refresh()
+            self._sweep()
             old = next((e for e in self._entries if e.key == entry.key), None)
             if old is not None:
                 raise ZooError(
@@ -626,16 +629,42 @@ class Zoo:
             self._stamp = None
             listed = {self.root / e.file for e in self.entries()}
             orphans = [p for p in self.root.glob(f"{_TMP_PREFIX}*") if p.is_file()]
-            for role in ROLES:
-                try:
-                    folder = pool_path(self.root, role, folder=True)
-                except ZooError as e:
-                    warnings.warn(f"{e}: clean() skips it", UserWarning, stacklevel=2)
-                    continue
+            for folder in self._folders("clean()"):
                 orphans += [p for p in folder.glob("*") if p.is_file() and p not in listed]
             for p in orphans:
                 pool_path(self.root, p.relative_to(self.root)).unlink(missing_ok=True)
         return orphans
+
+    def _folders(self, who: str) -> list[Path]:
+        """The role folders there are, each checked to lie inside the pool (else skipped, with a warning)."""
+        folders = []
+        for role in ROLES:
+            try:
+                folder = pool_path(self.root, role, folder=True)
+            except ZooError as e:
+                warnings.warn(f"{e}: {who} skips it", UserWarning, stacklevel=3)
+                continue
+            if folder.is_dir():
+                folders.append(folder)
+        return folders
+
+    def _leftovers(self) -> Leftovers:
+        """What interrupted writes left (:mod:`~sb3_avt.pool.leftovers`); under the lock, every
+        temporary file is a dead writer's (a live one writes its own only after taking the lock)."""
+        listed = {self.root / e.file for e in self.entries()}
+        return find_leftovers(self.root, self._folders("the search for leftovers"), listed, time.time_ns())
+
+    def _sweep(self) -> None:
+        """Before a write, under the lock: delete what a killed writer left (its temporary files and
+        the checkpoints it never listed), and warn once about files no entry lists. A listed file
+        is never touched."""
+        found = self._leftovers()
+        for path in (*found.temporary, *found.orphans):
+            pool_path(self.root, path.relative_to(self.root)).unlink(missing_ok=True)
+        new = set(found.unknown) - self._reported
+        self._reported |= new
+        if found.temporary or found.orphans or new:
+            warnings.warn(found.describe(self.root, removed=True), UserWarning, stacklevel=3)
 
     def verify(
         self,
@@ -667,6 +696,9 @@ class Zoo:
                 problems.append(str(e))
         if problems and raise_errors:
             raise ZooError(f"pool {self.root} has {len(problems)} bad entries: " + "; ".join(problems))
+        found = self._leftovers()
+        if found:  # the next writer removes what an interrupted write left; unknown files stay
+            warnings.warn(found.describe(self.root, removed=False), UserWarning, stacklevel=2)
         return problems
 
     def _verified(self, entry: Entry) -> bytes:
