@@ -15,14 +15,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from sb3_avt.common.cli import stage_parser
+from sb3_avt.common.cli import output_folder, stage_parser
 from sb3_avt.pool.zoo import ZooError
 from sb3_avt.stages.demo import TRACKERS, run_demo
 
 
 def main(argv: list[str] | None = None) -> dict:
     parser = stage_parser("sb3_avt.demo", __doc__)
-    parser.add_argument("--out", type=Path, default=Path("outputs/demo"), help="output folder")
+    parser.add_argument("--out", type=output_folder, default=Path("outputs/demo"), help="output folder")
     parser.add_argument("--distractors", type=int, default=2, help="scripted distractors (0..4)")
     parser.add_argument("--seed", type=int, default=0, help="episode seed")
     parser.add_argument("--steps", type=int, default=500, help="episode length limit")

@@ -352,15 +352,16 @@ def test_train_meta_refuses_a_zoo_or_run_dir_that_is_a_file(tmp_path: Path, caps
         (["--seed", "-1"], "'-1' invalid; valid: an int in 0..4294967295"),
         (["--seed", str(2**32)], "invalid; valid: an int in 0..4294967295"),
         (["--out", "{file}/out"], "cannot be written: {file} is not a folder"),
-        (["--out", "{file}"], "is a file; valid: a folder"),
+        (["--out", "{folder}"], "is not a regular file (a folder?); valid: a file"),
     ],
 )
 def test_evaluate_refuses_a_bad_seed_or_out_before_any_episode(
     tmp_path: Path, capsys, option: list[str], message: str
 ) -> None:
-    file = tmp_path / "a_file"
+    file, folder = tmp_path / "a_file", tmp_path / "a_folder"
     file.write_text("x")
-    option = [o.format(file=file) for o in option]
+    folder.mkdir()
+    option = [o.format(file=file, folder=folder) for o in option]
     with pytest.raises(SystemExit) as e:
         evaluate_main(["--settings", "nav-0", "--episodes", "1", "--no-progress", *option])
     assert e.value.code == 2 and message.format(file=file) in _err_line(capsys)
@@ -637,3 +638,51 @@ def test_the_next_writer_removes_what_a_killed_write_left_and_never_a_listed_fil
     assert listed_tmp.is_file() and (root / first.file).is_file()
     assert [e.step for e in pool.entries()] == [0, 100, 400]
     assert Zoo.open(root).verify(raise_errors=False) == []
+
+
+def test_two_evaluate_runs_into_one_out_keep_both_settings(tmp_path: Path) -> None:
+    from sb3_avt.measure.results import load_results
+
+    out = tmp_path / "follower.json"
+    common = [
+        "--tracker",
+        "follower",
+        "--episodes",
+        "1",
+        "--max-steps",
+        "5",
+        "--no-progress",
+        "--out",
+        str(out),
+    ]
+    evaluate_main(["--settings", "nav-0", *common])
+    evaluate_main(["--settings", "nav-1", *common])  # an existing --out file is fine, and kept
+    assert set(load_results(out)[0]) == {"nav-0", "nav-1"}
+    evaluate_main(["--settings", "nav-1", "--seed", "3", *common])  # another evaluation replaces it
+    assert set(load_results(out)[0]) == {"nav-1"}
+    assert (tmp_path / ".follower.json.lock").exists()  # the read-modify-write ran under the lock
+
+
+@pytest.mark.parametrize(
+    ("module", "argv"),
+    [
+        ("sb3_avt.compare", ["results/a.json", "--out", "{folder}"]),
+        ("sb3_avt.baselines.tune", ["--out", "{folder}"]),
+        ("sb3_avt.reporting.curves", ["runs/a", "--out", "{folder}"]),
+        ("sb3_avt.demo", ["--out", "{file}"]),
+        ("sb3_avt.adversarial_test", ["--out", "{file}"]),
+        ("sb3_avt.evaluate", ["--tracker", "follower", "--out", "{folder}"]),
+    ],
+)
+def test_every_out_is_checked_before_any_work(tmp_path: Path, capsys, module: str, argv: list[str]) -> None:
+    import importlib
+
+    file, folder = tmp_path / "a_file", tmp_path / "a_folder"
+    file.write_text("x")
+    folder.mkdir()
+    main = importlib.import_module(module).main
+    with pytest.raises(SystemExit) as e:
+        main([a.format(file=file, folder=folder) for a in argv])
+    line = _err_line(capsys)
+    assert e.value.code == 2 and "--out=" in line and ("valid: a folder" in line or "valid: a file" in line)
+    assert file.read_text() == "x" and os.listdir(folder) == []

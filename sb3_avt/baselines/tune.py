@@ -31,7 +31,7 @@ import numpy as np
 
 from sb3_avt.baselines.box_controller import BoxController, save_gains
 from sb3_avt.baselines.two_stage import PASSIVE_TRACKERS, TwoStageTracker
-from sb3_avt.common.cli import stage_parser
+from sb3_avt.common.cli import output_file, stage_parser
 from sb3_avt.envs import parallel_env
 from sb3_avt.envs.constants import RHO_STAR
 from sb3_avt.measure.runner import evaluate
@@ -150,7 +150,7 @@ def _parser() -> argparse.ArgumentParser:
         default=["{}"],
         help="OpenCV parameter sets to try, as JSON, e.g. '{}' '{\"detect_thresh\": 0.15}' (default: {})",
     )
-    p.add_argument("--out", type=Path, default=DEFAULT_GAINS_PATH)
+    p.add_argument("--out", type=output_file, default=DEFAULT_GAINS_PATH)
     return p
 
 

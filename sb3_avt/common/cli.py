@@ -22,7 +22,7 @@ from typing import Any, NoReturn, TypeVar
 
 import yaml
 
-from sb3_avt.common.validate import require_writable
+from sb3_avt.common.validate import require_writable, require_writable_file
 
 T = TypeVar("T")
 
@@ -71,11 +71,16 @@ def add_config_arguments(
 
 
 def add_evaluation_arguments(
-    parser: argparse.ArgumentParser, out: Path | None, episodes: int = 100, out_help: str = "output folder"
+    parser: argparse.ArgumentParser,
+    out: Path | None,
+    episodes: int = 100,
+    out_help: str = "output folder",
+    out_type: Callable[[str], Path] | None = None,
 ) -> None:
     """The options every evaluation entry point shares, declared once: ``--episodes`` (a positive
     int), ``--seed`` (episode ``i`` uses env seed ``seed + i``), ``--out`` (default ``out``;
-    ``None``: no default) and ``--no-progress``."""
+    ``None``: no default; a folder, checked by :func:`output_folder`, unless ``out_type`` says
+    otherwise, e.g. :func:`output_file`) and ``--no-progress``."""
     parser.add_argument(
         "--episodes", type=positive_int, default=episodes, help=f"episodes per setting (default: {episodes})"
     )
@@ -83,7 +88,7 @@ def add_evaluation_arguments(
         "--seed", type=int_in(0, MAX_SEED), default=0, help="episode i uses env seed seed + i (default: 0)"
     )
     default = "" if out is None else f" (default: {out.as_posix()})"
-    parser.add_argument("--out", type=output_folder, default=out, help=out_help + default)
+    parser.add_argument("--out", type=out_type or output_folder, default=out, help=out_help + default)
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
@@ -141,6 +146,16 @@ def output_folder(text: str) -> Path:
     any evaluation runs, so its results are never lost to a bad ``--out``)."""
     try:
         require_writable(text, "--out")
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+    return Path(text)
+
+
+def output_file(text: str) -> Path:
+    """An argparse ``type``: a file that can be (re)written, in a folder that exists or can be made
+    (checked before any work, as :func:`output_folder`)."""
+    try:
+        require_writable_file(text, "--out")
     except ValueError as e:
         raise argparse.ArgumentTypeError(str(e)) from None
     return Path(text)

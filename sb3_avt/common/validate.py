@@ -6,7 +6,14 @@ import os
 from pathlib import Path
 from typing import Any
 
-__all__ = ["is_positive_int", "require_apart", "require_folder", "require_positive_ints", "require_writable"]
+__all__ = [
+    "is_positive_int",
+    "require_apart",
+    "require_folder",
+    "require_positive_ints",
+    "require_writable",
+    "require_writable_file",
+]
 
 
 def is_positive_int(value: Any) -> bool:
@@ -34,14 +41,31 @@ def require_writable(path: str | os.PathLike, name: str) -> None:
     """``ValueError`` unless the folder ``path`` (the option ``name``) exists and is writable, or can
     be made: its nearest existing parent is a writable folder."""
     require_folder(path, name)
-    here = Path(path).absolute()
+    _require_makeable(Path(path), name, str(path), "a writable folder")
+
+
+def require_writable_file(path: str | os.PathLike, name: str) -> None:
+    """``ValueError`` unless ``path`` (the option ``name``) is a file that can be (re)written: a
+    writable regular file, or none yet in a folder that exists and is writable, or can be made."""
+    path = Path(path)
+    if path.exists() and not path.is_file():
+        raise ValueError(
+            f"{name}={str(path)!r} is not a regular file (a folder?); valid: a file (new or existing)"
+        )
+    if path.exists() and not os.access(path, os.W_OK):
+        raise ValueError(f"{name}={str(path)!r} cannot be written: it is read-only; valid: a writable file")
+    _require_makeable(path.absolute().parent, name, str(path), "a file in a writable folder")
+
+
+def _require_makeable(folder: Path, name: str, shown: str, valid: str) -> None:
+    """``ValueError`` unless ``folder`` is a writable folder, or can be made: its nearest existing
+    parent is one."""
+    here = folder.absolute()
     while not here.exists():
         here = here.parent
     if not here.is_dir() or not os.access(here, os.W_OK | os.X_OK):
         what = "not a folder" if not here.is_dir() else "not writable"
-        raise ValueError(
-            f"{name}={str(path)!r} cannot be written: {here} is {what}; valid: a writable folder"
-        )
+        raise ValueError(f"{name}={shown!r} cannot be written: {here} is {what}; valid: {valid}")
 
 
 def require_apart(pool: str | os.PathLike, run_dir: str | os.PathLike, names: tuple[str, str]) -> None:

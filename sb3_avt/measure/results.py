@@ -41,6 +41,7 @@ from pathlib import Path
 from typing import Any, ClassVar, TypeVar
 
 from sb3_avt.common.config_io import write_atomic
+from sb3_avt.common.file_lock import locked
 from sb3_avt.measure.runner import EvaluationResult
 
 #: The version of every results file this code writes (and the only one it reads).
@@ -393,6 +394,33 @@ def save_results(results: Results, path: str | Path, metadata: Mapping[str, Any]
     SettingsFile(dict(metadata or {}), {r.setting: r for r in items}).write(path)  # type: ignore[union-attr]
 
 
+def update_results(results: Results, path: str | Path, metadata: Mapping[str, Any]) -> None:
+    """:func:`save_results`, keeping the settings the file at ``path`` holds and this run did not
+    measure when it records the same evaluation (its metadata equal to ``metadata`` but for the
+    command and git revision; another evaluation's file is replaced, as before). The file is read
+    and rewritten under a lock (:func:`~sb3_avt.common.file_lock.locked`): of two runs into one
+    file, neither loses the other's settings."""
+    items = results.values() if isinstance(results, Mapping) else results
+    mine = {r.setting: r for r in items}  # type: ignore[union-attr]
+    with locked(path):
+        kept: dict[str, EvaluationResult] = {}
+        if Path(path).is_file():
+            try:
+                old, old_metadata = load_results(path)
+            except ValueError:  # not a results file of ours: replaced, as before
+                old, old_metadata = {}, {}
+            if _same_evaluation(old_metadata, metadata):
+                kept = old
+        save_results({**kept, **mine}, path, metadata)
+
+
+def _same_evaluation(a: Mapping[str, Any], b: Mapping[str, Any]) -> bool:
+    ignored = ("command", "git_revision")
+    return {k: v for k, v in a.items() if k not in ignored} == {
+        k: v for k, v in json.loads(json.dumps(b)).items() if k not in ignored
+    }
+
+
 def load_results(path: str | Path) -> tuple[dict[str, EvaluationResult], dict[str, Any]]:
     """Results keyed by setting, and the metadata, of a :class:`SettingsFile`."""
     document = SettingsFile.read(path)
@@ -414,6 +442,7 @@ __all__ = [
     "load_results",
     "read_document",
     "save_results",
+    "update_results",
     "upgrade",
     "write_json",
 ]

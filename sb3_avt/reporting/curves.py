@@ -33,7 +33,7 @@ from pathlib import Path
 
 import matplotlib
 
-from sb3_avt.common.cli import stage_parser
+from sb3_avt.common.cli import output_file, stage_parser
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -189,7 +189,7 @@ def main(argv: list[str] | None = None) -> Path:
         default="step",
         help="x axis: step (default), wall (minutes since the run's first point) or a tag, e.g. train/updates",
     )
-    parser.add_argument("--out", type=Path, help="the PNG (default: <first run_dir>/curves.png)")
+    parser.add_argument("--out", type=output_file, help="the PNG (default: <first run_dir>/curves.png)")
     args = parser.parse_args(argv)
     if args.window < 1:
         parser.error(f"--window {args.window}: valid: a positive int")

@@ -20,6 +20,7 @@ from sb3_avt.common.cli import (
     add_config_arguments,
     command_line,
     load_config,
+    output_folder,
     stage_parser,
 )
 from sb3_avt.envs.observations import game_spaces
@@ -49,7 +50,9 @@ def make_parser(description: str = __doc__) -> argparse.ArgumentParser:
     add_config_arguments(parser, default_preset="paper", resume=False, example="interactions=20000")
     parser.add_argument("--interactions", type=int, help="adversarial learning interactions per seed")
     parser.add_argument("--seeds", type=int, nargs="+", help="one run per seed")
-    parser.add_argument("--out", type=Path, default=Path("results/adversarial"), help="output folder")
+    parser.add_argument(
+        "--out", type=output_folder, default=Path("results/adversarial"), help="output folder"
+    )
     add_backend_arguments(parser, "seeds (the config's threads each)")
     parser.add_argument(
         "--combine",

@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from sb3_avt.common.cli import stage_parser
+from sb3_avt.common.cli import output_file, stage_parser
 from sb3_avt.common.config_io import write_atomic
 from sb3_avt.reporting.difference import METRICS, difference_markdown, differences
 from sb3_avt.reporting.results_readme import read_measured
@@ -25,7 +25,7 @@ def make_parser(description: str = __doc__) -> argparse.ArgumentParser:
         "--metrics", nargs="+", default=["AR", "SR"], choices=METRICS, help="what to compare (default: AR SR)"
     )
     p.add_argument("--labels", nargs=2, default=["A", "B"], metavar=("A", "B"), help="column labels")
-    p.add_argument("--out", type=Path, help="also write the table (Markdown) to this file")
+    p.add_argument("--out", type=output_file, help="also write the table (Markdown) to this file")
     return p
 
 

@@ -12,7 +12,14 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from sb3_avt.common.cli import add_evaluation_arguments, command_line, int_in, positive_int, stage_parser
+from sb3_avt.common.cli import (
+    add_evaluation_arguments,
+    command_line,
+    int_in,
+    output_file,
+    positive_int,
+    stage_parser,
+)
 from sb3_avt.common.config_io import git_revision
 from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.envs.config import AUGMENT_LOOKS, MAX_IMAGE_SIZE, OBSERVATIONS, RENDERERS, EnvConfig
@@ -27,7 +34,7 @@ from sb3_avt.evaluation.trackers import (
     resolve_tracker,
 )
 from sb3_avt.evaluation.videos import add_video_arguments, write_failure_videos
-from sb3_avt.measure.results import save_results
+from sb3_avt.measure.results import update_results
 from sb3_avt.measure.runner import EvaluationResult, Setting, evaluate_settings
 from sb3_avt.pool.shipped import open_pool
 from sb3_avt.reporting.tables import print_table
@@ -73,7 +80,7 @@ def make_parser(description: str = __doc__) -> argparse.ArgumentParser:
     p.add_argument(
         "--settings", nargs="+", default=list(DEFAULT_SETTINGS), help="e.g. nav-0 nav-2 (default: nav-0..4)"
     )
-    add_evaluation_arguments(p, None, out_help="write the results as JSON here")
+    add_evaluation_arguments(p, None, out_help="write the results as JSON here", out_type=output_file)
     p.add_argument("--scene", choices=sorted(SCENES), default="simple_room")
     p.add_argument(
         "--observation", choices=OBSERVATIONS, help="tracker input (default: state, or the model's)"
@@ -187,7 +194,7 @@ def run(
     def save(result: EvaluationResult) -> None:
         results[result.setting] = result
         if args.out is not None:  # after every setting, so a long run keeps what it finished
-            save_results(results, args.out, metadata)
+            update_results(results, args.out, metadata)  # under a lock: another run's settings stay
         if args.videos is not None:
             entries = write_failure_videos(
                 tracker, result, args.videos, args.videos_per_kind, None, env_kwargs, args.deterministic
