@@ -643,7 +643,7 @@ def test_the_next_writer_removes_what_a_killed_write_left_and_never_a_listed_fil
 def test_two_evaluate_runs_into_one_out_keep_both_settings(tmp_path: Path) -> None:
     from sb3_avt.measure.results import load_results
 
-    out = tmp_path / "follower.json"
+    out = tmp_path / "new" / "follower.json"  # its folder is made
     common = [
         "--tracker",
         "follower",
@@ -660,7 +660,7 @@ def test_two_evaluate_runs_into_one_out_keep_both_settings(tmp_path: Path) -> No
     assert set(load_results(out)[0]) == {"nav-0", "nav-1"}
     evaluate_main(["--settings", "nav-1", "--seed", "3", *common])  # another evaluation replaces it
     assert set(load_results(out)[0]) == {"nav-1"}
-    assert (tmp_path / ".follower.json.lock").exists()  # the read-modify-write ran under the lock
+    assert (out.parent / ".follower.json.lock").exists()  # the read-modify-write ran under the lock
 
 
 @pytest.mark.parametrize(

@@ -402,6 +402,7 @@ def update_results(results: Results, path: str | Path, metadata: Mapping[str, An
     file, neither loses the other's settings."""
     items = results.values() if isinstance(results, Mapping) else results
     mine = {r.setting: r for r in items}  # type: ignore[union-attr]
+    Path(path).parent.mkdir(parents=True, exist_ok=True)  # the lock file lies beside it
     with locked(path):
         kept: dict[str, EvaluationResult] = {}
         if Path(path).is_file():
