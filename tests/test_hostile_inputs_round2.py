@@ -352,15 +352,16 @@ def test_train_meta_refuses_a_zoo_or_run_dir_that_is_a_file(tmp_path: Path, caps
         (["--seed", "-1"], "'-1' invalid; valid: an int in 0..4294967295"),
         (["--seed", str(2**32)], "invalid; valid: an int in 0..4294967295"),
         (["--out", "{file}/out"], "cannot be written: {file} is not a folder"),
-        (["--out", "{file}"], "is a file; valid: a folder"),
+        (["--out", "{folder}"], "is not a regular file (a folder?); valid: a file"),
     ],
 )
 def test_evaluate_refuses_a_bad_seed_or_out_before_any_episode(
     tmp_path: Path, capsys, option: list[str], message: str
 ) -> None:
-    file = tmp_path / "a_file"
+    file, folder = tmp_path / "a_file", tmp_path / "a_folder"
     file.write_text("x")
-    option = [o.format(file=file) for o in option]
+    folder.mkdir()
+    option = [o.format(file=file, folder=folder) for o in option]
     with pytest.raises(SystemExit) as e:
         evaluate_main(["--settings", "nav-0", "--episodes", "1", "--no-progress", *option])
     assert e.value.code == 2 and message.format(file=file) in _err_line(capsys)
@@ -427,3 +428,261 @@ def test_results_files_with_bad_numbers_or_table_syntax_are_refused(
         read_document(path)
     assert "\n" not in str(e.value)
     TableFile.of({"method": "sarl|cpu budget (77 min)", "rows": {"Nav-0": {"AR": 1.0, "AR_se": 0.0}}})
+
+
+# ----------------------------------------------------------------------------- round 2, second part
+def _game_pool(root: Path, meta_model, bad_role: str) -> Zoo:
+    """A pool a stage can start from (target, distractor, a self-play and a meta tracker), where the
+    ``bad_role`` entry at step 100 has the action space Discrete(5): it verifies, but cannot play."""
+    zoo = Zoo.create(root)
+    for role in ("target", "distractor", "tracker"):
+        zoo.add(role, meta_model(role, 1), 0, optimizer=False)
+        zoo.add(role, meta_model(role, 2, actions=5 if role == bad_role else 7), 100, optimizer=False)
+    zoo.add("tracker", meta_model("tracker", 3), 150, metrics={"meta_tracker": True}, optimizer=False)
+    assert zoo.verify() == []
+    return zoo
+
+
+def _sets(**values: object) -> list[str]:
+    return [x for k, v in values.items() for x in ("--set", f"{k}={v}")]
+
+
+@pytest.mark.parametrize("stage", ["finetune_tracker", "distill", "evaluate"])
+@pytest.mark.parametrize("bad_role", ["tracker", "target"])
+def test_an_entry_that_verifies_but_cannot_be_built_is_refused_at_the_start(
+    tmp_path: Path, meta_model, capsys, stage: str, bad_role: str
+) -> None:
+    from sb3_avt.distill.__main__ import main as distill_main
+    from sb3_avt.finetune_tracker import main as finetune_main
+
+    zoo = _game_pool(tmp_path / "pool", meta_model, bad_role)
+    run_dir = tmp_path / "run"
+    argv = {
+        "finetune_tracker": ["--no-progress", *_sets(zoo=zoo.root, run_dir=run_dir, wandb="disabled")],
+        "distill": ["--no-progress", *_sets(zoo=zoo.root, run_dir=run_dir, wandb="disabled")],
+        "evaluate": [
+            "--zoo",
+            str(zoo.root),
+            "--pool-tracker",
+            "latest",
+            "--settings",
+            "nav-0",
+            "--no-progress",
+        ],
+    }[stage]
+    main = {"finetune_tracker": finetune_main, "distill": distill_main, "evaluate": evaluate_main}[stage]
+    with pytest.raises(SystemExit) as e:
+        main([*argv, "--episodes", "1"] if stage == "evaluate" else argv)
+    line = _err_line(capsys)
+    assert e.value.code == 2
+    assert f"{bad_role}-0000000100-" in line and f"lists it as {bad_role!r} at step 100" in line
+    assert "has action space Discrete(5), but Discrete(7) is the game's (valid)" in line
+    assert not run_dir.exists()
+
+
+def test_a_fresh_run_into_a_pool_claimed_a_moment_ago_refuses(tmp_path: Path, capsys, tiny_meta) -> None:
+    """Two fresh runs into one new pool: the first's claim is in the manifest before it writes a
+    snapshot, so the second, which finds no entry yet, is refused by the claim, before any work."""
+    from sb3_avt.selfplay.trainer import AlternatingSelfPlay
+    from sb3_avt.train_meta import main as train_meta_main
+
+    zoo = Zoo.create(tmp_path / "zoo")
+    zoo.claim("first-1a2b3c4d")  # the first run, between its claim and its first snapshot
+    assert zoo.owner == "first-1a2b3c4d" and len(zoo) == 0
+    with pytest.raises(SystemExit) as e:
+        train_meta_main(
+            ["--no-progress", *_sets(zoo=zoo.root, run_dir=tmp_path / "second", wandb="disabled")]
+        )
+    line = _err_line(capsys)
+    assert e.value.code == 2 and f"pool {zoo.root} is claimed by run first-1a2b3c4d" in line
+    assert "pool_mode=append" in line and not (tmp_path / "second").exists()
+    assert Zoo.open(zoo.root).owner == "first-1a2b3c4d" and len(zoo) == 0
+    # A run refused after its claim (here: a bad entry found later) leaves the pool free again.
+    zoo.release("first-1a2b3c4d")
+    config = tiny_meta(tmp_path, total=100)
+    trainer = AlternatingSelfPlay(config, progress=False)
+    trainer.close()
+    assert Zoo.open(config.zoo).owner == trainer.run_id
+    # A resumed run checks the claim too: a pool another run claimed is never written by two owners.
+    data = json.loads((Path(config.zoo) / MANIFEST).read_text())
+    (Path(config.zoo) / MANIFEST).write_text(json.dumps({**data, "owner": "other-99999999"}))
+    with pytest.raises(
+        ValueError, match=r"is claimed by run other-99999999 .* writes into a pool of its own"
+    ):
+        AlternatingSelfPlay(config, resume=True, progress=False)
+
+
+def test_two_runs_claiming_one_pool_at_once_get_one_owner(tmp_path: Path) -> None:
+    import multiprocessing
+
+    zoo = Zoo.create(tmp_path / "zoo")
+    ctx = multiprocessing.get_context("fork")
+    go = ctx.Event()
+    runs = [ctx.Process(target=_claim_when, args=(zoo.root, f"run{k}-00000000", go)) for k in range(4)]
+    for p in runs:
+        p.start()
+    go.set()
+    for p in runs:
+        p.join(20)
+    assert sorted(p.exitcode for p in runs) == [0, 3, 3, 3]
+    assert Zoo.open(zoo.root).owner.startswith("run")
+
+
+def _claim_when(root: Path, run: str, go) -> None:
+    go.wait(10)
+    try:
+        Zoo.open(root).claim(run)
+    except ValueError:
+        os._exit(3)
+    os._exit(0)
+
+
+def test_a_jobs_file_whose_stem_cannot_name_a_folder_writes_nothing(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys
+) -> None:
+    from sb3_avt.jobs import main as jobs_main
+
+    monkeypatch.chdir(tmp_path)
+    path = tmp_path / "...yaml"
+    path.write_text(json.dumps({"jobs": [{"name": "a", "stage": "evaluate", "args": ["--help"]}]}))
+    with pytest.raises(SystemExit) as e:
+        jobs_main([str(path)])
+    assert e.value.code == 2 and "its name '..' cannot name a logs folder" in _err_line(capsys)
+    assert sorted(os.listdir(tmp_path)) == ["...yaml"]  # no runs/, no jobs.json, no log
+
+
+def test_commands_in_job_logs_and_run_json_are_shell_quoted(tmp_path: Path) -> None:
+    import dataclasses
+    import shlex
+
+    from sb3_avt.common.config_io import resume_config, save_run_info
+    from sb3_avt.stages.jobs import Job, run_job
+
+    job = Job("quoted", "evaluate", ("--settings", "nav 0; touch x", "--no-progress"))
+    result = run_job(job, str(tmp_path), str(tmp_path / "quoted.log"))
+    first = (tmp_path / "quoted.log").read_text().splitlines()[0]
+    assert result.returncode == 2 and shlex.split(first.removeprefix("$ ")) == job.command()
+    assert not (tmp_path / "x").exists()
+
+    @dataclasses.dataclass
+    class Config:
+        steps: int = 1
+
+    argv = ["python", "-m", "sb3_avt.train_meta", "--set", "run_dir=a b", "--set", "x=$(y)"]
+    save_run_info(tmp_path / "run", Config(), 0, argv)
+    resume_config(tmp_path / "run", Config(), argv=[*argv, "--resume"])
+    info = json.loads((tmp_path / "run" / "run.json").read_text())
+    assert shlex.split(info["command"]) == argv
+    assert shlex.split(info["resumes"][0]["command"]) == [*argv, "--resume"]
+
+
+@pytest.mark.parametrize(
+    "saved",
+    [
+        {"jobs": "same", "results": [{"name": "a"}]},  # a result without its status
+        {"jobs": "same", "results": [{"name": "a", "status": "ok", "colour": 1}]},
+        {"jobs": "same"},
+        ["not", "an", "object"],
+        "{not json",
+    ],
+)
+def test_a_jobs_json_with_a_missing_or_bad_key_is_one_line(tmp_path: Path, capsys, saved: object) -> None:
+    from sb3_avt.common.config_io import to_dict
+    from sb3_avt.jobs import main as jobs_main
+    from sb3_avt.stages.jobs import JobsConfig
+
+    path = tmp_path / "jobs.yaml"
+    path.write_text(json.dumps({"jobs": [{"name": "a", "stage": "evaluate", "args": ["--help"]}]}))
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    if isinstance(saved, dict) and saved.get("jobs") == "same":
+        saved = {**saved, "jobs": to_dict(JobsConfig.load(path))["jobs"]}
+    text = saved if isinstance(saved, str) else json.dumps(saved)
+    (logs / "jobs.json").write_text(text)
+    with pytest.raises(SystemExit) as e:
+        jobs_main([str(path), "--logs", str(logs), "--resume"])
+    assert e.value.code == 2 and f"{logs / 'jobs.json'}" in _err_line(capsys)
+    assert sorted(os.listdir(logs)) == ["jobs.json"] and (logs / "jobs.json").read_text() == text
+
+
+def test_the_next_writer_removes_what_a_killed_write_left_and_never_a_listed_file(
+    pool: Zoo, meta_model
+) -> None:
+    root, first = pool.root, pool.get("target", 0)
+    listed_tmp = root / "target" / ".tmp-listed.zip"  # a listed file of a temporary's name (hand-made)
+    (root / pool.get("target", 100).file).rename(listed_tmp)
+    pool = _edit(pool, 100, file="target/.tmp-listed.zip")
+    data = (root / first.file).read_bytes()
+    orphan = root / "target" / f"target-0000000200-{hashlib.sha256(data).hexdigest()[:12]}.zip"
+    left = {
+        root / ".tmp-dead.json": b"{",  # a manifest write killed before its os.replace
+        root / "target" / ".tmp-dead.zip": b"partial",  # a checkpoint killed while saved
+        orphan: data,  # moved into place, killed before it was listed
+        root / "target" / "target-0000000300-000000000000.zip": data,  # its name's hash is not its own
+        root / "target" / "notes.txt": b"mine",
+        root / ".tmp-live.json": b"{",  # newer than the writer's lock: a live writer's
+    }
+    for path, content in left.items():
+        path.write_bytes(content)
+        later = time.time() + (3600 if path.name == ".tmp-live.json" else -3600)
+        os.utime(path, (later, later))
+    with pytest.warns(
+        UserWarning, match=r"found 2 temporary files and 1 unlisted checkpoints .* 2 files no entry"
+    ):
+        assert pool.verify() == []  # verify reports, removes nothing
+    assert all(p.exists() for p in left)
+    with pytest.warns(UserWarning, match=r"removed 2 temporary files and 1 unlisted checkpoints"):
+        pool.add("target", meta_model("target", 4), 400, optimizer=False)
+    gone = {root / ".tmp-dead.json", root / "target" / ".tmp-dead.zip", orphan}
+    assert not any(p.exists() for p in gone) and all(p.exists() for p in set(left) - gone)
+    assert listed_tmp.is_file() and (root / first.file).is_file()
+    assert [e.step for e in pool.entries()] == [0, 100, 400]
+    assert Zoo.open(root).verify(raise_errors=False) == []
+
+
+def test_two_evaluate_runs_into_one_out_keep_both_settings(tmp_path: Path) -> None:
+    from sb3_avt.measure.results import load_results
+
+    out = tmp_path / "new" / "follower.json"  # its folder is made
+    common = [
+        "--tracker",
+        "follower",
+        "--episodes",
+        "1",
+        "--max-steps",
+        "5",
+        "--no-progress",
+        "--out",
+        str(out),
+    ]
+    evaluate_main(["--settings", "nav-0", *common])
+    evaluate_main(["--settings", "nav-1", *common])  # an existing --out file is fine, and kept
+    assert set(load_results(out)[0]) == {"nav-0", "nav-1"}
+    evaluate_main(["--settings", "nav-1", "--seed", "3", *common])  # another evaluation replaces it
+    assert set(load_results(out)[0]) == {"nav-1"}
+    assert (out.parent / ".follower.json.lock").exists()  # the read-modify-write ran under the lock
+
+
+@pytest.mark.parametrize(
+    ("module", "argv"),
+    [
+        ("sb3_avt.compare", ["results/a.json", "--out", "{folder}"]),
+        ("sb3_avt.baselines.tune", ["--out", "{folder}"]),
+        ("sb3_avt.reporting.curves", ["runs/a", "--out", "{folder}"]),
+        ("sb3_avt.demo", ["--out", "{file}"]),
+        ("sb3_avt.adversarial_test", ["--out", "{file}"]),
+        ("sb3_avt.evaluate", ["--tracker", "follower", "--out", "{folder}"]),
+    ],
+)
+def test_every_out_is_checked_before_any_work(tmp_path: Path, capsys, module: str, argv: list[str]) -> None:
+    import importlib
+
+    file, folder = tmp_path / "a_file", tmp_path / "a_folder"
+    file.write_text("x")
+    folder.mkdir()
+    main = importlib.import_module(module).main
+    with pytest.raises(SystemExit) as e:
+        main([a.format(file=file, folder=folder) for a in argv])
+    line = _err_line(capsys)
+    assert e.value.code == 2 and "--out=" in line and ("valid: a folder" in line or "valid: a file" in line)
+    assert file.read_text() == "x" and os.listdir(folder) == []

@@ -47,6 +47,7 @@ import hashlib
 import inspect
 import json
 import os
+import time
 import uuid
 import warnings
 from collections import OrderedDict
@@ -67,6 +68,8 @@ from sb3_avt.pool.files import MAX_FILE_BYTES, read_regular
 from sb3_avt.pool.files import load_tensors as _load_tensors
 from sb3_avt.pool.files import open_archive as _archive
 from sb3_avt.pool.files import stored_size as _stored_size
+from sb3_avt.pool.leftovers import TMP_PREFIX as _TMP_PREFIX
+from sb3_avt.pool.leftovers import Leftovers, find_leftovers
 from sb3_avt.pool.zoo_format import (  # noqa: F401 - re-exported
     DEFAULT_ALGORITHMS,
     FIRST_PARTY,
@@ -101,7 +104,6 @@ FORMAT = "sb3_avt.zoo"
 FORMAT_VERSION = 1
 STRATEGIES = ("latest", "uniform", "mostly_latest")
 DEFAULT_P_LATEST = 0.5
-_TMP_PREFIX = ".tmp-"
 #: Most bytes of a manifest (an entry takes about 3 kB; the largest shipped manifest has 100 kB).
 MAX_MANIFEST_BYTES = 64 * 2**20
 
@@ -246,6 +248,7 @@ class Zoo:
             raise ValueError(f"cache_size must be >= 0, got {cache_size}")
         self.cache_size = cache_size
         self._cache: OrderedDict[tuple[str, str, str], BasePolicy] = OrderedDict()
+        self._reported: set[Path] = set()  # unknown files a warning named already
         self._stamp: tuple[int, int, int] | None = None
         self._entries: list[Entry] = []
         self._header: dict[str, Any] = {}
@@ -327,23 +330,57 @@ class Zoo:
             counts[e.run] = counts.get(e.run, 0) + 1
         return counts
 
-    def claim(self, run: str, share: bool = False, how: str = "") -> None:
-        """Check that a fresh run ``run`` may write into this pool.
+    @property
+    def owner(self) -> str:
+        """The run id of the run that claimed this pool as its own (:meth:`claim`; ``""``: none)."""
+        self._refresh()
+        return str(self._header.get("owner", ""))
 
-        Without ``share`` the pool must hold no entry of another run (a run's snapshots are its
-        opponents: two runs in one pool would train against each other's). ``how`` is appended
+    def claim(self, run: str, share: bool = False, how: str = "", resume: bool = False) -> None:
+        """Check that the run ``run`` may write into this pool, and (without ``share``) claim it as
+        the run's own, in one step under the pool's lock: of two fresh runs started at the same moment
+        into one new pool, the second is refused.
+
+        Without ``share`` the pool must be claimed by no other run, and a fresh run's pool must hold
+        no entry of another run (a run's snapshots are its opponents: two runs in one pool would train
+        against each other's); a resumed run (``resume``) checks only the claim. ``how`` is appended
         to the message (e.g. how to choose another pool or to share this one).
 
         Raises:
-            ValueError: in one line, naming the other runs and their entry counts.
+            ValueError: in one line, naming the other runs (and their entry counts) or the owner.
         """
-        others = {r: n for r, n in self.runs().items() if r != run}
-        if others and not share:
-            listed = ", ".join(f"{_run_name(r)}: {n}" for r, n in sorted(others.items()))
-            raise ValueError(
-                f"pool {self.root} holds entries of other runs ({listed}); a fresh run writes into a "
-                f"pool of its own{': ' + how if how else ''}"
-            )
+        how = f": {how}" if how else ""
+        with _lock(self.root):
+            self._stamp = None
+            others = {r: n for r, n in self.runs().items() if r != run}
+            if share:
+                return
+            if others and not resume:
+                listed = ", ".join(f"{_run_name(r)}: {n}" for r, n in sorted(others.items()))
+                raise ValueError(
+                    f"pool {self.root} holds entries of other runs ({listed}); a fresh run writes into a "
+                    f"pool of its own{how}"
+                )
+            owner = self._header.get("owner", "")
+            if owner and owner != run:
+                raise ValueError(
+                    f"pool {self.root} is claimed by run {owner} (started into it before this run); "
+                    f"run {run or '(without an id)'} writes into a pool of its own{how}"
+                )
+            if run and not owner:
+                self._header["owner"] = run
+                self._write_manifest(self._entries)
+                self._stamp = None
+
+    def release(self, run: str) -> None:
+        """Undo ``run``'s :meth:`claim` while the pool holds none of its entries (a run refused after
+        it claimed the pool, before it wrote anything), so the next run can have the pool."""
+        with _lock(self.root):
+            self._stamp = None
+            if self.owner == run and run not in self.runs():
+                del self._header["owner"]
+                self._write_manifest(self._entries)
+                self._stamp = None
 
     def free_step(self, roles: str | tuple[str, ...] | list[str], step: int, run: str) -> int:
         """The smallest step ``>= step`` at which ``run`` can add every role of ``roles`` without
@@ -472,7 +509,7 @@ class Zoo:
         folder.mkdir(exist_ok=True)
         with _lock(self.root):
             self._stamp = None
-            self._refresh()
+            self._sweep()
             old = next((e for e in self._entries if e.key == (role, step)), None)
             if old is not None and if_exists == "skip":
                 return old
@@ -525,7 +562,7 @@ class Zoo:
         folder.mkdir(exist_ok=True)
         with _lock(self.root):
             self._stamp = None
-            self._refresh()
+            self._sweep()
             old = next((e for e in self._entries if e.key == entry.key), None)
             if old is not None:
                 raise ZooError(
@@ -592,24 +629,59 @@ class Zoo:
             self._stamp = None
             listed = {self.root / e.file for e in self.entries()}
             orphans = [p for p in self.root.glob(f"{_TMP_PREFIX}*") if p.is_file()]
-            for role in ROLES:
-                try:
-                    folder = pool_path(self.root, role, folder=True)
-                except ZooError as e:
-                    warnings.warn(f"{e}: clean() skips it", UserWarning, stacklevel=2)
-                    continue
+            for folder in self._folders("clean()"):
                 orphans += [p for p in folder.glob("*") if p.is_file() and p not in listed]
             for p in orphans:
                 pool_path(self.root, p.relative_to(self.root)).unlink(missing_ok=True)
         return orphans
 
-    def verify(self, raise_errors: bool = True) -> list[str]:
+    def _folders(self, who: str) -> list[Path]:
+        """The role folders there are, each checked to lie inside the pool (else skipped, with a warning)."""
+        folders = []
+        for role in ROLES:
+            try:
+                folder = pool_path(self.root, role, folder=True)
+            except ZooError as e:
+                warnings.warn(f"{e}: {who} skips it", UserWarning, stacklevel=3)
+                continue
+            if folder.is_dir():
+                folders.append(folder)
+        return folders
+
+    def _leftovers(self) -> Leftovers:
+        """What interrupted writes left (:mod:`~sb3_avt.pool.leftovers`); under the lock, every
+        temporary file is a dead writer's (a live one writes its own only after taking the lock)."""
+        listed = {self.root / e.file for e in self.entries()}
+        return find_leftovers(self.root, self._folders("the search for leftovers"), listed, time.time_ns())
+
+    def _sweep(self) -> None:
+        """Before a write, under the lock: delete what a killed writer left (its temporary files and
+        the checkpoints it never listed), and warn once about files no entry lists. A listed file
+        is never touched."""
+        found = self._leftovers()
+        for path in (*found.temporary, *found.orphans):
+            pool_path(self.root, path.relative_to(self.root)).unlink(missing_ok=True)
+        new = set(found.unknown) - self._reported
+        self._reported |= new
+        if found.temporary or found.orphans or new:
+            warnings.warn(found.describe(self.root, removed=True), UserWarning, stacklevel=3)
+
+    def verify(
+        self,
+        raise_errors: bool = True,
+        expect: Mapping[str, tuple[spaces.Space | None, spaces.Space | None]] | None = None,
+    ) -> list[str]:
         """Check the whole pool before it is used; returns the problems found, one line per bad entry.
 
         Every listed file must be inside the pool folder, exist, be a file and match its hash; its
         classes must be allow-listed, its description must rebuild (counted on torch's meta device,
         nothing allocated) a policy of about the size its ``policy.pth`` holds. Training and
         evaluation call this first, so one bad entry deep in a pool cannot stop a run midway.
+
+        Args:
+            raise_errors: raise on a problem, instead of only returning them.
+            expect: per role, the observation and action spaces (``None``: any) an entry of that
+                role must have to be built for the game (e.g. :func:`~sb3_avt.envs.observations.game_spaces`).
 
         Raises:
             ZooError: in one line listing every problem, when there are some and ``raise_errors``.
@@ -618,10 +690,15 @@ class Zoo:
         for entry in self.entries():
             try:
                 self._verified(entry)
+                if expect is not None and entry.role in expect:
+                    self._spaces(entry, *expect[entry.role], what="the game's (valid)")
             except ZooError as e:
                 problems.append(str(e))
         if problems and raise_errors:
             raise ZooError(f"pool {self.root} has {len(problems)} bad entries: " + "; ".join(problems))
+        found = self._leftovers()
+        if found:  # the next writer removes what an interrupted write left; unknown files stay
+            warnings.warn(found.describe(self.root, removed=False), UserWarning, stacklevel=2)
         return problems
 
     def _verified(self, entry: Entry) -> bytes:
@@ -705,7 +782,10 @@ class Zoo:
             raise ZooError(f"checkpoint {where}: bad space description in the manifest: {e}") from e
         for side, saved, expected in (("observation", obs, expect_obs), ("action", act, expect_act)):
             if expected is not None and not space_compatible(saved, expected):
-                raise ZooError(f"checkpoint {where} has {side} space {saved}, but {expected} is {what}")
+                raise ZooError(
+                    f"checkpoint {where} has {side} space {saved}, but {expected} is {what}; "
+                    f"the manifest lists it as {entry.role!r} at step {entry.step}"
+                )
         return obs, act
 
     def _policy_spec(self, entry: Entry) -> tuple[type[BasePolicy], dict[str, Any]]:

@@ -30,7 +30,7 @@ from sb3_avt.common.run_state import (
     save_run_checkpoint,
 )
 from sb3_avt.common.trainer import StageTrainer
-from sb3_avt.envs.observations import STATE_READINGS, TrackerView
+from sb3_avt.envs.observations import STATE_READINGS, TrackerView, game_spaces
 from sb3_avt.envs.single_agent import ROLES
 from sb3_avt.policies.meta import meta_policy_kwargs
 from sb3_avt.pool.zoo import Entry, Zoo, ZooError
@@ -76,13 +76,24 @@ class AlternatingSelfPlay(StageTrainer):
             ignored=("wandb", "finetune", "selfplay.backend", "selfplay.ray_address"),
         )
         self.pool = Zoo.create(config.zoo)
-        self.pool.verify()  # a bad entry fails here, not when the tracker draws it mid-run
-        if not resume:
-            self.pool.claim(
-                self.run_id,
-                share=config.pool_mode == "append",
-                how=f"--set zoo=zoo/<new name>, or --set pool_mode=append to share {config.zoo} with them",
-            )
+        # a bad entry fails here, not when the tracker draws it mid-run
+        self.pool.verify(expect=game_spaces())
+        # claimed (without pool_mode=append) in one step: two runs never both write into it as its owner
+        self.pool.claim(
+            self.run_id,
+            share=config.pool_mode == "append",
+            how=f"--set zoo=zoo/<new name>, or --set pool_mode=append to share {config.zoo} with them",
+            resume=resume,
+        )
+        try:
+            self._start(config, resume)
+        except BaseException:
+            if not resume:
+                self.pool.release(self.run_id)  # refused before it wrote: the pool is free again
+            raise
+
+    def _start(self, config: MetaConfig, resume: bool) -> None:
+        """The games, the three models and (a fresh run) the run's info and step-0 snapshots."""
         self.checkpoints = Zoo.create(self.run_dir / "checkpoint")
         set_random_seed(config.seed + self.state["interactions"])
         self.normalizers = restore_normalizers({r: config.ppo(r).gamma for r in ROLES}, self.state)
@@ -281,7 +292,7 @@ class TrackerFinetuner(StageTrainer):
             ),
         )
         self.pool = Zoo.open(config.zoo)
-        self.pool.verify()
+        self.pool.verify(expect=game_spaces())
         if not self.pool.entries("target") or not self.pool.entries("tracker"):
             raise ZooError(f"pool {config.zoo} has no tracker or no target snapshot: run train_meta first")
         self.checkpoints = Zoo.create(self.run_dir / "checkpoint")

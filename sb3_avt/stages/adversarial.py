@@ -20,8 +20,10 @@ from sb3_avt.common.cli import (
     add_config_arguments,
     command_line,
     load_config,
+    output_folder,
     stage_parser,
 )
+from sb3_avt.envs.observations import game_spaces
 from sb3_avt.evaluation.trackers import DEFAULT_GAINS, TRACKER_NAMES, resolve_tracker
 from sb3_avt.measure.results import AdversarialFile
 from sb3_avt.pool.shipped import open_pool
@@ -48,7 +50,9 @@ def make_parser(description: str = __doc__) -> argparse.ArgumentParser:
     add_config_arguments(parser, default_preset="paper", resume=False, example="interactions=20000")
     parser.add_argument("--interactions", type=int, help="adversarial learning interactions per seed")
     parser.add_argument("--seeds", type=int, nargs="+", help="one run per seed")
-    parser.add_argument("--out", type=Path, default=Path("results/adversarial"), help="output folder")
+    parser.add_argument(
+        "--out", type=output_folder, default=Path("results/adversarial"), help="output folder"
+    )
     add_backend_arguments(parser, "seeds (the config's threads each)")
     parser.add_argument(
         "--combine",
@@ -80,7 +84,7 @@ def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[st
     config = load_config(parser, AdversarialConfig.from_preset, args.preset, overrides, args.print_config)
     try:
         zoo = open_pool(args.zoo)
-        zoo.verify()  # a bad entry fails here, before any episode
+        zoo.verify(expect=game_spaces())  # a bad entry fails here, before any episode
         trackers = {}
         for name in names:
             tracker = resolve_tracker(name, zoo, gains=args.gains)
