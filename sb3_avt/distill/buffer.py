@@ -6,6 +6,9 @@ What one :class:`Episode` keeps, per step ``t`` of its ``L`` steps:
   augmented room compresses 3x to 13x per episode, about 6x on average (``benchmarks/bench_distill.py``
   on 517 rendered frames: 7,047 bytes a frame), so with the stored states below 500 episodes of
   500 steps at 120 x 120 take about 2.1 GiB (1.6 GiB of frames) instead of 10.1 GiB raw;
+- with ``labels``, the per-pixel class map of each frame (:mod:`sb3_avt.envs.labels`: background,
+  static, target, distractor; ``uint8``), compressed like the frames: training data for the
+  learner's perception loss and background pasting, never shown to a tracker;
 - the teacher's action probabilities (7 float32), the executed action and the student's sampled
   action (int8), and the episode-start flag (only step 0 is set: samplers collect whole episodes);
 - every ``window`` steps, the student's recurrent state ``(h, c)`` that went *into* step
@@ -64,6 +67,7 @@ class Episode:
         states: ``(ceil(L / window), 2, hidden)`` (float16 by default), ``(h, c)`` into step ``k * window``.
         window: the stride of ``states``.
         info: the episode's figures (``return``, ``length``, ``success``, ``beta``, sampler id, ...).
+        labels: ``None``, or one :func:`compress_frame` blob per step of its ``(H, W)`` label map.
     """
 
     frames: list[bytes]
@@ -75,6 +79,7 @@ class Episode:
     states: np.ndarray
     window: int
     info: dict[str, Any] = field(default_factory=dict)
+    labels: list[bytes] | None = None
     _nbytes: int | None = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -87,6 +92,8 @@ class Episode:
                 f"episode arrays disagree: {n} frames, teacher_probs {self.teacher_probs.shape}, actions "
                 f"{self.actions.shape}, student_actions {self.student_actions.shape}, starts {self.episode_starts.shape}"
             )
+        if self.labels is not None and len(self.labels) != n:
+            raise ValueError(f"episode has {n} frames but {len(self.labels)} label maps")
         if self.window < 1 or self.states.shape[:2] != (-(-n // self.window), 2):
             raise ValueError(
                 f"states {self.states.shape} do not fit {n} steps with window {self.window}: need "
@@ -105,6 +112,16 @@ class Episode:
         """Decompressed frames ``[start, stop)``, ``(n, H, W, 3)`` uint8."""
         return decompress_frames(self.frames[start:stop], self.frame_shape)
 
+    def label_maps(self, start: int = 0, stop: int | None = None) -> np.ndarray:
+        """Decompressed label maps ``[start, stop)``, ``(n, H, W)`` uint8.
+
+        Raises:
+            ValueError: the episode was collected without labels.
+        """
+        if self.labels is None:
+            raise ValueError("this episode has no label maps: collect it with labels=True")
+        return decompress_frames(self.labels[start:stop], self.frame_shape[:2])
+
     def frame_bytes(self) -> int:
         """Compressed size of the frames (payload only)."""
         return sum(len(b) for b in self.frames)
@@ -119,9 +136,11 @@ class Episode:
                 self.episode_starts,
                 self.states,
             )
+            blobs = self.frames + (self.labels or [])
             self._nbytes = (
-                sum(sys.getsizeof(b) for b in self.frames)
+                sum(sys.getsizeof(b) for b in blobs)
                 + sys.getsizeof(self.frames)
+                + (sys.getsizeof(self.labels) if self.labels is not None else 0)
                 + sum(a.nbytes for a in arrays)
             )
         return self._nbytes
@@ -139,6 +158,8 @@ class WindowBatch:
         episode_starts: ``(B, T)`` float32, 1.0 where a step starts an episode (only ``t = 0``).
         states: ``(h, c)``, each ``(B, hidden)`` float32, the stored state into the window's first step.
         episode_index, window_index: ``(B,)`` which buffer episode (0 = oldest) and window each came from.
+        labels: ``(B, T, H, W)`` uint8 label maps (padding: background) when every window's episode
+            has them, else ``None``. Training data only.
     """
 
     images: np.ndarray
@@ -150,6 +171,7 @@ class WindowBatch:
     states: tuple[np.ndarray, np.ndarray]
     episode_index: np.ndarray
     window_index: np.ndarray
+    labels: np.ndarray | None = None
 
     @property
     def batch_size(self) -> int:
@@ -234,6 +256,8 @@ class EpisodeBuffer:
         starts = np.zeros((b_size, T), dtype=np.float32)
         h = np.zeros((b_size, hidden), dtype=np.float32)
         c = np.zeros((b_size, hidden), dtype=np.float32)
+        with_labels = all(self.episodes[int(i)].labels is not None for i in episode_index)
+        labels = np.zeros((b_size, T, *first.frame_shape[:2]), dtype=np.uint8) if with_labels else None
         for b, (i, k) in enumerate(zip(episode_index, window_index, strict=True)):
             episode = self.episodes[int(i)]
             if not 0 <= k < episode.num_windows:
@@ -242,6 +266,8 @@ class EpisodeBuffer:
             hi = min(lo + T, episode.length)
             n = hi - lo
             images[b, :n] = episode.images(lo, hi)
+            if labels is not None:
+                labels[b, :n] = episode.label_maps(lo, hi)
             probs[b, :n] = episode.teacher_probs[lo:hi]
             actions[b, :n] = episode.actions[lo:hi]
             student_actions[b, :n] = episode.student_actions[lo:hi]
@@ -258,4 +284,5 @@ class EpisodeBuffer:
             (h, c),
             np.asarray(episode_index),
             np.asarray(window_index),
+            labels,
         )

@@ -159,6 +159,18 @@ class LearnerConfig:
             stored window-start states by the current student (0: never; the states then stay
             those the sampler's student had, and teacher-driven episodes collected without the
             student's forward pass keep zero states).
+        labels: the samplers store every frame's per-pixel class map (:mod:`sb3_avt.envs.labels`)
+            beside it; training data only (needed by the two options below and by ``paste_prob``).
+        perception_weight: weight of the dense perception loss (a target map and a distractor map
+            read from the ConvLSTM attention state, BCE against the downsampled labels; see
+            :mod:`sb3_avt.distill.perception`) added to the KL. ``0``: the paper's student, exactly
+            the KL and the student's own parameters.
+        perception_dice: weight of a soft Dice term beside the BCE inside the perception loss.
+        color_jitter: strength ``s`` of a per-window colour jitter of the student's images (channel
+            gains and brightness in ``1 +- s``, contrast; 0: off); the teacher's labels are unchanged.
+        random_conv_prob: probability that a window's images go through a random 3x3 convolution.
+        paste_prob: probability that a window's background and static pixels get a random texture
+            (through its label maps; target and distractors untouched).
     """
 
     learning_rate: float = 1e-4
@@ -175,6 +187,12 @@ class LearnerConfig:
     device: str = "auto"
     compress_level: int = 1
     refresh_every: int = 0
+    labels: bool = False
+    perception_weight: float = 0.0
+    perception_dice: float = 0.0
+    color_jitter: float = 0.0
+    random_conv_prob: float = 0.0
+    paste_prob: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -296,6 +314,7 @@ class DistillConfig:
                 f"learner.flip_prob={lr.flip_prob!r} (valid: 0..1) or flip_burn_in={lr.flip_burn_in!r} "
                 f"(valid: 0 <= burn-in < window={lr.window}) invalid"
             )
+        self._check_perception()
         if not 0 <= lr.compress_level <= 9:
             raise ValueError(f"learner.compress_level={lr.compress_level!r} invalid; valid: 0..9")
         Setting.parse(self.eval_setting)  # 'nav-x' or 'meta-x'
@@ -318,6 +337,25 @@ class DistillConfig:
             )
             if on
         )
+
+    def _check_perception(self) -> None:
+        lr = self.learner
+        weights = {"perception_weight": lr.perception_weight, "perception_dice": lr.perception_dice}
+        for key, value in weights.items():
+            if not isinstance(value, int | float) or isinstance(value, bool) or not value >= 0:
+                raise ValueError(f"learner.{key}={value!r} invalid; valid: a number >= 0 (0: off)")
+        for key in ("color_jitter", "random_conv_prob", "paste_prob"):
+            value = getattr(lr, key)
+            if not isinstance(value, int | float) or isinstance(value, bool) or not 0 <= value <= 1:
+                raise ValueError(f"learner.{key}={value!r} invalid; valid: 0..1 (0: off)")
+        needs = [k for k in ("perception_weight", "paste_prob") if getattr(lr, k) > 0]
+        if needs and not lr.labels:
+            raise ValueError(f"learner.{needs[0]} > 0 needs the label maps: set learner.labels=true")
+        if lr.perception_weight > 0 and not self.student.attention:
+            raise ValueError(
+                "learner.perception_weight > 0 reads the ConvLSTM attention state, which "
+                "student.attention=false removes; valid: perception_weight=0 for that ablation"
+            )
 
     def _check_curriculum(self) -> None:
         starts = [p.start for p in self.curriculum]

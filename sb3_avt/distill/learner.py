@@ -22,7 +22,14 @@ ConvLSTM map is not equivariant to mirroring and the LSTM(256) state has no spat
 So a flipped window starts from a zero state, as if it began an episode, and, with
 ``flip_burn_in=k``, the loss of its first ``k`` steps is masked when it does not really begin an
 episode (the student gets a few steps to build its state before being graded). Windows that do
-begin an episode start from zeros anyway, so for them the flip is exact.
+begin an episode start from zeros anyway, so for them the flip is exact. A window's label maps
+(when collected) are mirrored with its images.
+
+Issue 38's options, all off by default (then the update is the paper's, exactly): an
+:class:`~sb3_avt.distill.augment.ImageAugment` transforms the student's images after the flip (the
+teacher's probabilities and the label maps are not touched), and a
+:class:`~sb3_avt.distill.perception.PerceptionLoss` adds ``weight * perception`` to the KL, read
+from the ConvLSTM hidden maps of the same forward pass; its head has its own Adam.
 """
 
 from __future__ import annotations
@@ -33,7 +40,10 @@ from typing import Any
 import numpy as np
 import torch as th
 
+from sb3_avt.distill.augment import ImageAugment
 from sb3_avt.distill.buffer import EpisodeBuffer, WindowBatch
+from sb3_avt.distill.config import LearnerConfig
+from sb3_avt.distill.perception import PerceptionLoss, capture_attention_state
 from sb3_avt.envs.constants import FLIP_ACTIONS
 from sb3_avt.policies.visual import VisualTrackerPolicy
 
@@ -55,6 +65,9 @@ def flip_windows(batch: WindowBatch, flipped: np.ndarray, burn_in: int = 0) -> W
     starts, mask = batch.episode_starts.copy(), batch.mask.copy()
     h, c = (s.copy() for s in batch.states)
     images[flipped] = images[flipped][:, :, :, ::-1]  # (B, T, H, W, 3): mirror W
+    labels = None if batch.labels is None else batch.labels.copy()
+    if labels is not None:
+        labels[flipped] = labels[flipped][:, :, :, ::-1]  # (B, T, H, W)
     probs[flipped] = probs[flipped][..., FLIP_ACTIONS]
     actions[flipped] = FLIP_ACTIONS[actions[flipped]]
     student_actions[flipped] = FLIP_ACTIONS[student_actions[flipped]]
@@ -73,6 +86,7 @@ def flip_windows(batch: WindowBatch, flipped: np.ndarray, burn_in: int = 0) -> W
         episode_starts=starts,
         mask=mask,
         states=(h, c),
+        labels=labels,
     )
 
 
@@ -96,7 +110,10 @@ class DaggerLearner:
         student: the student policy; its SB3 Adam optimizer is used (lr set by the caller).
         flip_prob: probability that a window is flipped left-right.
         flip_burn_in: see :func:`flip_windows`.
-        max_grad_norm: clip the gradient norm (0: no clipping).
+        max_grad_norm: clip the gradient norm (0: no clipping; with a perception head, of the
+            student's and the head's gradients together).
+        perception: the dense perception loss (``None``: the KL alone, the paper's student).
+        image_augment: transforms of the student's images (``None``: none but the flip).
     """
 
     def __init__(
@@ -105,9 +122,15 @@ class DaggerLearner:
         flip_prob: float = 0.5,
         flip_burn_in: int = 0,
         max_grad_norm: float = 0.0,
+        perception: PerceptionLoss | None = None,
+        image_augment: ImageAugment | None = None,
     ) -> None:
         if not 0.0 <= flip_prob <= 1.0:
             raise ValueError(f"flip_prob={flip_prob!r} invalid; valid: 0..1")
+        if perception is not None and not student.attention:
+            raise ValueError("a perception loss needs the student's ConvLSTM attention (attention=True)")
+        self.perception = perception
+        self.image_augment = image_augment if image_augment is not None and image_augment.active else None
         self.student = student
         self.flip_prob = flip_prob
         self.flip_burn_in = flip_burn_in
@@ -115,11 +138,15 @@ class DaggerLearner:
         self.updates = 0
 
     def augment(self, batch: WindowBatch, rng: np.random.Generator) -> tuple[WindowBatch, int]:
-        """Flip each window with probability ``flip_prob`` (drawn from ``rng``); also returns how many."""
+        """Flip each window with probability ``flip_prob`` (drawn from ``rng``), then the image
+        transforms if any; also returns how many windows were flipped."""
         flipped = rng.random(batch.batch_size) < self.flip_prob
-        if not flipped.any():
-            return batch, 0
-        return flip_windows(batch, flipped, self.flip_burn_in), int(flipped.sum())
+        count = int(flipped.sum())
+        if count:
+            batch = flip_windows(batch, flipped, self.flip_burn_in)
+        if self.image_augment is not None:
+            batch = self.image_augment(batch, rng)
+        return batch, count
 
     def log_probs(self, batch: WindowBatch) -> th.Tensor:
         """The student's log-probabilities ``(B * T, A)`` over the batch, one fused recurrent call."""
@@ -139,30 +166,60 @@ class DaggerLearner:
         mask = th.as_tensor(batch.mask.reshape(-1), device=device)
         return kl_teacher_student(probs, self.log_probs(batch), mask)
 
+    def losses(self, batch: WindowBatch) -> tuple[th.Tensor, th.Tensor | None, dict[str, float]]:
+        """The KL, the perception loss (``None`` without one) and the perception's figures, from
+        one forward pass.
+
+        Raises:
+            ValueError: a perception loss and a batch without label maps.
+        """
+        if self.perception is None:
+            return self.loss(batch), None, {}
+        if batch.labels is None:
+            raise ValueError("the perception loss needs label maps in the batch: collect with labels=True")
+        with capture_attention_state(self.student.lstm_actor) as maps:
+            kl = self.loss(batch)
+        device = self.student.device
+        perception, figures = self.perception.loss(
+            th.cat(maps), th.as_tensor(batch.labels, device=device), th.as_tensor(batch.mask, device=device)
+        )
+        return kl, perception, figures
+
+    def _parameters(self) -> list[th.nn.Parameter]:
+        head = [] if self.perception is None else list(self.perception.head.parameters())
+        return list(self.student.parameters()) + head
+
     def update(self, batch: WindowBatch, rng: np.random.Generator | None = None) -> dict[str, Any]:
         """One Adam step on ``batch`` (augmented with ``rng`` when given); returns its figures."""
         flipped = 0
         if rng is not None:
             batch, flipped = self.augment(batch, rng)
         self.student.set_training_mode(True)
-        loss = self.loss(batch)
-        optimizer = self.student.optimizer
-        optimizer.zero_grad(set_to_none=True)
+        kl, perception, figures = self.losses(batch)
+        loss = kl if perception is None else kl + self.perception.weight * perception  # type: ignore[union-attr]
+        optimizers = [self.student.optimizer] + (
+            [] if self.perception is None else [self.perception.optimizer]
+        )
+        for optimizer in optimizers:
+            optimizer.zero_grad(set_to_none=True)
         loss.backward()
+        parameters = self._parameters()
         if self.max_grad_norm > 0:
-            grad_norm = float(th.nn.utils.clip_grad_norm_(self.student.parameters(), self.max_grad_norm))
+            grad_norm = float(th.nn.utils.clip_grad_norm_(parameters, self.max_grad_norm))
         else:
-            grad_norm = float(
-                th.norm(th.stack([p.grad.norm() for p in self.student.parameters() if p.grad is not None]))
-            )
-        optimizer.step()
+            grad_norm = float(th.norm(th.stack([p.grad.norm() for p in parameters if p.grad is not None])))
+        for optimizer in optimizers:
+            optimizer.step()
         self.updates += 1
-        return {
-            "kl": float(loss.detach()),
+        out = {
+            "kl": float(kl.detach()),
             "grad_norm": grad_norm,
             "valid_steps": int(batch.mask.sum()),
             "flipped": flipped,
         }
+        if perception is not None:
+            out.update({"perception": float(perception.detach()), **figures})
+        return out
 
     @th.no_grad()
     def refresh_states(self, buffer: EpisodeBuffer, episodes_per_call: int = 32) -> int:
@@ -200,3 +257,21 @@ class DaggerLearner:
                     group[i].states[k + 1] = new[j]
                 frames += len(images)
         return frames
+
+
+def make_learner(student: VisualTrackerPolicy, config: LearnerConfig) -> DaggerLearner:
+    """The learner of ``config`` (flip, clipping, perception loss and image transforms) for ``student``."""
+    perception = None
+    if config.perception_weight > 0:
+        perception = PerceptionLoss(
+            student.lstm_actor.conv_lstm_channels,
+            config.perception_weight,
+            config.perception_dice,
+            learning_rate=config.learning_rate,
+            adam_eps=config.adam_eps,
+            device=student.device,
+        )
+    image_augment = ImageAugment(config.color_jitter, config.random_conv_prob, config.paste_prob)
+    return DaggerLearner(
+        student, config.flip_prob, config.flip_burn_in, config.max_grad_norm, perception, image_augment
+    )

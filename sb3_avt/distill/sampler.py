@@ -12,7 +12,9 @@ pool at every episode start (the replayed multi-agent curriculum). At every step
    sampled action (the SPEC: beta 0, the student acts); at beta exactly 1 (behaviour cloning) the
    student's forward pass is skipped altogether and its stored states are zeros (the learner's
    state refresh recomputes them);
-4. the frame is compressed and the step recorded; when the episode ends it is returned whole.
+4. the frame is compressed and the step recorded (with ``labels``, also the frame's per-pixel class
+   map, ``TrackingParallelEnv.tracker_labels``, from the same render); when the episode ends it is
+   returned whole.
 
 All sampling uses the sampler's ``np.random.Generator``, so a sampler run twice with the same seed
 and parameters collects the same episodes. :mod:`sb3_avt.distill.workers` runs samplers in their
@@ -55,6 +57,7 @@ class _Recorder:
         self.probs: list[np.ndarray] = []
         self.actions: list[int] = []
         self.student_actions: list[int] = []
+        self.labels: list[bytes] = []
         self.states: list[np.ndarray] = []
         self.betas: list[float] = []
 
@@ -75,6 +78,7 @@ class DaggerSampler:
         compress_level: zlib level of the frames.
         state_dtype: dtype of the stored states (float16 halves their memory).
         sampler_id: written into every episode's ``info``.
+        labels: also record every frame's label map (training data for the learner only).
 
     Raises:
         ValueError: the env is not a tracker env with images and grounded state.
@@ -91,6 +95,7 @@ class DaggerSampler:
         compress_level: int = 1,
         state_dtype: np.dtype | type = np.float16,
         sampler_id: int = 0,
+        labels: bool = False,
     ) -> None:
         if env.learner != "tracker" or env.config.observation != "both":
             raise ValueError(
@@ -109,6 +114,9 @@ class DaggerSampler:
         self.compress_level = compress_level
         self.state_dtype = np.dtype(state_dtype)
         self.sampler_id = sampler_id
+        self.labels = labels
+        for game in env.games:  # the segmentation then comes with each view's render
+            game.record_labels = labels
         #: The step the beta schedule is evaluated at (the learner's collected steps, when published).
         #: The learner counts whole episodes it has taken in, so this lags the steps really collected
         #: by the episodes still running (up to games x max_steps): the schedule runs that late.
@@ -176,6 +184,8 @@ class DaggerSampler:
             actions = np.where(from_teacher, teacher_actions, student_actions)
         for g, rec in enumerate(self._recorders):
             rec.frames.append(compress_frame(obs["image"][g], self.compress_level))
+            if self.labels:  # the game still shows the frame in obs: it is stepped below
+                rec.labels.append(compress_frame(self.env.games[g].tracker_labels(), self.compress_level))
             rec.probs.append(teacher_probs[g].astype(np.float32))
             rec.actions.append(int(actions[g]))
             rec.student_actions.append(int(student_actions[g]))
@@ -232,6 +242,7 @@ class DaggerSampler:
             states=np.stack(rec.states),
             window=self.window,
             info=info,
+            labels=rec.labels if self.labels else None,
         )
 
     def close(self) -> None:
@@ -279,4 +290,5 @@ def make_sampler(
         rng=np.random.default_rng([seed, sampler_id]),
         compress_level=config.learner.compress_level,
         sampler_id=sampler_id,
+        labels=config.learner.labels,
     )

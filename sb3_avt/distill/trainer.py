@@ -45,7 +45,7 @@ from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.common.trainer import StageTrainer
 from sb3_avt.distill.buffer import Episode, EpisodeBuffer
 from sb3_avt.distill.config import DistillConfig
-from sb3_avt.distill.learner import DaggerLearner
+from sb3_avt.distill.learner import make_learner
 from sb3_avt.distill.models import (
     check_pool,
     init_from_student,
@@ -60,6 +60,9 @@ from sb3_avt.distill.sampler import DaggerSampler, make_sampler
 from sb3_avt.distill.workers import SamplerProcesses
 from sb3_avt.policies.visual import VisualTrackerPolicy
 from sb3_avt.pool.zoo import Entry, Zoo
+
+#: The perception loss's figures logged beside the KL (when the loss is on).
+PERCEPTION_FIGURES = ("perception", "bce", "dice", "target_iou", "distractor_iou")
 
 if TYPE_CHECKING:
     from sb3_avt.distill.ray_workers import RaySamplers
@@ -163,7 +166,9 @@ class DaggerTrainer(StageTrainer):
             self.model = start
             save_run_info(self.run_dir, config, config.seed)
         self.student: VisualTrackerPolicy = self.model.policy  # type: ignore[assignment]
-        self.learner = DaggerLearner(self.student, lr.flip_prob, lr.flip_burn_in, lr.max_grad_norm)
+        self.learner = make_learner(self.student, lr)
+        if resume and self.learner.perception is not None and self._perception_path.exists():
+            self.learner.perception.load_state_dict(th.load(self._perception_path, weights_only=True))
         self.learner.updates = int(self.state["updates"])
         self.buffer = EpisodeBuffer(lr.buffer_episodes, lr.window)
         self.rng = np.random.default_rng([config.seed, int(self.state["steps"])])
@@ -183,6 +188,12 @@ class DaggerTrainer(StageTrainer):
         self.state["updates"] = self.learner.updates
         self.model.num_timesteps = self.steps
         save_run_checkpoint(self.checkpoints, {"tracker": self.model}, self.steps, self.state, self.run_dir)
+        if self.learner.perception is not None:  # the training-only head: kept for resume, never shipped
+            th.save(self.learner.perception.state_dict(), self._perception_path)
+
+    @property
+    def _perception_path(self) -> Path:
+        return self.run_dir / "perception_head.pt"
 
     def checkpoint(self) -> None:
         """Save the student, its optimizer and the counters now, so ``resume=True`` continues from here."""
@@ -250,6 +261,7 @@ class DaggerTrainer(StageTrainer):
                 "buffer/memory_mb": self.buffer.memory_bytes() / 2**20,
                 "time/steps_per_s": (self.steps - self._clock[1])
                 / max(time.perf_counter() - self._clock[0], 1e-9),
+                **{f"train/{k}": figures[k] for k in PERCEPTION_FIGURES if k in figures},
             }
             self._emit(self._last)
 

@@ -73,6 +73,7 @@ from sb3_avt.envs.dynamics import (
     smooth,
 )
 from sb3_avt.envs.geometry import game_rewards, relative_polar, tracking_distance
+from sb3_avt.envs.labels import label_lookup, label_map
 from sb3_avt.envs.navigator import Navigator
 from sb3_avt.envs.observations import (
     both_space,
@@ -151,6 +152,10 @@ class TrackingParallelEnv(ParallelEnv):
         )
         self.np_random, _ = seeding.np_random(None)
         self._needs_image = config.observation in ("image", "both")
+        #: Keep the segmentation of every rendered view, for :meth:`tracker_labels` (training data of
+        #: the DAgger sampler; the same render call gives it, nothing is observed from it).
+        self.record_labels = False
+        self._segmentation: np.ndarray | None = None
         self.num_distractors = 0
         self.poses = np.zeros((0, 3))
 
@@ -323,8 +328,10 @@ class TrackingParallelEnv(ParallelEnv):
         self._rho, self._theta = rho, theta
         self._d = tracking_distance(rho, theta)
         self._image: np.ndarray | None = None
+        self._segmentation = None
         if self.config.visibility == "pixels":  # one render gives both the mask and the tracker's image
             self._image, mask = self.world.render(self.poses[0], segmentation=True)
+            self._segmentation = mask
             self._visible = self.world.visible_in_image(mask, rho, self._active)
         elif self.config.visibility == "cone":
             self._visible = self.world.visible_in_cone(rho, theta, self._active)
@@ -373,8 +380,25 @@ class TrackingParallelEnv(ParallelEnv):
         """The tracker's current first-person image (rendered at most once per step)."""
         self._check_open("tracker_view")
         if self._image is None:
-            self._image = self.world.render(self.poses[0])
+            if self.record_labels:
+                self._image, self._segmentation = self.world.render(self.poses[0], segmentation=True)
+            else:
+                self._image = self.world.render(self.poses[0])
         return self._image
+
+    def tracker_labels(self) -> np.ndarray:
+        """The classes of :mod:`~sb3_avt.envs.labels` for every pixel of :meth:`tracker_view`, ``(H, W)`` uint8.
+
+        Privileged training data (never part of an observation). Costs nothing beyond the view's
+        render when :attr:`record_labels` is set (the segmentation comes from the same call), one
+        more render otherwise.
+        """
+        self._check_open("tracker_labels")
+        if self._segmentation is None:
+            self._image, self._segmentation = self.world.render(self.poses[0], segmentation=True)
+        w, seg = self.world, self._segmentation
+        lut = label_lookup(w.floor, w.players, self._active, max(int(seg.max()), w.floor, *w.players) + 1)
+        return label_map(seg, lut)
 
     def target_box(self) -> tuple[int, int, int, int] | None:
         """Box ``(x, y, w, h)`` in pixels around the target's pixels in the tracker's current view.
