@@ -85,6 +85,12 @@ learner:
   device: cpu
   compress_level: 1
   refresh_every: 250
+  labels: false  # store every frame's label map (training data only; issue 38)
+  perception_weight: 0.0  # 0: the paper's student (the KL alone)
+  perception_dice: 0.0
+  color_jitter: 0.0  # augmentation of the student's images in its loss only (0: off)
+  random_conv_prob: 0.0
+  paste_prob: 0.0
 curriculum:
   - {start: 0, navigator_games: 4, num_distractors: 0}  # Nav-0 in every game
   - {start: 10000, navigator_games: 3, num_distractors: [1, 3]}  # + look-alikes; one pool game

@@ -57,4 +57,10 @@ learner:
   max_grad_norm: 10.0
   device: auto
   compress_level: 1
+  labels: false  # store every frame's label map (training data only; issue 38)
+  perception_weight: 0.0  # 0: the paper's student (the KL alone)
+  perception_dice: 0.0
+  color_jitter: 0.0  # augmentation of the student's images in its loss only (0: off)
+  random_conv_prob: 0.0
+  paste_prob: 0.0
 curriculum: []  # phases by collected steps that change the games, e.g. [{start: 0, navigator_games: 4, num_distractors: 0}, ...]
