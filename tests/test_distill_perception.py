@@ -220,3 +220,22 @@ def test_bad_perception_settings_fail_with_one_clear_line():
         DistillConfig.from_preset(
             "quick", ["learner.labels=true", "learner.perception_weight=1.0", "student.attention=false"]
         )
+
+
+def test_the_perception_loss_teaches_the_attention_state_where_the_target_is():
+    """The target map read from the student's ConvLSTM state, with the loss against a probe of the
+    weight-0 student (a head trained on the same batches, detached), after 120 updates.
+
+    Measured (this session, AMD EPYC 2-core machine under load, one torch thread, seeds 0-4, via
+    ``run_problem``): held-out target-map soft IoU 0.260 / 0.278 / 0.261 / 0.274 / 0.220 with the
+    loss (weight 1) against 0.208 / 0.185 / 0.164 / 0.162 / 0.160 for the probe: differences 0.052
+    to 0.112. The bar, 0.025, is half the smallest. Neither arm learns the look-alike problem's
+    actions in 120 updates (held-out KL 0.79-1.25 of the action-frequency KL, equal in both arms
+    to three digits on three seeds), so the KL is not graded here; test_distill_learnability.py
+    guards the KL path.
+    """
+    with_loss = run_problem(1.0, seed=0)
+    probe = run_problem(0.0, seed=0)
+    assert with_loss[2] - probe[2] > 0.025, (
+        f"target IoU {with_loss[2]:.3f} with the loss, {probe[2]:.3f} without"
+    )
