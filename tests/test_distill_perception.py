@@ -239,3 +239,42 @@ def test_the_perception_loss_teaches_the_attention_state_where_the_target_is():
     assert with_loss[2] - probe[2] > 0.025, (
         f"target IoU {with_loss[2]:.3f} with the loss, {probe[2]:.3f} without"
     )
+
+
+def test_a_run_with_labels_perception_and_augmentation_saves_the_head_and_resumes(tmp_path, tiny_pool):
+    from sb3_avt.distill.__main__ import main
+
+    def args(total: int) -> list[str]:
+        overrides = {
+            "zoo": str(tiny_pool.root),
+            "run_dir": str(tmp_path / "run"),
+            "out_zoo": str(tmp_path / "out"),
+            "total_steps": total,
+            "checkpoint_every": 10,
+            "wandb": "disabled",
+            "game.max_steps": 10,
+            "game.renderer": "tiny",
+            "game.image_size": 64,
+            "student.conv_lstm_channels": 8,
+            "sampler.num_samplers": 0,
+            "sampler.games_per_sampler": 1,
+            "learner.batch_size": 2,
+            "learner.window": 5,
+            "learner.learning_starts": 1,
+            "learner.max_updates_per_step": 0.1,
+            "learner.min_updates_per_step": 0.0,
+            "learner.device": "cpu",
+            "learner.labels": "true",
+            "learner.perception_weight": 1.0,
+            "learner.color_jitter": 0.3,
+            "learner.random_conv_prob": 0.5,
+            "learner.paste_prob": 0.5,
+        }
+        return [x for k, v in overrides.items() for x in ("--set", f"{k}={v}")] + ["--no-progress"]
+
+    main(args(20))
+    head = tmp_path / "run" / "perception_head.pt"
+    assert head.is_file()
+    saved = th.load(head, weights_only=True)["head"]["conv.weight"]
+    main([*args(30), "--resume"])
+    assert not th.equal(th.load(head, weights_only=True)["head"]["conv.weight"], saved)  # trained on
