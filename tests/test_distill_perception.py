@@ -255,7 +255,6 @@ def test_a_run_with_labels_perception_and_augmentation_saves_the_head_and_resume
             "game.max_steps": 10,
             "game.renderer": "tiny",
             "game.image_size": 64,
-            "student.conv_lstm_channels": 8,
             "sampler.num_samplers": 0,
             "sampler.games_per_sampler": 1,
             "learner.batch_size": 2,
