@@ -15,13 +15,13 @@ Usage:
 from __future__ import annotations
 
 import argparse
-import platform
 import statistics
 import time
 
 import numpy as np
 import torch as th
 
+from sb3_avt.common.machine import describe_cpu
 from sb3_avt.distill.buffer import compress_frame
 from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.models import make_student_policy, teacher_entry
@@ -93,9 +93,7 @@ def main() -> None:
     parser.add_argument("--image-size", type=int, default=120)
     args = parser.parse_args()
     th.set_num_threads(1)
-    print(
-        f"machine: {platform.processor() or platform.machine()}, numpy {np.__version__}, torch {th.__version__}"
-    )
+    print(f"machine: {describe_cpu()}; numpy {np.__version__}, torch {th.__version__}")
     render = bench_render(args.image_size, args.calls, args.repeats)
     print(f"\n{args.image_size} px render, CPU ms per call (median (runs), against bare)")
     print("| what | ms | ratio |\n|---|---|---|")

@@ -19,6 +19,7 @@ import time
 
 import numpy as np
 
+from sb3_avt.common.machine import describe_cpu
 from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.distill.buffer import Episode, EpisodeBuffer, compress_frame
 from sb3_avt.distill.config import DistillConfig
@@ -59,6 +60,7 @@ def main() -> None:
     parser.add_argument("--warmup", type=int, default=3)
     parser.add_argument("--threads", type=int, default=1)
     args = parser.parse_args()
+    print(f"machine: {describe_cpu()}")  # figures compare only on the same processor
     configure_torch(args.threads)
     config = DistillConfig.from_preset(args.preset, [*args.overrides, "learner.device=cpu"])
     student = make_student(config, "cpu", seed=0).policy
