@@ -11,14 +11,16 @@ If a change breaks learning (the data path, the loss, the flip, the optimizer), 
 
 The student's held-out KL sits on the plateau for a while, then falls within about 150 updates to
 a tenth of it; when the fall starts depends on the seed and on the processor (oneDNN and MKL take
-other kernels on AVX-512 and AVX2 machines, so a seeded run follows another path). Measured over
-six seeds, one and two torch threads, AVX-512 and AVX2 kernels (``ATEN_CPU_CAPABILITY=avx2
-MKL_ENABLE_INSTRUCTIONS=AVX2 ONEDNN_MAX_CPU_ISA=AVX2``), on a 2-core AMD EPYC (issue 37): the fall
-started between update 100 and 450; the guard gives ``MAX_UPDATES`` and stops at the first check
-below the bar, so a run that falls late still passes, and the bar is more than twice the worst KL
-measured at ``MAX_UPDATES``. The broken student below (labels shuffled against the frames across
-the whole training set, so the frames say nothing about the label) stays above the bar through
-``MAX_UPDATES``.
+other kernels on AVX-512 and AVX2 machines, so a seeded run follows another path). Measured on a
+2-core AMD EPYC (issue 37; BENCHMARKS.md, "The learnability guard on two kernel sets") over six
+seeds, one and two torch threads, AVX-512 and AVX2 kernels (``ATEN_CPU_CAPABILITY=avx2
+MKL_ENABLE_INSTRUCTIONS=AVX2 ONEDNN_MAX_CPU_ISA=AVX2``): the first check below the bar came between
+update 200 and 550 (the old budget of 300 updates passed 11 of 20 runs; seed 0 sat at 0.34 and 0.40
+of the plateau), and from update 600 on no run was above 0.107 of it. So the guard gives
+``MAX_UPDATES`` (1,000) and stops at the first check below the bar, and the bar (0.35) is 3.3x the
+worst KL measured after the fall. The broken student below (labels shuffled against the frames
+across the whole training set, so the frames say nothing about the label) stayed at 0.92 to 1.16
+of the plateau through 1,000 updates in four runs (2.6x the bar or more).
 """
 
 from __future__ import annotations
