@@ -1,11 +1,10 @@
 """The learnability guard: the student must fit a fixed teacher-labelled problem well below the
 action-frequency KL within a bounded number of updates, with the ``cpu`` preset's learner settings.
 
-The problem is made here, not loaded: episodes of first-person-like frames (a backdrop of one
-random colour per episode with pixel noise, the target as a red bar and a look-alike blue bar
-drifting across the view) labelled by a teacher
-that turns towards the red bar (left / forward / right by where it stands), with entropy like the
-meta tracker's. A student that only learns the action frequencies (the plateau the CPU pilot sat
+The problem (tests/bar_problem.py) is made, not loaded: episodes of first-person-like frames (a
+backdrop of one random colour per episode with pixel noise, the target as a red bar and a
+look-alike blue bar drifting across the view) labelled by a teacher that turns towards the red bar
+(left / forward / right by where it stands), with entropy like the meta tracker's. A student that only learns the action frequencies (the plateau the CPU pilot sat
 on, issue 12) stays at the "marginal" KL; one that reads where the target is gets far below it.
 If a change breaks learning (the data path, the loss, the flip, the optimizer), this test fails.
 
@@ -30,76 +29,18 @@ from dataclasses import replace
 import numpy as np
 import pytest
 import torch as th
+from bar_problem import TINY, WINDOW, make_episode, marginal_kl  # tests/bar_problem.py
 
-from sb3_avt.distill.buffer import Episode, EpisodeBuffer, compress_frame
+from sb3_avt.distill.buffer import Episode, EpisodeBuffer
 from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.learner import DaggerLearner, kl_teacher_student
 from sb3_avt.distill.models import make_student
-from sb3_avt.envs.constants import ACTION_NAMES, NUM_ACTIONS
 
 th.set_num_threads(1)
 
-SIDE, LENGTH, WINDOW = 64, 48, 8
+LENGTH = 48
 #: The guard's budget and bar (a fraction of the action-frequency KL); see the module docstring.
 MAX_UPDATES, CHECK_EVERY, BAR = 1000, 50, 0.35
-FORWARD, LEFT, RIGHT = (ACTION_NAMES.index(a) for a in ("forward", "left", "right"))
-TINY = [
-    f"game.image_size={SIDE}",
-    "student.conv_lstm_channels=8",
-    "student.conv_lstm_kernel=3",
-    "student.lstm_hidden_size=32",
-    "learner.device=cpu",
-]
-
-
-def teacher_probs(x: float) -> np.ndarray:
-    """The teacher's label for a target at horizontal position ``x`` in [0, 1] (0.5: centred)."""
-    probs = np.full(NUM_ACTIONS, 0.02)
-    main = LEFT if x < 0.4 else RIGHT if x > 0.6 else FORWARD
-    probs[main] = 0.75
-    probs[FORWARD] += 0.1
-    return (probs / probs.sum()).astype(np.float32)
-
-
-def bar(frame: np.ndarray, x: float, colour: tuple[int, int, int]) -> None:
-    centre = int(x * (SIDE - 1))
-    frame[SIDE // 4 : 3 * SIDE // 4, max(centre - 5, 0) : centre + 6] = colour
-
-
-def make_episode(rng: np.random.Generator, hidden: int) -> Episode:
-    noise = rng.integers(-10, 10, (SIDE, SIDE, 3))
-    backdrop = np.clip(rng.integers(60, 120, 3) + noise, 0, 255).astype(np.uint8)
-    target, decoy = rng.uniform(0.1, 0.9, 2)
-    frames, probs = [], []
-    for _ in range(LENGTH):
-        target = float(np.clip(target + rng.normal(0, 0.08), 0.0, 1.0))
-        decoy = float(np.clip(decoy + rng.normal(0, 0.08), 0.0, 1.0))
-        frame = backdrop.copy()
-        bar(frame, decoy, (40, 60, 220))
-        bar(frame, target, (220, 40, 40))
-        frames.append(compress_frame(frame))
-        probs.append(teacher_probs(target))
-    teacher = np.stack(probs)
-    actions = teacher.argmax(axis=1).astype(np.int8)
-    starts = np.zeros(LENGTH, bool)
-    starts[0] = True
-    return Episode(
-        frames=frames,
-        frame_shape=(SIDE, SIDE, 3),
-        teacher_probs=teacher,
-        actions=actions,
-        student_actions=actions.copy(),
-        episode_starts=starts,
-        states=np.zeros((-(-LENGTH // WINDOW), 2, hidden), np.float16),
-        window=WINDOW,
-    )
-
-
-def marginal_kl(buffer: EpisodeBuffer) -> float:
-    """KL(teacher || the teacher's mean action distribution): the action-frequency plateau."""
-    probs = np.concatenate([e.teacher_probs for e in buffer.episodes]).astype(np.float64)
-    marginal = probs.mean(axis=0)
-    return float(np.mean(np.sum(probs * (np.log(probs) - np.log(marginal)), axis=1)))
 
 
 def held_out_kl(learner: DaggerLearner, buffer: EpisodeBuffer) -> float:
@@ -160,11 +101,11 @@ def fit(seed: int, shuffled: bool = False) -> tuple[float, int, float]:
     hidden = student.lstm_actor.hidden_size
     train, held_out = EpisodeBuffer(64, WINDOW), EpisodeBuffer(64, WINDOW)
     rng = np.random.default_rng(seed)
-    episodes = [make_episode(rng, hidden) for _ in range(24)]
+    episodes = [make_episode(rng, hidden, LENGTH) for _ in range(24)]
     for episode in shuffle_labels(episodes, rng) if shuffled else episodes:
         train.add(episode)
     for _ in range(8):
-        held_out.add(make_episode(rng, hidden))
+        held_out.add(make_episode(rng, hidden, LENGTH))
     plateau = marginal_kl(held_out)
     learner = DaggerLearner(
         student, flip_prob=config.learner.flip_prob, max_grad_norm=config.learner.max_grad_norm

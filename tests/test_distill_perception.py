@@ -13,72 +13,26 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch as th
+from bar_problem import ORANGE_DECOY, WINDOW, marginal_kl  # tests/bar_problem.py
+from bar_problem import TINY as BAR_TINY
+from bar_problem import make_episode as bar_episode
 
-from sb3_avt.distill.buffer import Episode, EpisodeBuffer, compress_frame
+from sb3_avt.distill.buffer import Episode, EpisodeBuffer
 from sb3_avt.distill.config import DistillConfig
 from sb3_avt.distill.learner import DaggerLearner, kl_teacher_student, make_learner
 from sb3_avt.distill.models import make_student
 from sb3_avt.distill.perception import PerceptionLoss, capture_attention_state, downsample_labels
-from sb3_avt.envs.constants import ACTION_NAMES, NUM_ACTIONS
 from sb3_avt.envs.labels import DISTRACTOR, TARGET
 
 th.set_num_threads(1)
 
-SIDE, LENGTH, WINDOW = 64, 32, 8
-FORWARD, LEFT, RIGHT = (ACTION_NAMES.index(a) for a in ("forward", "left", "right"))
-TINY = [
-    f"game.image_size={SIDE}",
-    "student.conv_lstm_channels=8",
-    "student.conv_lstm_kernel=3",
-    "student.lstm_hidden_size=32",
-    "learner.device=cpu",
-    "learner.labels=true",
-]
-
-
-def teacher_probs(x: float) -> np.ndarray:
-    probs = np.full(NUM_ACTIONS, 0.02)
-    probs[LEFT if x < 0.4 else RIGHT if x > 0.6 else FORWARD] = 0.75
-    probs[FORWARD] += 0.1
-    return (probs / probs.sum()).astype(np.float32)
-
-
-def bar(frame: np.ndarray, labels: np.ndarray, x: float, colour: tuple[int, int, int], cls: int) -> None:
-    centre = int(x * (SIDE - 1))
-    rows, cols = slice(SIDE // 4, 3 * SIDE // 4), slice(max(centre - 5, 0), centre + 6)
-    frame[rows, cols] = colour
-    labels[rows, cols] = cls
+LENGTH = 32
+TINY = [*BAR_TINY, "learner.labels=true"]
 
 
 def make_episode(rng: np.random.Generator, hidden: int) -> Episode:
-    noise = rng.integers(-10, 10, (SIDE, SIDE, 3))
-    backdrop = np.clip(rng.integers(60, 120, 3) + noise, 0, 255).astype(np.uint8)
-    target, decoy = rng.uniform(0.1, 0.9, 2)
-    frames, labels, probs = [], [], []
-    for _ in range(LENGTH):
-        target = float(np.clip(target + rng.normal(0, 0.08), 0.0, 1.0))
-        decoy = float(np.clip(decoy + rng.normal(0, 0.08), 0.0, 1.0))
-        frame, label = backdrop.copy(), np.zeros((SIDE, SIDE), np.uint8)
-        bar(frame, label, decoy, (220, 110, 40), DISTRACTOR)
-        bar(frame, label, target, (220, 40, 40), TARGET)
-        frames.append(compress_frame(frame))
-        labels.append(compress_frame(label))
-        probs.append(teacher_probs(target))
-    teacher = np.stack(probs)
-    actions = teacher.argmax(axis=1).astype(np.int8)
-    starts = np.zeros(LENGTH, bool)
-    starts[0] = True
-    return Episode(
-        frames=frames,
-        frame_shape=(SIDE, SIDE, 3),
-        teacher_probs=teacher,
-        actions=actions,
-        student_actions=actions.copy(),
-        episode_starts=starts,
-        states=np.zeros((-(-LENGTH // WINDOW), 2, hidden), np.float16),
-        window=WINDOW,
-        labels=labels,
-    )
+    """An episode of the fixed problem with an orange-red look-alike and label maps."""
+    return bar_episode(rng, hidden, LENGTH, decoy=ORANGE_DECOY, labels=True)
 
 
 def held_out(learner: DaggerLearner, buffer: EpisodeBuffer) -> tuple[float, float]:
@@ -107,12 +61,6 @@ def held_out(learner: DaggerLearner, buffer: EpisodeBuffer) -> tuple[float, floa
                     iou_sum += figures["target_iou"] * int(mask.sum())
                 steps += int(mask.sum())
     return kl_sum / steps, (iou_sum / steps if learner.perception is not None else float("nan"))
-
-
-def marginal_kl(buffer: EpisodeBuffer) -> float:
-    probs = np.concatenate([e.teacher_probs for e in buffer.episodes]).astype(np.float64)
-    marginal = probs.mean(axis=0)
-    return float(np.mean(np.sum(probs * (np.log(probs) - np.log(marginal)), axis=1)))
 
 
 def probe_step(learner: DaggerLearner, probe: PerceptionLoss, batch) -> None:
