@@ -155,7 +155,7 @@ def test_bad_input_is_refused_before_sampling(tmp_path, pool, capsys, meta_model
     cartpole = RecurrentPPO("MlpLstmPolicy", gym.make("CartPole-v1"), n_steps=8, batch_size=8)
     other.add("tracker", cartpole, 0, optimizer=False)
     config = DistillConfig.from_preset("quick", [f"zoo={other.root}", f"run_dir={tmp_path / 'r2'}"])
-    with pytest.raises(ZooError, match="grounded state"):
+    with pytest.raises(ZooError, match=r"Discrete\(7\) is the game's"):  # checked before its observations
         DaggerTrainer(config, progress=False)
     with pytest.raises(ZooError, match="no meta tracker"):
         DaggerTrainer(
@@ -441,7 +441,7 @@ def test_curriculum_phases_rebuild_the_samplers(tmp_path, pool):
         ("[{start: 0, navigator_games: 9}]", r"curriculum\[0\].navigator_games=9 invalid; valid: 0 to"),
         (
             "[{start: 0, random_obstacles: 9}]",
-            r"curriculum\[0\]: random_obstacles=9 invalid; valid: an int in 0..8",
+            r"curriculum\[0\]: random_obstacles=9 invalid; valid: an int or a \(low, high\) range within 0..8",
         ),
     ],
 )

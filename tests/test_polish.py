@@ -11,7 +11,7 @@ import pytest
 import torch as th
 import yaml
 
-from sb3_avt.common.config_io import to_dict
+from sb3_avt.common.config_io import config_changes
 from sb3_avt.pool.zoo import Zoo
 from sb3_avt.selfplay.config import MetaConfig
 from sb3_avt.selfplay.polish import MetaTrackerFinetune
@@ -37,9 +37,10 @@ def test_the_paper_presets_polish_is_the_run_that_made_zoo_metas_teacher():
     teacher = Zoo.open(ZOO).get("tracker", 7_000_000)
     assert teacher.metrics["meta_tracker"] and teacher.metrics["start_step"] == 6_000_000
     shipped = yaml.safe_load((ZOO / "finetune_v4_config.yaml").read_text())
-    second = to_dict(MetaConfig.from_preset("paper").polish_config(6_000_000))
+    second = MetaConfig.from_preset("paper").polish_config(6_000_000)
     where = ("zoo", "run_dir", "wandb", "finetune.polish")
-    assert _without(second, *where) == _without(shipped, *where)
+    # keys added to the config since (e.g. issue 39's clutter readings) count only off their default
+    assert config_changes(shipped, second, ignored=where) == {}
     # and the first phase's world is the one the step-6M tracker was fine-tuned in (finetune_v3)
     first = yaml.safe_load((ZOO / "finetune_v3_config.yaml").read_text())
     as_run = MetaConfig.from_preset("paper", ["game.tracker_motion=true", "finetune.tracker_motion=null"])

@@ -225,13 +225,7 @@ def resume_config(
         raise ValueError(f"--resume: {path} is unreadable ({' '.join(str(e).split())})") from None
     if not isinstance(saved, dict):
         raise ValueError(f"--resume: {path} must hold a mapping, got {type(saved).__name__}")
-    new = to_dict(config)
-    defaults = _defaults(config)
-    changed = {
-        k: v
-        for k, v in _changes(saved, new).items()
-        if not _under(k, ignored) and not _added_at_default(saved, defaults, k, v[1])
-    }
+    changed = config_changes(saved, config, ignored)
     budget = {
         k: (old, value) for k, (old, value) in changed.items() if k in budget_keys and _grows(old, value)
     }
@@ -244,7 +238,7 @@ def resume_config(
             f"config ({allowed}): undo the change or start a new run_dir"
         )
     if budget:
-        write_atomic(path, yaml.safe_dump(new, sort_keys=False))
+        write_atomic(path, yaml.safe_dump(to_dict(config), sort_keys=False))
     info_path = Path(run_dir) / "run.json"
     try:
         info = json.loads(info_path.read_text())
@@ -263,6 +257,21 @@ def resume_config(
     ]
     write_atomic(info_path, json.dumps(info, indent=2) + "\n")
     return budget
+
+
+def config_changes(saved: Any, config: Any, ignored: Sequence[str] = ()) -> dict[str, tuple[Any, Any]]:
+    """How ``config`` differs from a ``saved`` config dict, ``{dotted key: (old, new)}``.
+
+    Keys under ``ignored`` (dotted keys or sections) do not count, nor do keys the saved config
+    lacks (added to the config class since it was saved) whose value in ``config`` is the class's
+    default: the saved run ran with that behaviour, so it is no change.
+    """
+    defaults = _defaults(config)
+    return {
+        k: v
+        for k, v in _changes(saved, to_dict(config)).items()
+        if not _under(k, ignored) and not _added_at_default(saved, defaults, k, v[1])
+    }
 
 
 def _changes(old: Any, new: Any, prefix: str = "") -> dict[str, tuple[Any, Any]]:
