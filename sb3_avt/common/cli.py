@@ -141,24 +141,25 @@ def int_in(low: int, high: int | None = None) -> Callable[[str], int]:
     return parse
 
 
-def output_folder(text: str) -> Path:
-    """An argparse ``type``: a folder that exists and is writable, or can be made (checked before
-    any evaluation runs, so its results are never lost to a bad ``--out``)."""
+def _checked_path(check: Callable[[str, str], object], text: str) -> Path:
+    """``text`` as a path once ``check(text, "--out")`` passed; its ``ValueError`` as argparse's."""
     try:
-        require_writable(text, "--out")
+        check(text, "--out")
     except ValueError as e:
         raise argparse.ArgumentTypeError(str(e)) from None
     return Path(text)
+
+
+def output_folder(text: str) -> Path:
+    """An argparse ``type``: a folder that exists and is writable, or can be made (checked before
+    any evaluation runs, so its results are never lost to a bad ``--out``)."""
+    return _checked_path(require_writable, text)
 
 
 def output_file(text: str) -> Path:
     """An argparse ``type``: a file that can be (re)written, in a folder that exists or can be made
     (checked before any work, as :func:`output_folder`)."""
-    try:
-        require_writable_file(text, "--out")
-    except ValueError as e:
-        raise argparse.ArgumentTypeError(str(e)) from None
-    return Path(text)
+    return _checked_path(require_writable_file, text)
 
 
 def _one_line(error: BaseException) -> str:
