@@ -149,7 +149,7 @@ def test_calibrated_set_point_is_plausible():
 
 # -- the actor -------------------------------------------------------------------------------------
 def test_bad_tracker_name_or_parameter_is_a_value_error():
-    with pytest.raises(ValueError, match=r"'goturn'.*\['csrt', 'kcf', 'mil'\]"):
+    with pytest.raises(ValueError, match=r"'goturn'.*\['csrt', 'kcf', 'mil', 'nanotrack', 'oracle'\]"):
         TwoStageTracker("goturn")
     with pytest.raises(ValueError, match="unknown kcf parameter 'threshold'"):
         TwoStageTracker("kcf", params={"threshold": 0.1})

@@ -98,6 +98,11 @@ class BoxController:
         return nearest_action(*self.speeds(box, image_size))
 
     @staticmethod
+    def is_lost(score: float | None) -> bool:
+        """Never: the paper's controller ignores the tracker's confidence (its rows stay as measured)."""
+        return False
+
+    @staticmethod
     def search_action(last_x_err: float) -> int:
         """Turn in place toward where the box was last seen: right for ``last_x_err > 0``, else left."""
         return _TURN_RIGHT if last_x_err > 0.0 else _TURN_LEFT
@@ -110,12 +115,13 @@ class BoxController:
 def save_gains(
     path: str | Path,
     tracker: str,
-    controller: BoxController,
+    controller: Any,
     params: dict[str, Any] | None = None,
     info: dict[str, Any] | None = None,
 ) -> None:
     """Store one tracker's gains, OpenCV parameters and how they were found in a JSON file of all
-    trackers' gains (other trackers' entries are kept)."""
+    trackers' gains (other trackers' entries are kept); ``controller`` is a :class:`BoxController`
+    or any controller with ``to_dict()`` (the follow controller)."""
     path = Path(path)
     document = GainsFile.read(path) if path.exists() else GainsFile()
     document.trackers[tracker] = {"gains": controller.to_dict(), "params": dict(params or {}), **(info or {})}

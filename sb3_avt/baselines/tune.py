@@ -42,17 +42,17 @@ TUNE_SEED = 10_000
 DEFAULT_GAINS_PATH = Path("results/baselines/gains.json")
 
 
-def calibrate_set_point(image_size: int = 120, headings: int = 16) -> tuple[float, float]:
-    """``(desired_area, desired_x)``: median true box of the target 2.5 m straight ahead.
+def calibrate_boxes(image_size: int = 120, headings: int = 16) -> dict[str, float]:
+    """The median true box of the target 2.5 m straight ahead: ``desired_area``, ``desired_x``, ``desired_height``.
 
-    The area is a fraction of the image and ``x`` of its width; the median runs over ``headings``
-    evenly spaced headings of the target (its box is about twice as wide seen from the front as
-    from the side).
+    The area is a fraction of the image, ``x`` of its width and the height of its height; the
+    median runs over ``headings`` evenly spaced headings of the target (its box is about twice as
+    wide seen from the front as from the side; its height hardly changes).
     """
     env = parallel_env(num_distractors=0, scripted=("target",), observation="image", image_size=image_size)
     try:
         env.reset(seed=0)
-        areas, centres = [], []
+        areas, centres, heights = [], [], []
         for heading in np.linspace(-np.pi, np.pi, headings, endpoint=False):
             env.set_world_poses(np.array([[0.0, 0.0, 0.0], [RHO_STAR, 0.0, heading]]))
             box = env.target_box()
@@ -61,9 +61,20 @@ def calibrate_set_point(image_size: int = 120, headings: int = 16) -> tuple[floa
             x, _, w, h = box
             areas.append(w * h / image_size**2)
             centres.append((x + w / 2.0) / image_size)
+            heights.append(h / image_size)
     finally:
         env.close()
-    return float(np.median(areas)), float(np.median(centres))
+    return {
+        "desired_area": float(np.median(areas)),
+        "desired_x": float(np.median(centres)),
+        "desired_height": float(np.median(heights)),
+    }
+
+
+def calibrate_set_point(image_size: int = 120, headings: int = 16) -> tuple[float, float]:
+    """``(desired_area, desired_x)`` of :func:`calibrate_boxes`, the paper's controller's set-point."""
+    boxes = calibrate_boxes(image_size, headings)
+    return boxes["desired_area"], boxes["desired_x"]
 
 
 def tune_gains(

@@ -242,6 +242,20 @@ METHODS: dict[str, Method] = {
         Method("kcf", "KCF + box controller (two-stage)", "two-stage", None, ("simple_room", "transfer")),
         Method("mil", "MIL + box controller (two-stage)", "two-stage", None, ("simple_room", "transfer")),
         Method(
+            "nanotrack",
+            "NanoTrack + follow controller (two-stage, deep Siamese)",
+            "two-stage",
+            None,
+            ("simple_room", "transfer"),
+        ),
+        Method(
+            "oracle",
+            "Oracle box (segmentation) + follow controller (privileged, ours only)",
+            "reference",
+            None,
+            ("simple_room", "transfer"),
+        ),
+        Method(
             "follower", "Privileged follower (grounded state, ours only)", "reference", None, ("simple_room",)
         ),
         Method("random", "Random actions", "reference"),
@@ -266,6 +280,7 @@ _TOKEN_METHODS = {
     "csrt": "csrt",
     "kcf": "kcf",
     "mil": "mil",
+    "nanotrack": "nanotrack",
     "sarl": "sarl",
     "sarl+": "sarl+",
     "advat": "advat",

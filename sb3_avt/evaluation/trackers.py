@@ -10,7 +10,8 @@ tables its results fill (a key of :data:`sb3_avt.evaluation.paper.METHODS`).
 :func:`resolve_tracker` is the one way every stage that runs a tracker (``evaluate``,
 ``adversarial_test``, ``demo``) turns a tracker's name into a :class:`ResolvedTracker`: a pool's
 ``meta`` / ``student`` / ``latest`` tracker, the privileged ``follower``, ``random``, a two-stage
-baseline (``csrt``, ``kcf``, ``mil``), or the path of an SB3 ``.zip`` (read from plain data and
+baseline (``csrt``, ``kcf``, ``mil`` with the box controller; ``nanotrack`` and the privileged
+``oracle`` box with the follow controller), or the path of an SB3 ``.zip`` (read from plain data and
 tensors only, never unpickled).
 """
 
@@ -24,8 +25,9 @@ from typing import Any
 import numpy as np
 
 from sb3_avt.baselines.box_controller import load_gains
+from sb3_avt.baselines.follow_controller import DEFAULT_FOLLOW_GAINS, load_follow_controller
 from sb3_avt.baselines.follower import PrivilegedFollower
-from sb3_avt.baselines.two_stage import PASSIVE_TRACKERS, TwoStageTrackers
+from sb3_avt.baselines.two_stage import ORACLE, PASSIVE_TRACKERS, TwoStageTrackers
 from sb3_avt.common.actors import Actor, RandomActor, SB3Actor
 from sb3_avt.envs.constants import NUM_ACTIONS
 from sb3_avt.envs.observations import TrackerView
@@ -112,7 +114,9 @@ def describe(zoo: Zoo, entry: Entry) -> dict[str, Any]:
 
 #: The tracker names :func:`resolve_tracker` knows (besides the path of an SB3 ``.zip``); the first
 #: three read a pool.
-TRACKER_NAMES = ("meta", "student", "latest", "follower", "random", *PASSIVE_TRACKERS)
+TRACKER_NAMES = ("meta", "student", "latest", "follower", "random", *PASSIVE_TRACKERS, ORACLE)
+#: The two-stage trackers driven by the follow controller (one tuned controller for all of them).
+FOLLOW_TRACKERS = ("nanotrack", ORACLE)
 #: Their labels in tables and plots.
 LABELS = {
     "meta": "meta tracker",
@@ -121,6 +125,8 @@ LABELS = {
     "follower": "privileged follower",
     "random": "random",
     **{name: f"{name.upper()} + box controller" for name in PASSIVE_TRACKERS},
+    "nanotrack": "NanoTrack + follow controller",
+    ORACLE: "oracle box + follow controller (privileged)",
 }
 #: Where ``python -m sb3_avt.baselines.tune`` writes the two-stage trackers' gains.
 DEFAULT_GAINS = Path("results/baselines/gains.json")
@@ -166,6 +172,8 @@ def resolve_tracker(
     deterministic: bool = False,
     gains: str | Path = DEFAULT_GAINS,
     algo: str = "auto",
+    follow_gains: str | Path = DEFAULT_FOLLOW_GAINS,
+    weights: str | Path | None = None,
 ) -> ResolvedTracker:
     """The tracker called ``name``: one of :data:`TRACKER_NAMES` or the path of an SB3 ``.zip``.
 
@@ -176,12 +184,17 @@ def resolve_tracker(
             box in the first frame), or a ``.zip`` (PPO or RecurrentPPO; ``algo`` may insist on one).
         zoo: the pool of ``meta``, ``student`` and ``latest``.
         deterministic: SB3 policies take their most likely action.
+        follow_gains: the follow controller of ``nanotrack`` and ``oracle``.
+        weights: NanoTrack's weights folder (``None``: ``$SB3_AVT_NANOTRACK``, else the shared folder).
 
     Raises:
         ValueError: an unknown name, a missing file or pool, an ``algo`` the file does not hold;
             ``ZooError`` when the pool lacks the tracker, or for a ``.zip`` the safe loader refuses.
     """
-    tracker = _resolve(name, zoo, ablations, deterministic, gains, algo)
+    if name in FOLLOW_TRACKERS:
+        tracker = _resolve_follow(name, follow_gains, weights)
+    else:
+        tracker = _resolve(name, zoo, ablations, deterministic, gains, algo)
     path = Path(name)
     spec = {
         "name": path.resolve().as_posix() if path.suffix == ".zip" else name,
@@ -190,8 +203,21 @@ def resolve_tracker(
         "deterministic": bool(deterministic),
         "gains": Path(gains).resolve().as_posix(),
         "algo": algo,
+        "follow_gains": Path(follow_gains).resolve().as_posix(),
+        "weights": None if weights is None else Path(weights).resolve().as_posix(),
     }
     return replace(tracker, spec=spec)
+
+
+def _resolve_follow(name: str, follow_gains: str | Path, weights: str | Path | None) -> ResolvedTracker:
+    controller = load_follow_controller(follow_gains)
+    TwoStageTrackers(name, controller, weights=weights)  # missing weights: ValueError now
+    return ResolvedTracker(
+        LABELS[name],
+        f"two-stage {name} + follow controller (gains: {Path(follow_gains).as_posix()})",
+        lambda seed: TwoStageTrackers(name, controller, weights=weights),
+        TrackerView("image", 120),
+    )
 
 
 def _resolve(

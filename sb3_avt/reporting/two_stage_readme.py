@@ -1,7 +1,9 @@
 """The two-stage baselines' report: ``<out>/README.md`` from the suites' results files present.
 
 The files are those :func:`sb3_avt.evaluation.two_stage_suite.run_suite` writes,
-``<out>/<tracker>_<suite>.json``; the paper's two-stage rows are put beside ours.
+``<out>/<tracker>_<suite>.json`` (the paper's box controller) and ``<out>/<tracker>_follow_<suite>.json``
+(the follow controller, issue 40: NanoTrack, and the oracle box labelled as privileged); the paper's
+two-stage rows are put beside ours.
 """
 
 from __future__ import annotations
@@ -10,6 +12,8 @@ import json
 from pathlib import Path
 from typing import Any
 
+from sb3_avt.baselines.follow_controller import DEFAULT_FOLLOW_GAINS, FOLLOW
+from sb3_avt.baselines.two_stage import ORACLE
 from sb3_avt.common.config_io import write_atomic
 from sb3_avt.evaluation.paper import SIMPLE_ROOM, Figures, PaperTable
 from sb3_avt.evaluation.paper import TRANSFER as TRANSFER_TABLE
@@ -41,7 +45,7 @@ def _compare_table(
     """One row per tracker, ours (measured, 100 episodes) above the paper's, cells AR / EL / SR."""
     rows = [
         [
-            f"{name} (ours)",
+            _label(name),
             *(
                 f"{s['AR']:.0f} / {s['EL']:.0f} / {s['SR']:.2f}" if (s := summaries.get(k)) else "not run"
                 for k in keys
@@ -53,6 +57,52 @@ def _compare_table(
     return markdown_table(["tracker", *titles], rows).split("\n")
 
 
+def _label(name: str) -> str:
+    """A results name (``csrt``, ``nanotrack_follow``, ``oracle_follow``) as a table row's label."""
+    tracker, _, controller = name.partition("_")
+    if tracker == ORACLE:
+        return "oracle box + follow (ours; privileged: the true box, not a baseline)"
+    return f"{tracker} + follow (ours)" if controller else f"{tracker} (ours)"
+
+
+def _command(name: str) -> str:
+    tracker, _, controller = name.partition("_")
+    return f"--tracker {tracker}" + (f" --controller {controller} --seed 9000000" if controller else "")
+
+
+def _follow_gains(path: Path) -> list[str]:
+    """The follow controller's section: its gains, set-point and tuning grid (empty without the file)."""
+    entry = GainsFile.read(path).trackers.get(FOLLOW) if path.exists() else None
+    if entry is None:
+        return []
+    g = entry["gains"]
+    grid = [
+        [
+            f"{r['p_distance']:g}",
+            f"{r['p_angular']:g}",
+            f"{r['lost_score']:g}",
+            f"{r['AR']:.1f}",
+            f"{r['EL']:.0f}",
+            f"{r['SR']:.2f}",
+        ]
+        for r in entry.get("grid", [])
+    ]
+    return [
+        "## Follow controller (issue 40; one for NanoTrack and the oracle)",
+        "",
+        f"`V_lin = P_d (rho - 2.5)` with `rho = 2.5 m * h* / h` read from the box height, `V_ang = -P_a X_err`, "
+        f"nearest of the 7 actions (`sb3_avt/baselines/follow_controller.py`). Tuned: P_d = {g['p_distance']:g} "
+        f"m/s per m, P_a = {g['p_angular']:g} deg/s, lost_score = {g['lost_score']:g}; set-point h* = "
+        f"{g['desired_height']:.4f} of the image height, x* = {g['desired_x']:.3f}. {entry.get('tuned_on')}, "
+        f"{entry.get('episodes_per_point')} episodes x max {entry.get('max_steps')} steps a point, seeds "
+        f"{entry.get('seeds')}, {entry.get('seconds')} s wall / {entry.get('cpu_seconds')} s CPU: "
+        f"`{entry.get('command')}`",
+        "",
+        markdown_table(["P_d", "P_a", "lost_score", "AR", "EL", "SR"], grid),
+        "",
+    ]
+
+
 def _timing(meta: dict[str, Any]) -> str:
     parts = []
     for key, t in meta.get("timing", {}).items():
@@ -61,11 +111,11 @@ def _timing(meta: dict[str, Any]) -> str:
     return "Cost: " + "; ".join(parts) + "." if parts else ""
 
 
-def write_report(out: Path, gains_path: Path) -> str:
+def write_report(out: Path, gains_path: Path, follow_gains: Path = DEFAULT_FOLLOW_GAINS) -> str:
     """``<out>/README.md``: gains, each tracker's tables and commands, the paper's figures beside
     ours, the settings not run yet, and ``<out>/notes.md`` (hand-written findings) if present."""
     text = [
-        "# Two-stage baselines: OpenCV passive trackers + the bounding-box controller",
+        "# Two-stage baselines: passive trackers + a box controller",
         "",
         "Made by `python -m sb3_avt.evaluate_baselines` (this file: `--report`). Each episode the passive "
         "tracker is initialised with the target's true box in the first frame (from the renderer's "
@@ -74,6 +124,12 @@ def write_report(out: Path, gains_path: Path) -> str:
         "`V_lin = -P_l S_err`, `V_ang = -P_a X_err`, and takes the nearest of the 7 actions. Gains tuned "
         "on Nav-0 only (`python -m sb3_avt.baselines.tune`, seeds 10000+); evaluation episode `i` uses "
         "seed `i`, 100 episodes per row. AR and SR with ± standard errors; mislead / lost split the failures.",
+        "",
+        "The `+ follow` rows (issue 40) are NanoTrack v2 (a deep Siamese tracker, `sb3_avt/baselines/nanotrack.py`; "
+        "its ONNX weights are read from a folder, never shipped) and the oracle (the true box from the segmentation "
+        "every step: privileged, it shows what the controller alone can do) with the follow controller below, "
+        "on the held-out seeds 9,000,000 + `i` of the student's rows (so those rows are paired with the student's), "
+        "100 episodes per row.",
         "",
     ]
     gains = GainsFile.read(gains_path).trackers if gains_path.exists() else {}
@@ -106,7 +162,10 @@ def write_report(out: Path, gains_path: Path) -> str:
             "tuning",
         ]
         text += ["## Gains (tuned on Nav-0)", "", markdown_table(header, rows), ""]
-    trackers = sorted(set(gains) | {p.stem.rsplit("_", 1)[0] for p in out.glob("*_*.json")})
+    text += _follow_gains(follow_gains)
+    suffixes = ("_nav", "_transfer")
+    found = {p.stem.rsplit("_", 1)[0] for p in out.glob("*.json") if p.stem.endswith(suffixes)}
+    trackers = sorted(set(gains) | found)
     missing: list[str] = []
     suites = (
         (
@@ -135,7 +194,7 @@ def write_report(out: Path, gains_path: Path) -> str:
             if todo:
                 settings = " ".join(todo) if suite == "nav" else ""
                 missing.append(
-                    f"- {name}: {', '.join(todo)}: `python -m sb3_avt.evaluate_baselines --tracker {name} "
+                    f"- {name}: {', '.join(todo)}: `python -m sb3_avt.evaluate_baselines {_command(name)} "
                     f"--suite {suite}" + (f" --settings {settings}" if settings else "") + " --episodes 100`"
                 )
             if not results:

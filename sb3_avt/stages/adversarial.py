@@ -15,6 +15,7 @@ from pathlib import Path
 from sb3_avt.adversarial.config import AdversarialConfig
 from sb3_avt.adversarial.ray_tasks import RaySeedTasks
 from sb3_avt.adversarial.runs import RESULTS, combine, new_payload, run_trackers
+from sb3_avt.baselines.follow_controller import DEFAULT_FOLLOW_GAINS
 from sb3_avt.common.cli import (
     add_backend_arguments,
     add_config_arguments,
@@ -45,6 +46,17 @@ def make_parser(description: str = __doc__) -> argparse.ArgumentParser:
         type=Path,
         default=DEFAULT_GAINS,
         help=f"two-stage trackers' gains (default: {DEFAULT_GAINS})",
+    )
+    parser.add_argument(
+        "--follow-gains",
+        type=Path,
+        default=DEFAULT_FOLLOW_GAINS,
+        help=f"the follow controller of nanotrack and oracle (default: {DEFAULT_FOLLOW_GAINS})",
+    )
+    parser.add_argument(
+        "--nanotrack-weights",
+        type=Path,
+        help="NanoTrack's ONNX folder (default: $SB3_AVT_NANOTRACK, else ../shared/third_party/nanotrack)",
     )
     add_config_arguments(parser, default_preset="paper", resume=False, example="interactions=20000")
     parser.add_argument("--interactions", type=int, help="adversarial learning interactions per seed")
@@ -84,7 +96,9 @@ def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[st
         zoo.verify()  # a bad entry fails here, before any episode
         trackers = {}
         for name in names:
-            tracker = resolve_tracker(name, zoo, gains=args.gains)
+            tracker = resolve_tracker(
+                name, zoo, gains=args.gains, follow_gains=args.follow_gains, weights=args.nanotrack_weights
+            )
             trackers[tracker.label] = tracker
         tasks = RaySeedTasks(zoo.root, args.ray_address) if args.backend == "ray" else None
     except (ValueError, ImportError) as e:  # ZooError is a ValueError
