@@ -163,9 +163,10 @@ def test_oracle_reads_the_true_box_every_step(room):
     _pose(room, 2.5, 0.0)
     tracker.observe_reset(room)
     tracker.act({"tracker": room.tracker_view()})
-    _pose(room, 6.0, -0.8)  # far and right: the oracle's box follows, the controller goes forward right
+    _pose(room, 4.5, -1.0)  # far and right: the oracle's box follows it, and the controller goes forward
     action = tracker.act({"tracker": room.tracker_view()})["tracker"]
-    assert tracker.box == tuple(float(v) for v in room.target_box()) and action == 3
+    true = room.target_box()
+    assert tracker.box == tuple(float(v) for v in true) and true[0] > 60 and action == 0
     _pose(room, -3.0, 0.0)  # behind the tracker: no box, search
     tracker.act({"tracker": room.tracker_view()})
     assert tracker.box is None and tracker.lost_steps == 1
@@ -217,6 +218,6 @@ def test_side_by_side_oracles_read_their_own_games():
     from sb3_avt.evaluation.batched import evaluate_batched
 
     actor = TwoStageTrackers("oracle", CONTROLLER)
-    config = EnvConfig(num_distractors=0, scripted=("target",), observation="image", max_steps=6)
+    config = EnvConfig(num_distractors=0, scripted=("target", "distractor"), observation="image", max_steps=6)
     records = evaluate_batched(actor, config, n_episodes=2, num_games=2, progress=False)
     assert len(records) == 2 and all(r.length == 6 for r in records)
