@@ -221,3 +221,20 @@ def test_side_by_side_oracles_read_their_own_games():
     config = EnvConfig(num_distractors=0, scripted=("target", "distractor"), observation="image", max_steps=6)
     records = evaluate_batched(actor, config, n_episodes=2, num_games=2, progress=False)
     assert len(records) == 2 and all(r.length == 6 for r in records)
+
+
+def test_resolve_tracker_builds_the_follow_trackers_and_their_spec(tmp_path):
+    import json
+
+    from sb3_avt.evaluation.trackers import resolve_tracker, resolve_tracker_spec
+
+    gains = tmp_path / "follow.json"
+    with pytest.raises(ValueError, match="no follow-controller gains file"):
+        resolve_tracker("oracle", follow_gains=gains)
+    save_gains(gains, FOLLOW, CONTROLLER)
+    oracle = resolve_tracker("oracle", follow_gains=gains)
+    assert "privileged" in oracle.label and oracle.make(0).prototype.controller == CONTROLLER
+    again = resolve_tracker_spec(json.loads(json.dumps(oracle.spec)))
+    assert again.label == oracle.label and again.make(0).prototype.name == "oracle"
+    with pytest.raises(ValueError, match="lacks nanotrack_backbone_sim.onnx"):
+        resolve_tracker("nanotrack", follow_gains=gains, weights=tmp_path)
