@@ -100,7 +100,25 @@ def _follow_gains(path: Path) -> list[str]:
         "",
         markdown_table(["P_d", "P_a", "lost_score", "AR", "EL", "SR"], grid),
         "",
+        *(_earlier_grid(e) for e in entry.get("earlier_grids", [])),
+        "",
     ]
+
+
+def _earlier_grid(entry: dict[str, Any]) -> str:
+    """One line of a grid tuned before the stored one (the file keeps it under ``earlier_grids``)."""
+    rows = entry.get("grid") or []
+    best = max(rows, key=lambda r: (r["AR"], r["SR"])) if rows else None
+    found = (
+        f"best P_d {best['p_distance']:g}, P_a {best['p_angular']:g}, lost_score {best['lost_score']:g} "
+        f"(AR {best['AR']:.1f}, SR {best['SR']:.2f})"
+        if best
+        else "empty"
+    )
+    return (
+        f"- Earlier grid, {len(rows)} points, seeds {entry.get('seeds')}, {entry.get('seconds')} s wall / "
+        f"{entry.get('cpu_seconds')} s CPU: {found}: `{entry.get('command')}`"
+    )
 
 
 def _timing(meta: dict[str, Any]) -> str:
