@@ -243,14 +243,14 @@ METHODS: dict[str, Method] = {
         Method("mil", "MIL + box controller (two-stage)", "two-stage", None, ("simple_room", "transfer")),
         Method(
             "nanotrack",
-            "NanoTrack + follow controller (two-stage, deep Siamese)",
+            "NanoTrack v2 (GOT-10k weights) + follow controller (two-stage; gains tuned on 120 Nav-0 episodes)",
             "two-stage",
             None,
             ("simple_room", "transfer"),
         ),
         Method(
             "oracle",
-            "Oracle box (segmentation) + follow controller (privileged, ours only)",
+            "Oracle box (segmentation) + the same follow controller (privileged, ours only)",
             "reference",
             None,
             ("simple_room", "transfer"),

@@ -85,6 +85,13 @@ STAGE_COMMANDS = (
         "`baselines/*.json` (save_results format; the tracker named in the metadata; `--suite transfer`)",
     ),
     (
+        "two-stage NanoTrack and the oracle box + follow controller (issue 40)",
+        "python -m sb3_avt.evaluate_baselines --tracker nanotrack --controller follow --seed 9000000 "
+        "--out results/baselines",
+        "`baselines/<tracker>_follow_<suite>.json` (`--tracker oracle`; `--nanotrack-weights DIR` or "
+        "`$SB3_AVT_NANOTRACK`: NanoTrack's ONNX files, not shipped)",
+    ),
+    (
         "adversarial testing (frozen tracker vs. learning target and distractors)",
         "python -m sb3_avt.adversarial_test --tracker meta --tracker follower --zoo zoo/meta",
         "`adversarial/adversarial.json`, `adversarial/adversarial.png`",
