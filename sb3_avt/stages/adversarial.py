@@ -75,6 +75,9 @@ def make_parser(description: str = __doc__) -> argparse.ArgumentParser:
 
 def run(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[str] | None = None) -> dict:
     """Check the parsed ``args`` (``parser.error`` on a bad one, before any work) and run the stage."""
+    import cv2
+
+    cv2.setNumThreads(1)  # a two-stage tracker's OpenCV (NanoTrack's network too): one core per worker
     if args.combine:
         try:
             payload = combine(args.combine, command_line("sb3_avt.adversarial_test", argv))
