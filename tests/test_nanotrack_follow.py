@@ -238,3 +238,32 @@ def test_resolve_tracker_builds_the_follow_trackers_and_their_spec(tmp_path):
     assert again.label == oracle.label and again.make(0).prototype.name == "oracle"
     with pytest.raises(ValueError, match="lacks nanotrack_backbone_sim.onnx"):
         resolve_tracker("nanotrack", follow_gains=gains, weights=tmp_path)
+
+
+def test_tune_follow_entry_point_keeps_earlier_grids_and_refuses_held_out_seeds(tmp_path, capsys):
+    from sb3_avt.baselines.tune_follow import main
+    from sb3_avt.measure.results import GainsFile
+
+    out = tmp_path / "follow.json"
+    argv = [
+        "--tracker",
+        "oracle",
+        "--episodes",
+        "1",
+        "--max-steps",
+        "4",
+        "--p-angular",
+        "180",
+        "--out",
+        str(out),
+    ]
+    main([*argv, "--p-distance", "1", "--lost-score", "0"])
+    main([*argv, "--p-distance", "2", "3", "--lost-score", "0"])
+    entry = GainsFile.read(out).trackers[FOLLOW]
+    assert (
+        len(entry["grid"]) == 2 and len(entry["earlier_grids"]) == 1 and entry["seeds"] == "8000000..8000000"
+    )
+    assert load_follow_controller(out).p_distance in (2.0, 3.0)
+    with pytest.raises(SystemExit) as info:
+        main([*argv, "--seed", "9000000"])
+    assert info.value.code == 2 and "held-out seeds" in capsys.readouterr().err
