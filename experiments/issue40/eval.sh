@@ -13,6 +13,7 @@ run --tracker oracle --suite transfer
 run --tracker nanotrack --suite nav --settings nav-1 nav-2 nav-3
 run --tracker oracle --suite nav --settings nav-1 nav-2 nav-3
 echo ALLDONE >> runs/eval_all.log
-# Then the adversarial test of NanoTrack, one seed at half the paper's interactions (CPU time):
-nice -n 5 .venv/bin/python -m sb3_avt.adversarial_test --tracker nanotrack --zoo zoo/meta --set "seeds=[0]" \
-  --set interactions=50000 --out results/adversarial_nanotrack > runs/adv_nanotrack.log 2>&1
+# Then the adversarial test of NanoTrack at the paper preset (3 seeds x 100K interactions), each seed
+# written to the results file as it finishes:
+nice -n 5 .venv/bin/python -m sb3_avt.adversarial_test --tracker nanotrack --zoo zoo/meta \
+  --out results/adversarial_nanotrack > runs/adv_nanotrack.log 2>&1
