@@ -172,45 +172,44 @@ def test_oracle_reads_the_true_box_every_step(room):
     assert tracker.box is None and tracker.lost_steps == 1
 
 
-def test_oracle_and_nanotrack_play_a_few_steps_end_to_end(tmp_path):
+def _play_a_few_steps(name: str, folder) -> str:
+    """``evaluate_baselines`` with the follow controller: 2 episodes of 8 steps, then the report."""
     from sb3_avt.evaluate_baselines import main
     from sb3_avt.measure.results import load_results
 
-    gains = tmp_path / "follow.json"
+    gains = folder / "follow.json"
     save_gains(gains, FOLLOW, CONTROLLER)
-    trackers = ["oracle", "nanotrack"] if WEIGHTS is not None or os.environ.get(WEIGHTS_ENV) else ["oracle"]
-    for name in trackers:
-        common = [
-            "--tracker",
-            name,
-            "--controller",
-            "follow",
-            "--follow-gains",
-            str(gains),
+    common = ["--tracker", name, "--controller", "follow", "--follow-gains", str(gains), "--out", str(folder)]
+    main(
+        [
+            *common,
             "--episodes",
             "2",
+            "--max-steps",
+            "8",
+            "--settings",
+            "nav-1",
+            "--seed",
+            "9000000",
+            "--no-progress",
         ]
-        main(
-            [
-                *common,
-                "--max-steps",
-                "8",
-                "--settings",
-                "nav-1",
-                "--seed",
-                "9000000",
-                "--out",
-                str(tmp_path),
-                "--no-progress",
-            ]
-        )
-        results, meta = load_results(tmp_path / f"{name}_follow_nav.json")
-        assert meta["method"] == name and meta["gains"] == CONTROLLER.to_dict()
-        assert results["nav-1"].config["seed"] == 9_000_000 and len(results["nav-1"].records) == 2
-        assert meta["timing"]["nav-1"]["cpu_seconds"] >= 0
-    main(["--report", "--out", str(tmp_path), "--follow-gains", str(gains)])
-    readme = (tmp_path / "README.md").read_text()
+    )
+    results, meta = load_results(folder / f"{name}_follow_nav.json")
+    assert meta["method"] == name and meta["gains"] == CONTROLLER.to_dict()
+    assert results["nav-1"].config["seed"] == 9_000_000 and len(results["nav-1"].records) == 2
+    assert meta["timing"]["nav-1"]["cpu_seconds"] >= 0
+    main(["--report", "--out", str(folder), "--follow-gains", str(gains)])
+    return (folder / "README.md").read_text()
+
+
+def test_oracle_plays_a_few_steps_end_to_end(tmp_path):
+    readme = _play_a_few_steps("oracle", tmp_path)
     assert "oracle box + follow (ours; privileged" in readme and "Follow controller" in readme
+
+
+@needs_weights
+def test_nanotrack_plays_a_few_steps_end_to_end(tmp_path):
+    assert "nanotrack + follow (ours)" in _play_a_few_steps("nanotrack", tmp_path)
 
 
 def test_side_by_side_oracles_read_their_own_games():
