@@ -1,8 +1,17 @@
-"""Evaluate the two-stage baselines (OpenCV tracker + box controller) and write their tables.
+"""Evaluate the two-stage baselines (passive tracker + box controller) and write their tables.
 
     python -m sb3_avt.evaluate_baselines --tracker csrt --suite nav --episodes 100 --out results/baselines
     python -m sb3_avt.evaluate_baselines --tracker csrt --suite transfer --episodes 100 --out results/baselines
+    python -m sb3_avt.evaluate_baselines --tracker nanotrack --controller follow --seed 9000000 --out results/baselines
     python -m sb3_avt.evaluate_baselines --report --out results/baselines
+
+Trackers: OpenCV's ``csrt``, ``kcf``, ``mil``; the deep Siamese ``nanotrack`` (its two ONNX files
+from ``--nanotrack-weights DIR``, else ``$SB3_AVT_NANOTRACK``, else ``../shared/third_party/nanotrack``;
+a missing folder is one line naming it and where to get the files, exit 2); and ``oracle``, the
+target's true box from the segmentation every step (privileged, ours only). ``--controller box``
+is the paper's (gains per tracker, ``--gains``); ``--controller follow`` also keeps the distance
+(one controller for every tracker, ``--follow-gains``, tuned by ``python -m sb3_avt.baselines.tune_follow``)
+and writes ``<out>/<tracker>_follow_<suite>.json``.
 
 Suites: ``nav`` runs ``--settings`` (default Nav-0..4) in the simple room and writes
 ``<out>/<tracker>_nav.json``; ``transfer`` runs the unseen scenes, Urban City with 4 distractors
