@@ -54,6 +54,14 @@ methods:
     files: [baselines/mil_*.json]
     budget: "no training: OpenCV tracker + tuned box controller"
     readme: baselines/README.md
+  - role: baseline
+    files: [baselines/nanotrack_follow_*.json]
+    budget: "no training: NanoTrack v2 (GOT-10k weights) + follow controller tuned on Nav-0"
+    readme: baselines/README.md
+  - role: reference
+    files: [baselines/oracle_follow_*.json]
+    budget: "privileged: the true box from the renderer + the same follow controller"
+    readme: baselines/README.md
   - role: reference
     files: [follower/nav.json, transfer/follower_*.json]
     budget: "hand-written, no training"

@@ -21,7 +21,9 @@ def test_off_by_default_the_room_is_empty():
 
 @pytest.mark.parametrize("bad", [-1, 9, True, 2.0])
 def test_bad_counts_are_refused(bad):
-    with pytest.raises(ValueError, match=r"random_obstacles=.* invalid; valid: an int or a \(low, high\) range within 0..8"):
+    with pytest.raises(
+        ValueError, match=r"random_obstacles=.* invalid; valid: an int or a \(low, high\) range within 0..8"
+    ):
         EnvConfig(random_obstacles=bad)
 
 
