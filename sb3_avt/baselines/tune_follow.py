@@ -29,7 +29,7 @@ from sb3_avt.baselines.box_controller import save_gains
 from sb3_avt.baselines.follow_controller import DEFAULT_FOLLOW_GAINS, FOLLOW, FollowController
 from sb3_avt.baselines.tune import calibrate_boxes
 from sb3_avt.baselines.two_stage import TWO_STAGE_TRACKERS, TwoStageTracker
-from sb3_avt.common.cli import positive_int, stage_parser
+from sb3_avt.common.cli import output_file, positive_int, stage_parser
 from sb3_avt.measure.results import GainsFile
 from sb3_avt.measure.runner import evaluate
 
@@ -141,7 +141,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--p-distance", type=float, nargs="+", default=list(GRID_P_DISTANCE))
     p.add_argument("--p-angular", type=float, nargs="+", default=list(GRID_P_ANGULAR))
     p.add_argument("--lost-score", type=float, nargs="+", default=list(GRID_LOST_SCORE))
-    p.add_argument("--out", type=Path, default=DEFAULT_FOLLOW_GAINS)
+    p.add_argument("--out", type=output_file, default=DEFAULT_FOLLOW_GAINS)
     return p
 
 
