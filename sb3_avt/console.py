@@ -37,6 +37,7 @@ STAGES: dict[str, tuple[str, str]] = {
     "evaluate_tracker": (SECTIONS[3], "a visual tracker's rows of the paper's tables"),
     "evaluate_baselines": (SECTIONS[3], "the two-stage baselines' rows"),
     "adversarial_test": (SECTIONS[3], "adversarial testing of trackers"),
+    "seeing": (SECTIONS[3], "a student's attention beside the true target: fails at seeing or at steering?"),
     "report": (SECTIONS[4], "regenerate results/README.md from the result files"),
     "compare": (SECTIONS[4], "two results files: each difference and its standard error"),
     "curves": (SECTIONS[4], "tensorboard scalars of run folders as a picture"),

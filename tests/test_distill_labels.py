@@ -145,6 +145,8 @@ LABEL_READERS = {
     "distill/buffer.py",
     "distill/learner.py",
     "distill/perception.py",
+    "evaluation/seeing.py",  # draws the true labels beside the tracker's maps; hands the tracker its image only
+    "reporting/seeing_figure.py",  # draws them; plays no game
     "distill/augment.py",
     "distill/config.py",
 }
