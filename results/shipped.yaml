@@ -66,3 +66,7 @@ methods:
     files: [follower/nav.json, transfer/follower_*.json]
     budget: "hand-written, no training"
     readme: follower/README.md
+  - role: reference
+    files: [planner/planner_room.json, planner/planner_urban.json, planner/planner_parking.json]
+    budget: "hand-written, no training (held-out seeds 9M+)"
+    readme: planner/README.md

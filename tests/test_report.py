@@ -517,3 +517,24 @@ def test_the_sr_figure_is_written_and_its_best_baseline_is_computed_from_the_shi
         rows = shipped_rows(load_shipped(tmp_path), found.measured)
     assert best_baseline(rows, nav4)[0].name.startswith("CSRT")
     assert best_baseline(rows, columns()[0]) is None  # no shipped baseline in Nav-0
+
+
+def test_results_in_a_room_with_random_obstacles_or_looks_are_a_method_of_their_own(tmp_path):
+    """Issue 39: the planner's obstacle-room rows never stand in for its plain-room row."""
+    PLANNER = "Privileged planner: the follower + A* around the map (grounded state and map, ours only)"
+    records = [EpisodeRecord(300.0, 500, True, None, 0.5, 0, 2, seed=i) for i in range(2)]
+    for name, kwargs in (
+        ("plain", {}),
+        ("obstacles", {"random_obstacles": 4}),
+        ("range", {"random_obstacles": [0, 6], "augment": True, "augment_looks": "wide"}),
+        ("looks", {"augment": True, "augment_looks": "scene"}),
+    ):
+        result = EvaluationResult("nav-2", records, summarise(records), {"env_kwargs": kwargs})
+        meta = {"tracker": "privileged planner", "env_kwargs": kwargs}
+        save_results({"nav-2": result}, tmp_path / "planner" / f"{name}.json", meta)
+    assert sorted(m.method for m in collect_results(tmp_path).measured) == [
+        PLANNER + " [+0-6 random obstacles, random wide looks and light]",
+        PLANNER + " [+4 random obstacles]",
+        PLANNER + " [random looks and light]",
+        "planner",
+    ]

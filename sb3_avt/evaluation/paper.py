@@ -258,6 +258,13 @@ METHODS: dict[str, Method] = {
         Method(
             "follower", "Privileged follower (grounded state, ours only)", "reference", None, ("simple_room",)
         ),
+        Method(
+            "planner",
+            "Privileged planner: the follower + A* around the map (grounded state and map, ours only)",
+            "reference",
+            None,
+            ("simple_room", "transfer"),
+        ),
         Method("random", "Random actions", "reference"),
     )
 }
@@ -270,6 +277,7 @@ _ALIASES = {
     "no_teacher": "no_teacher_student",
     "w/o recurrent attention": "no_attention",
     "privileged follower": "follower",
+    "privileged planner": "planner",
 }
 _TOKEN_METHODS = {
     "teacher": "teacher",
@@ -286,6 +294,7 @@ _TOKEN_METHODS = {
     "advat": "advat",
     "advat+": "advat+",
     "follower": "follower",
+    "planner": "planner",
     "random": "random",
 }
 _ZOO_TRACKER = re.compile(r"(^|/)tracker/tracker-\d+")

@@ -193,7 +193,10 @@ def _read_results(
     entry.kind, entry.tracker, entry.commands = "results", str(meta.get("tracker", "")), _commands(meta)
     env_kwargs = meta.get("env_kwargs") or {}
     entry.method = chosen or _under_rule(
-        method_of(meta, name), env_kwargs.get("visibility"), env_kwargs.get("collision")
+        method_of(meta, name),
+        env_kwargs.get("visibility"),
+        env_kwargs.get("collision"),
+        _world_of(env_kwargs),
     )
     file_scene = (meta.get("env_kwargs") or {}).get("scene") or meta.get("scene")
     for key, result in results.items():
@@ -205,11 +208,24 @@ def _read_results(
         entry.settings.append(f"{scene}/{setting}")
 
 
-def _under_rule(key: str, visibility: Any, collision: Any = None) -> str:
+def _world_of(env_kwargs: Mapping[str, Any]) -> list[str]:
+    """What a results file's games add to the scene: random obstacles, random looks and light."""
+    world = []
+    obstacles = env_kwargs.get("random_obstacles") or 0
+    if obstacles not in (0, [0, 0]):
+        count = "-".join(map(str, obstacles)) if isinstance(obstacles, list) else str(obstacles)
+        world.append(f"+{count} random obstacles")
+    if env_kwargs.get("augment"):
+        world.append(f"random {'wide ' if env_kwargs.get('augment_looks') == 'wide' else ''}looks and light")
+    return world
+
+
+def _under_rule(key: str, visibility: Any, collision: Any = None, world: Sequence[str] = ()) -> str:
     """Results under another "in view" rule than the default rays, or another collision rule than
-    the default contact, are a method of their own (a row labelled with the rules), so that they
-    never stand in for the default rules' row."""
-    rules = []
+    the default contact, or in a scene changed by random obstacles or looks (``world``), are a
+    method of their own (a row labelled with them), so that they never stand in for the default
+    rules' row in the scene as the paper has it."""
+    rules = list(world)
     if visibility not in (None, "rays"):
         rules.append(f"{visibility} visibility")
     if collision not in (None, "contact"):
