@@ -8,6 +8,7 @@ allocator setting, e.g.::
 
     python benchmarks/bench_learner_faults.py --preset cpu
     MALLOC_MMAP_THRESHOLD_=4294967296 MALLOC_TRIM_THRESHOLD_=4294967296 python benchmarks/bench_learner_faults.py
+    python benchmarks/bench_learner_faults.py --mallopt   # what distill sets in its own process
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import time
 
 import numpy as np
 
+from sb3_avt.common.allocator import keep_freed_memory
 from sb3_avt.common.machine import describe_cpu
 from sb3_avt.common.torch_setup import configure_torch
 from sb3_avt.distill.buffer import Episode, EpisodeBuffer, compress_frame
@@ -59,7 +61,13 @@ def main() -> None:
     parser.add_argument("--updates", type=int, default=10)
     parser.add_argument("--warmup", type=int, default=3)
     parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument(
+        "--mallopt",
+        action="store_true",
+        help="set the allocator at run time (sb3_avt.common.allocator), as distill does",
+    )
     args = parser.parse_args()
+    accepted = keep_freed_memory() if args.mallopt else {}
     print(f"machine: {describe_cpu()}")  # figures compare only on the same processor
     configure_torch(args.threads)
     config = DistillConfig.from_preset(args.preset, [*args.overrides, "learner.device=cpu"])
@@ -76,6 +84,8 @@ def main() -> None:
     after, wall = resource.getrusage(resource.RUSAGE_SELF), time.perf_counter() - wall
     n = args.updates
     settings = {k: os.environ[k] for k in MALLOC_KEYS if k in os.environ} or "glibc defaults"
+    if args.mallopt:
+        settings = f"mallopt at run time {accepted} (environment: {settings})"
     print(f"preset {args.preset} {args.overrides}, {args.threads} thread(s), allocator: {settings}")
     print(
         f"per update: {(after.ru_minflt - before.ru_minflt) / n:,.0f} minor faults, "

@@ -28,7 +28,7 @@ eval_every: 0
 eval_setting: nav-2
 eval_episodes: 20
 log_every: 10
-threads: 2  # the learner's torch threads (see above)
+threads: 1  # one learner thread: two beside the sampler cost 2.2-2.6x the CPU a step (issue 38), as the measured run (results/student_perception) had
 wandb: offline
 game:
   scene: simple_room

@@ -39,6 +39,7 @@ import torch as th
 from torch.utils.tensorboard import SummaryWriter
 from tqdm.auto import tqdm
 
+from sb3_avt.common.allocator import keep_freed_memory
 from sb3_avt.common.config_io import save_run_info, to_dict
 from sb3_avt.common.run_state import checkpoint_entry, save_run_checkpoint
 from sb3_avt.common.torch_setup import configure_torch
@@ -128,6 +129,7 @@ class DaggerTrainer(StageTrainer):
         self.evaluate = evaluate
         self.start_method = start_method
         configure_torch(config.threads)  # the teacher is loaded before the run opens
+        keep_freed_memory()  # the learner's update no longer faults its temporaries in afresh (issue 38)
         # Inputs first: nothing is sampled, written or spawned before they pass.
         self.pool = Zoo.open(config.zoo)
         self.pool.verify(expect=game_spaces())  # a bad entry fails here, not when a game draws it mid-run
