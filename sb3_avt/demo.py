@@ -2,6 +2,7 @@
 
     python -m sb3_avt.demo --out outputs/demo [--distractors 2] [--seed 0] [--steps 500]
     python -m sb3_avt.demo --tracker follower       # the hand-written privileged follower
+    python -m sb3_avt.demo --scene urban --distractors 4   # an unseen scene (Urban City, Nav-4)
 
 ``--tracker student`` (the default) plays the distilled student of ``--zoo`` (default ``zoo/meta``:
 the repository's, else the copy installed with the package) from its first-person camera alone; a
@@ -16,6 +17,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from sb3_avt.common.cli import output_folder, stage_parser
+from sb3_avt.envs.scenes import SCENES
 from sb3_avt.pool.zoo import ZooError
 from sb3_avt.stages.demo import TRACKERS, run_demo
 
@@ -42,6 +44,12 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument(
         "--augment", action="store_true", help="random textures and light (default: the plain room)"
     )
+    parser.add_argument(
+        "--scene",
+        choices=sorted(SCENES),
+        default="simple_room",
+        help="the training room (default) or an unseen scene (urban, parking), never trained on",
+    )
     args = parser.parse_args(argv)
     if not 0 <= args.distractors <= 4 or args.steps < 1:
         parser.error(
@@ -57,11 +65,12 @@ def main(argv: list[str] | None = None) -> dict:
             args.tracker,
             args.zoo,
             args.augment,
+            args.scene,
         )
     except (ValueError, ZooError) as e:
         parser.error(str(e))
     print(
-        f"demo {metrics['tracker']}, {metrics['setting']} seed {metrics['seed']}: AR {metrics['AR']:.1f}  EL {metrics['EL']}  "
+        f"demo {metrics['tracker']}, {metrics['scene']} {metrics['setting']} seed {metrics['seed']}: AR {metrics['AR']:.1f}  EL {metrics['EL']}  "
         f"SR {metrics['SR']:.0f}  failure {metrics['failure']}  distractors-in-view/step "
         f"{metrics['distractors_in_view']:.2f}  -> {args.out}/first_person.mp4, top_down.png, metrics.json"
     )

@@ -44,3 +44,15 @@ def test_the_shipped_student_plays_the_demo_from_its_camera(tmp_path):
     metrics = main(["--out", str(tmp_path), "--steps", "20"])
     assert metrics["tracker"].startswith("student (") and metrics["EL"] <= 20
     assert len(imageio.mimread(tmp_path / "first_person.mp4")) == metrics["EL"] + 1
+
+
+def test_the_demo_plays_an_unseen_scene_and_refuses_looks_it_has_not(tmp_path, capsys):
+    metrics = main(
+        ["--out", str(tmp_path / "p"), "--steps", "20", "--scene", "parking", "--tracker", "follower"]
+    )
+    assert metrics["scene"] == "parking" and metrics["EL"] <= 20
+    with pytest.raises(SystemExit) as exit_:
+        main(["--out", str(tmp_path / "u"), "--scene", "urban", "--augment", "--tracker", "follower"])
+    assert exit_.value.code == 2
+    assert "--augment in scene 'urban'" in capsys.readouterr().err.strip().splitlines()[-1]
+    assert not (tmp_path / "u").exists()

@@ -16,6 +16,7 @@ from sb3_avt.baselines.follower import PrivilegedFollower
 from sb3_avt.common.actors import Actor
 from sb3_avt.common.config_io import write_file_atomic
 from sb3_avt.envs import parallel_env
+from sb3_avt.envs.scenes import get_scene
 from sb3_avt.envs.topdown import plot_episode
 from sb3_avt.evaluation.trackers import resolve_tracker
 from sb3_avt.measure.metrics import EpisodeAccumulator
@@ -52,16 +53,26 @@ def run_demo(
     tracker: str = "student",
     zoo: str | Path = "zoo/meta",
     augment: bool = False,
+    scene: str = "simple_room",
 ) -> dict:
     """Run one Nav episode with ``tracker`` (see :func:`demo_tracker`); write the video, plot, metrics.
 
     ``augment``: random textures and light (the paper's training room); the shipped `cpu`-preset
-    student was trained in the plain room, where the Nav-x settings are measured.
+    student was trained in the plain room, where the Nav-x settings are measured. ``scene``: the
+    training room (``simple_room``) or an unseen one (``urban``, ``parking``).
+
+    Raises:
+        ValueError: an unknown scene, or ``augment`` in a scene without random looks.
     """
+    spec = get_scene(scene)
+    if augment and not spec.augmentable:
+        raise ValueError(
+            f"--augment in scene {scene!r}: only the training room has random looks (simple_room)"
+        )
     name, actor, image_size = demo_tracker(tracker, zoo, image_size)
     out.mkdir(parents=True, exist_ok=True)
     env = parallel_env(
-        scene="simple_room",
+        scene=scene,
         num_distractors=distractors,
         observation="both",
         image_size=image_size,
@@ -87,14 +98,14 @@ def run_demo(
             acc.add(rewards["tracker"], infos["tracker"])
             frames.append(obs["tracker"]["image"])
             trajectory.append(env.world_poses())
-        scene = env.scene
+        drawn = env.scene
     finally:
         env.close()
     record = acc.record()
     metrics = {
         "tracker": name,
         "setting": f"nav-{distractors}",
-        "scene": "simple_room (augmented)" if augment else "simple_room",
+        "scene": f"{scene} (augmented)" if augment else scene,
         "seed": seed,
         "AR": round(record.episode_return, 2),
         "EL": record.length,
@@ -109,7 +120,7 @@ def run_demo(
         out / "first_person.mp4", lambda p: imageio.mimwrite(p, upscaled, fps=10, macro_block_size=8)
     )
     fig = plot_episode(
-        scene,
+        drawn,
         np.stack(trajectory),
         names,
         title=f"{name.split(' (')[0]}, Nav-{distractors}, seed {seed}: "
