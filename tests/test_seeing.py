@@ -16,7 +16,6 @@ from sb3_avt.envs.observations import TrackerView
 from sb3_avt.evaluation.seeing import SeenEpisode, peak_on, record_seeing, verdict
 from sb3_avt.measure.metrics import EpisodeRecord
 from sb3_avt.measure.runner import evaluate
-from sb3_avt.pool.zoo import Zoo
 from sb3_avt.reporting.seeing_figure import seeing_table, snapshot_steps
 from sb3_avt.seeing import main
 
@@ -25,15 +24,14 @@ RULES = ["--max-steps", "30"]
 
 
 @pytest.fixture(scope="module")
-def pool(tmp_path_factory, meta_model):
-    zoo = Zoo.create(tmp_path_factory.mktemp("seeing") / "pool")
-    for step in (0, 100):
-        zoo.add("target", meta_model("target", step), step, optimizer=False)
-        zoo.add("distractor", meta_model("distractor", step + 1), step, optimizer=False)
+def pool(tiny_pool):
+    """The conftest's pool (teams, meta trackers) and a 64 px student, the latest tracker."""
     config = DistillConfig.from_preset("quick", ["game.image_size=64"])
     th.manual_seed(0)
-    zoo.add("tracker", make_student(config, device="cpu"), 200, metrics={"student": True}, optimizer=False)
-    return zoo
+    tiny_pool.add(
+        "tracker", make_student(config, device="cpu"), 200, metrics={"student": True}, optimizer=False
+    )
+    return tiny_pool
 
 
 def test_a_peak_counts_on_a_class_only_when_its_cell_holds_that_classes_pixels():
