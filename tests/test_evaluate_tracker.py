@@ -225,6 +225,13 @@ def test_evaluate_plays_a_pools_student_one_episode_at_a_time(pool, tmp_path, ca
     with pytest.raises(SystemExit):
         evaluate_main([*args, "--pool-tracker", "student", "--ablation", "no_curriculum"])
     assert "no no_curriculum student" in capsys.readouterr().err
+    named = (
+        tmp_path / "named.json"
+    )  # --method: an ablation that is not one of the paper's files under its name
+    evaluate_main(
+        [*args, "--pool-tracker", "student", "--out", str(named), "--no-progress", "--method", "w/o x"]
+    )
+    assert load_results(named)[1]["method"] == "w/o x"
 
 
 def test_columns_as_ray_tasks_give_the_local_rows(pool, tmp_path):

@@ -21,4 +21,4 @@ extra=()
   --episodes "${EPISODES:-100}" --seed 9000000 --backend "${BACKEND:-local}" --out "$out" --no-progress
 /usr/bin/time -o "$out/augmented.time" "$py" -m sb3_avt.evaluate --zoo "$zoo" --pool-tracker student \
   --scene simple_room --augment --settings nav-4 --episodes "${EPISODES:-100}" --seed 9000000 --threads 1 \
-  --no-progress --out "$out/augmented_room.json"
+  --no-progress --out "$out/augmented_room.json" ${method:+--method "$method"}

@@ -106,6 +106,11 @@ def make_parser(description: str = __doc__) -> argparse.ArgumentParser:
     p.add_argument("--renderer", choices=RENDERERS, default="auto")
     add_rules_arguments(p)
     p.add_argument("--threads", type=positive_int, default=1, help="torch threads for --model")
+    p.add_argument(
+        "--method",
+        help="the method key the report files the rows under (default: from the pool entry), e.g. "
+        "an ablation that is not one of the paper's",
+    )
     add_video_arguments(p)
     return p
 
@@ -158,7 +163,7 @@ def run(
         resolved.description,
         resolved.view.observation,
         resolved.view.image_size,
-        resolved.method,
+        args.method or resolved.method,
     )
     observation = args.observation or needed
     privileged = args.tracker in ("follower", "planner")
