@@ -59,6 +59,7 @@ STAGES = (
     "evaluate_baselines",
     "evaluate_tracker",
     "adversarial_test",
+    "seeing",
     "baselines.tune",
     "report",
 )
